@@ -1,0 +1,4 @@
+"""Simulated MAVLink vehicles that behave like ArduPilot in GUIDED.
+
+Empty until issue 4.
+"""
