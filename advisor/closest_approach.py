@@ -1,0 +1,319 @@
+r"""First closest approach of a constant-turn pair, and the optimal choice among the strategies.
+
+Compiled with numba (``cache=True``): one state costs about a microsecond, so the same kernel
+serves the scalar call, batches and the advisory loop, and results are bitwise identical
+between them.
+
+The root search
+---------------
+With constant rates s1 = σ1 and s2 = ω σ2 the relative position in the inertial frame aligned
+with vehicle 1 at t = 0 is (``kinematics``)
+
+    d(t) = q0 + ν e^{iθ0} A(s2, t) - A(s1, t),     v(t) = ν e^{i(θ0 + s2 t)} - e^{i s1 t},
+
+with A(s, t) = (e^{ist} - 1)/(is). The maneuver time T is the first t > 0 with ṙ = 0
+(conditions (2)-(3)), that is the first root of
+
+    g(t) = ½ d(r²)/dt = Re(d v̄) = r ṙ,     g' = |v|² + Re(d ā).
+
+Bracketing proof. Let M bound |g''| on [t, t + h]. Taylor's theorem gives, for 0 ≤ τ ≤ h,
+
+    g(t) + g'(t) τ - ½ M τ²  ≤  g(t + τ)  ≤  g(t) + g'(t) τ + ½ M τ².
+
+When g(t) < 0 the majorant (right) is negative for τ below its positive root
+τ* = (-g' + sqrt(g'² - 2 M g)) / M, so g has no root in [t, t + min(τ*, h)): stepping by that
+amount never passes the first root, and the iterates increase monotonically towards it from
+below. Near a simple root τ* is a Newton step less a term of order (M + g'') e²/g', so the
+convergence is quadratic. The minorant (left) has a root τ_up when g' > 0 and g'² + 2Mg ≥ 0;
+then g(t + τ_up) ≥ 0 and the first root lies in [t + τ*, t + τ_up]. The loop stops when that
+certified bracket is narrower than ``T_TOL`` (1e-13) and returns its midpoint, or when g(t) ≥ 0
+lands exactly on the root. A tangency (g touching 0 from below) is a closest approach by (2)
+and is returned as one.
+
+Two bounds M are used:
+
+* both rates non-zero (every strategy): r² = |d|² is a trigonometric polynomial with the
+  frequencies s2, s1, s2 - s1, so a global bound follows from its coefficients
+  (``_cpa_turning``), valid for any step;
+* a zero rate (straight flight, used by the physical layer for roll-in): g'' = 3 Re(v ā) +
+  Re(d j̄) with Re(v ā) = ν (s2 - s1) sin θ(t), |j| ≤ ν s2² + s1², |v| ≤ 1 + ν, hence on
+  [t, t + h] |g''| ≤ 3ν|s2 - s1| + (ν s2² + s1²)(|d(t)| + (1 + ν) h), with the step h tied to
+  the fastest frequency (``_cpa_general``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Convergence of the maneuver time: the last certified step is below this (non-dimensional).
+T_TOL = 1e-13
+#: Maneuver times closer than this count as equal in the tie-break (10x the root accuracy).
+TIME_TIE_TOL = 1e-12
+#: Iteration cap of the root search (never reached in the supported range; status 2 if it is).
+MAX_ITER = 200_000
+
+#: Status codes of one strategy's evaluation.
+OK = 0
+NOT_CONVERGING = 1  # ṙ(0) ≥ 0: condition (3) fails at the start, the strategy is not admissible
+NO_ROOT = 2  # no closest approach found before t_max (or the iteration cap)
+
+_S1 = np.array([1.0, -1.0, 1.0, -1.0])  # RR, LL, RL, LR: vehicle 1
+_S2 = np.array([1.0, -1.0, -1.0, 1.0])  # vehicle 2 (multiplied by ω)
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def _turn(s, t):
+    """``(e^{ist}, (e^{ist} - 1)/(is))`` from one half-angle sincos, exact for s = 0.
+
+    The half-angle form avoids the cancellation of e^{ist} - 1 at small s t.
+    """
+    h = 0.5 * s * t
+    eh = complex(math.cos(h), math.sin(h))
+    if s == 0.0:
+        return complex(1.0, 0.0), complex(t, 0.0)
+    return eh * eh, eh * (2.0 * math.sin(h) / s)
+
+
+@njit(cache=True)
+def _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max):
+    """First closest approach when both rates are non-zero (the four strategies).
+
+    Then d(t) = P + X(t) + Y(t) with X = B e^{i s2 t}, Y = C e^{i s1 t}, B = ν e^{iθ0}/(i s2),
+    C = i/s1, P = q0 - B - C, and r² = |d|² is a trigonometric polynomial with frequencies s2,
+    s1 and s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|. Hence the global bound
+    |g''| ≤ M = |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³, valid for every step length.
+    """
+    B = nu * complex(math.cos(theta0), math.sin(theta0)) / complex(0.0, s2)
+    C = complex(0.0, 1.0 / s1)
+    P = complex(y0, x0) - B - C
+    aP = abs(P)
+    aB = abs(B)
+    aC = abs(C)
+    # inflated by 1e-12 so that rounding in the bound itself cannot make it too small
+    M = (aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3) * (
+        1.0 + 1e-12
+    )
+    t = 0.0
+    d = P + B + C
+    for it in range(MAX_ITER):
+        X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
+        Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
+        d = P + X + Y
+        v = complex(0.0, s2) * X + complex(0.0, s1) * Y
+        g = d.real * v.real + d.imag * v.imag
+        if g >= 0.0:
+            if it == 0:
+                return 0.0, abs(d), NOT_CONVERGING
+            return t, abs(d), OK
+        acc = -(s2 * s2) * X - (s1 * s1) * Y
+        gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
+        # root of the majorant g + g'τ + Mτ²/2 (stable form for either sign of g')
+        root = math.sqrt(gp * gp - 2.0 * M * g)
+        tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
+        if gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
+            # root of the minorant g + g'τ - Mτ²/2: the first root of g is in [t+tau, t+up]
+            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
+            if up - tau < T_TOL:
+                t += 0.5 * (tau + up)
+                if t > t_max:
+                    return t_max, abs(d), NO_ROOT
+                X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
+                Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
+                return t, abs(P + X + Y), OK
+        if t + tau > t_max:
+            return t_max, abs(d), NO_ROOT
+        t += tau
+    return t, abs(d), NO_ROOT
+
+
+@njit(cache=True)
+def _turn(s, t):
+    """``(e^{ist}, (e^{ist} - 1)/(is))`` from one half-angle sincos, exact for s = 0."""
+    h = 0.5 * s * t
+    eh = complex(math.cos(h), math.sin(h))
+    if s == 0.0:
+        return complex(1.0, 0.0), complex(t, 0.0)
+    return eh * eh, eh * (2.0 * math.sin(h) / s)
+
+
+@njit(cache=True)
+def _cpa_general(x0, y0, theta0, s1, s2, nu, t_max):
+    """First closest approach for any rates, zero included (straight flight).
+
+    Uses the local bound |g''| ≤ 3ν|s2 - s1| + (ν s2² + s1²)(|d(t)| + (1 + ν) h) on [t, t + h],
+    with h tied to the fastest frequency, h = 1/max(|s1|, |s2|, |s2 - s1|).
+    """
+    q0 = complex(y0, x0)
+    e20 = nu * complex(math.cos(theta0), math.sin(theta0))
+    fmax = max(abs(s1), abs(s2), abs(s2 - s1))
+    hcap = 1.0 / fmax if fmax > 0.0 else t_max
+    K = 3.0 * nu * abs(s2 - s1)
+    L2 = nu * s2 * s2 + s1 * s1
+    t = 0.0
+    d = q0
+    for it in range(MAX_ITER):
+        e1, a1 = _turn(s1, t)
+        e2, a2 = _turn(s2, t)
+        e2 = e20 * e2
+        d = q0 + e20 * a2 - a1
+        v = e2 - e1
+        g = d.real * v.real + d.imag * v.imag
+        if g >= 0.0:
+            if it == 0:
+                return 0.0, abs(d), NOT_CONVERGING
+            return t, abs(d), OK
+        acc = complex(0.0, s2) * e2 - complex(0.0, s1) * e1
+        gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
+        M = (K + L2 * (abs(d) + (1.0 + nu) * hcap)) * (1.0 + 1e-12)
+        if M > 0.0:
+            root = math.sqrt(gp * gp - 2.0 * M * g)
+            tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
+        elif gp > 0.0:
+            tau = -g / gp  # both straight: g is linear and this step is exact
+        else:
+            return t_max, abs(d), NO_ROOT
+        if tau >= hcap:
+            tau = hcap
+        elif gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
+            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
+            if up - tau < T_TOL and up <= hcap:
+                t += 0.5 * (tau + up)
+                if t > t_max:
+                    return t_max, abs(d), NO_ROOT
+                e1, a1 = _turn(s1, t)
+                e2, a2 = _turn(s2, t)
+                return t, abs(q0 + e20 * a2 - a1), OK
+        if t + tau > t_max:
+            return t_max, abs(d), NO_ROOT
+        t += tau
+    return t, abs(d), NO_ROOT
+
+
+@njit(cache=True)
+def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
+    """First closest approach under constant rates s1 (vehicle 1) and s2 (vehicle 2).
+
+    Returns ``(T, r_T, status)``; see the module docstring for the certified root search.
+    ``status`` is OK, NOT_CONVERGING (ṙ(0) ≥ 0) or NO_ROOT (none before ``t_max``).
+    """
+    if s1 != 0.0 and s2 != 0.0:
+        return _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max)
+    return _cpa_general(x0, y0, theta0, s1, s2, nu, t_max)
+
+
+@njit(cache=True)
+def decide(miss, time, status, tie_tol):
+    """The paper's rule: largest miss; among misses within ``tie_tol`` of it, shortest time.
+
+    Times within ``TIME_TIE_TOL`` count as equal and keep the array order RR, LL, RL, LR: this
+    is deterministic, and it is the rules-of-the-air "both turn right" where the times are
+    equal by symmetry (ω = 1 on the RR-LL curve, and the head-on case θ0 = π).
+
+    Returns ``(winner, tie_break, miss_deficit, time_advantage)``: winner -1 if no strategy
+    is admissible; ``tie_break`` when two or more candidates were tied on miss so the time
+    decided; ``miss_deficit`` = best miss - chosen miss; ``time_advantage`` = how much
+    sooner the chosen strategy ends than the next tied one (NaN without a tie).
+    """
+    best = -1.0
+    for k in range(4):
+        if status[k] == OK and miss[k] > best:
+            best = miss[k]
+    if best < 0.0:
+        return -1, False, math.nan, math.nan
+    winner = -1
+    n_tied = 0
+    for k in range(4):
+        if status[k] == OK and miss[k] >= best - tie_tol:
+            n_tied += 1
+            if winner < 0 or time[k] < time[winner] - TIME_TIE_TOL:
+                winner = k
+    advantage = math.nan
+    if n_tied >= 2:
+        advantage = math.inf
+        for k in range(4):
+            if k != winner and status[k] == OK and miss[k] >= best - tie_tol:
+                advantage = min(advantage, time[k] - time[winner])
+    return winner, n_tied >= 2, best - miss[winner], advantage
+
+
+@njit(cache=True)
+def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
+    """Fill ``miss``, ``time``, ``status`` (length 4, order RR, LL, RL, LR) for one state."""
+    th = theta % TWO_PI
+    # r ṙ(0) is the same for every strategy: ν x sin θ + y (ν cos θ - 1)
+    if x * (nu * math.sin(th)) + y * (nu * math.cos(th) - 1.0) >= 0.0:
+        for k in range(4):
+            miss[k] = math.hypot(x, y)
+            time[k] = 0.0
+            status[k] = NOT_CONVERGING
+        return
+    for k in range(4):
+        T, rT, st = first_cpa(x, y, th, _S1[k], omega * _S2[k], nu, t_max)
+        miss[k] = rT
+        time[k] = T
+        status[k] = st
+
+
+@njit(cache=True)
+def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
+    """Evaluate the four strategies and decide; returns a flat float array of length 16.
+
+    Layout: miss[0:4], time[4:8], status[8:12], winner, tie_break, deficit, advantage.
+    """
+    out = np.empty(16)
+    miss = out[0:4]
+    time = out[4:8]
+    status = np.empty(4, dtype=np.int64)
+    evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status)
+    winner, tie, deficit, adv = decide(miss, time, status, tie_tol)
+    for k in range(4):
+        out[8 + k] = status[k]
+    out[12] = winner
+    out[13] = 1.0 if tie else 0.0
+    out[14] = deficit
+    out[15] = adv
+    return out
+
+
+@njit(cache=True)
+def solve_many(
+    x,
+    y,
+    theta,
+    omega,
+    nu,
+    t_max,
+    tie_tol,
+    valid,
+    miss,
+    time,
+    status,
+    winner,
+    tie,
+    deficit,
+    advantage,
+):
+    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False are skipped."""
+    n = x.shape[0]
+    m = np.empty(4)
+    tm = np.empty(4)
+    st = np.empty(4, dtype=np.int64)
+    for i in range(n):
+        if not valid[i]:
+            winner[i] = -1
+            continue
+        evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, m, tm, st)
+        w, tb, de, ad = decide(m, tm, st, tie_tol[i])
+        for k in range(4):
+            miss[i, k] = m[k]
+            time[i, k] = tm[k]
+            status[i, k] = st[k]
+        winner[i] = w
+        tie[i] = tb
+        deficit[i] = de
+        advantage[i] = ad

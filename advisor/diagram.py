@@ -1,0 +1,183 @@
+"""Synthesis-of-optimal-control diagram data (the paper's Figures 2-7) as plain arrays.
+
+For given θ0 and ω: the optimal strategy over a grid of initial positions, the zero range-rate
+line (Property 1), the dispersal curves and the triple point (Section V), and the optimal
+trajectories that start at a reference RR-LL dispersal point and at the triple point, with the
+terminal zero range-rate lines (16) on which the RR and LL trajectories end. A plotting or
+logging layer draws these; nothing here draws or logs.
+
+Trajectories are in vehicle 1's body frame, as in the paper's figures: the path of vehicle 2
+relative to vehicle 1, which starts at the initial position and ends at the closest approach.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .dispersal import (
+    Curve,
+    DispersalCurve,
+    DispersalPoint,
+    TriplePoint,
+    dispersal_curve,
+    dispersal_point,
+)
+from .errors import InvalidInputError
+from .kinematics import relative_state
+from .optimal import solve_batch
+from .strategies import Strategy
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A relative path in vehicle 1's body frame for one strategy, from t = 0 to T."""
+
+    strategy: Strategy
+    label: str
+    t: FloatArray
+    x: FloatArray
+    y: FloatArray
+    miss: float
+    time: float
+
+
+@dataclass(frozen=True)
+class Line:
+    """A line through the origin at bearing ``phi`` (clockwise from +y), clipped to the grid."""
+
+    name: str
+    phi: float
+    x: FloatArray  # the two end points
+    y: FloatArray
+
+
+@dataclass(frozen=True)
+class SynthesisDiagram:
+    """Everything in one synthesis diagram. ``region[j, i]`` is the strategy code (0 RR, 1 LL,
+    2 RL, 3 LR) at (x[i], y[j]), -1 where the start is diverging (ṙ(0) ≥ 0) or invalid."""
+
+    theta: float
+    omega: float
+    x: FloatArray
+    y: FloatArray
+    region: NDArray[np.int8]
+    miss: FloatArray
+    tie_break: NDArray[np.bool_]
+    zero_range_rate: Line
+    terminal_lines: Mapping[Strategy, Line]
+    curves: Mapping[Curve, DispersalCurve]
+    triple: TriplePoint | None
+    reference: DispersalPoint | None
+    trajectories: tuple[Trajectory, ...]
+
+    @property
+    def extent(self) -> float:
+        return float(self.x[-1])
+
+
+def _line(name: str, phi: float, half: float) -> Line:
+    s, c = math.sin(phi), math.cos(phi)
+    k = half * math.sqrt(2.0)
+    return Line(name, phi, np.array([-k * s, k * s]), np.array([-k * c, k * c]))
+
+
+def _trajectory(
+    strategy: Strategy, label: str, x0: float, y0: float, theta: float, omega: float, T: float
+) -> Trajectory:
+    t = np.linspace(0.0, T, 200)
+    x, y, _ = relative_state(x0, y0, theta, strategy.sigma1, omega * strategy.sigma2, t)
+    return Trajectory(strategy, label, t, x, y, float(np.hypot(x[-1], y[-1])), T)
+
+
+def synthesis_diagram(
+    theta: float,
+    omega: float,
+    *,
+    n: int = 500,
+    extent: float | None = None,
+    reference_miss: float | None = None,
+) -> SynthesisDiagram:
+    """Diagram data on an ``n`` x ``n`` grid over [-extent, extent]².
+
+    ``extent`` defaults to 1.5 times the triple point's distance, within [2, 20] radii.
+    ``reference_miss`` (default half the triple point's miss, or 1 head-on) picks the RR-LL
+    dispersal point whose trajectories and terminal lines are included.
+    """
+    if not (isinstance(n, int) and 2 <= n <= 4000):
+        raise InvalidInputError(f"grid size n must be an integer in [2, 4000], got {n!r}")
+    rr_ll = dispersal_curve(Curve.RR_LL, theta, omega)
+    triple = rr_ll.triple
+    w = rr_ll.omega
+    mirrored = (theta % (2 * math.pi)) > math.pi + 1e-9
+    opposite = Strategy.LR if mirrored else Strategy.RL
+    curves: dict[Curve, DispersalCurve] = {Curve.RR_LL: rr_ll}
+    if extent is None:
+        ref = math.hypot(triple.x, triple.y) if triple is not None else 2.0
+        extent = min(20.0, max(2.0, 1.5 * ref))
+    if not (math.isfinite(extent) and extent > 0):
+        raise InvalidInputError(f"extent must be a finite number > 0, got {extent!r}")
+    if triple is not None:
+        for other in (Strategy.LL, Strategy.RR):
+            c = Curve.from_strategies(opposite, other)
+            # far enough to cross the grid: the curves run roughly radially outwards
+            curves[c] = dispersal_curve(c, theta, w, miss_max=triple.miss + 2.0 * extent)
+
+    xs = np.linspace(-extent, extent, n)
+    ys = np.linspace(-extent, extent, n)
+    X, Y = np.meshgrid(xs, ys)
+    sol = solve_batch(X, Y, theta, w)
+
+    th = theta % (2 * math.pi)
+    zrr = _line("zero range rate", 0.5 * th, extent)
+
+    r_ref = reference_miss
+    if r_ref is None:
+        r_ref = 0.5 * triple.miss if triple is not None else 1.0
+    reference = None
+    terminal: dict[Strategy, Line] = {}
+    trajectories: list[Trajectory] = []
+    if triple is None or r_ref < triple.miss:
+        reference = dispersal_point(Curve.RR_LL, theta, w, r_ref)
+        for s in (Strategy.RR, Strategy.LL):
+            T = reference.times[s]
+            trajectories.append(
+                _trajectory(
+                    s,
+                    f"{s.value} from the RR-LL dispersal point",
+                    reference.x,
+                    reference.y,
+                    theta,
+                    w,
+                    T,
+                )
+            )
+            # (16): θ_T = θ0 + σ1(ω - 1)T, and the path ends on the line φ_T = θ_T/2 (mod π)
+            theta_T = th + s.sigma1 * (w - 1.0) * T
+            terminal[s] = _line(f"{s.value} terminal zero range rate", 0.5 * theta_T, extent)
+    if triple is not None:
+        for s, T in triple.times.items():
+            trajectories.append(
+                _trajectory(s, f"{s.value} from the triple point", triple.x, triple.y, theta, w, T)
+            )
+    return SynthesisDiagram(
+        theta=float(theta),
+        omega=w,
+        x=xs,
+        y=ys,
+        region=sol.code,
+        miss=sol.miss,
+        tie_break=sol.tie_break,
+        zero_range_rate=zrr,
+        terminal_lines=terminal,
+        curves=curves,
+        triple=triple,
+        reference=reference,
+        trajectories=tuple(trajectories),
+    )

@@ -1,0 +1,307 @@
+"""The optimal strategy for an encounter state, with the paper's maneuver-time tie-break.
+
+``solve`` evaluates the four constant strategies RR, LL, RL, LR exactly (closed-form arcs and a
+certified first-root search, ``closest_approach``), keeps the largest miss distance r_T and,
+among the strategies within ``tie_tol`` of it, the shortest maneuver time T (Section VI).
+``solve_batch`` is the same over arrays and is exactly equal to it element by element.
+
+States are non-dimensional, as in the paper: (x, y) is vehicle 2's position in vehicle 1's body
+frame in units of R1 = V/ω1max, θ the relative heading (radians, clockwise), ω = ω2max/ω1max.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import closest_approach as _ca
+from .errors import DivergingStartError, InvalidInputError, NoClosestApproachError
+from .strategies import STRATEGIES, Strategy
+
+#: Default tie tolerance on the miss distance: numerical noise (the kernel resolves r_T to
+#: about 1e-15 and the dispersal continuation to about 1e-12), so the tie-break applies on the
+#: dispersal curves and nowhere else. The physical layer sets a practical one.
+DEFAULT_TIE_TOL = 1e-9
+
+#: Supported ω range (relabeling maps ω to 1/ω, so the range is symmetric).
+OMEGA_MIN = 1e-3
+OMEGA_MAX = 1e3
+#: Largest supported initial range, in units of R1.
+RANGE_MAX = 1e6
+#: Horizon of the root search, non-dimensional time (never reached in the supported range).
+T_MAX = 1e7
+
+# Batch error codes (``BatchSolution.error``); 0 means solved.
+E_OK = 0
+E_NONFINITE = 1
+E_OMEGA = 2
+E_ZERO_RANGE = 3
+E_RANGE = 4
+E_DIVERGING = 5
+E_NO_ROOT = 6
+E_TIE_TOL = 7
+
+ERROR_MESSAGES: dict[int, str] = {
+    E_NONFINITE: "an input is NaN or infinite",
+    E_OMEGA: f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}]",
+    E_ZERO_RANGE: "r = 0: the two vehicles are at the same point",
+    E_RANGE: f"range sqrt(x^2 + y^2) exceeds {RANGE_MAX:g} turn radii",
+    E_DIVERGING: "diverging start: the range rate at t = 0 is >= 0, no maneuver is needed",
+    E_NO_ROOT: "no closest approach found within the search horizon",
+    E_TIE_TOL: "tie tolerance must be finite and >= 0",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Candidate:
+    """One strategy's outcome: miss distance r_T and maneuver time T (non-dimensional)."""
+
+    miss: float
+    time: float
+
+
+@dataclass(frozen=True, slots=True)
+class Solution:
+    """The optimal strategy for one state, and what every strategy would have given.
+
+    ``tie_break`` is True when two or more strategies were within ``tie_tol`` of the best miss,
+    so the maneuver time decided. ``miss_deficit`` is the best miss minus the chosen one (≥ 0,
+    at most ``tie_tol``); ``time_advantage`` is how much sooner the chosen strategy ends than
+    the next tied one (None without a tie).
+    """
+
+    strategy: Strategy
+    miss: float
+    time: float
+    tie_break: bool
+    miss_deficit: float
+    time_advantage: float | None
+    candidates: Mapping[Strategy, Candidate | None]
+    x: float
+    y: float
+    theta: float
+    omega: float
+    tie_tol: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON contract of ``pairadvisor solve --json``."""
+        return {
+            "strategy": self.strategy.value,
+            "miss": self.miss,
+            "time": self.time,
+            "tie_break": self.tie_break,
+            "miss_deficit": self.miss_deficit,
+            "time_advantage": self.time_advantage,
+            "candidates": {
+                s.value: (None if c is None else {"miss": c.miss, "time": c.time})
+                for s, c in self.candidates.items()
+            },
+            "state": {"x": self.x, "y": self.y, "theta": self.theta, "omega": self.omega},
+            "tie_tol": self.tie_tol,
+        }
+
+
+def _check_scalar(x: float, y: float, theta: float, omega: float, tie_tol: float) -> None:
+    for name, value in (("x", x), ("y", y), ("theta", theta), ("omega", omega)):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    if not OMEGA_MIN <= omega <= OMEGA_MAX:
+        raise InvalidInputError(
+            f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
+            f"got {omega!r}"
+        )
+    r = math.hypot(x, y)
+    if r == 0.0:
+        raise InvalidInputError("r = 0: the two vehicles are at the same point")
+    if r > RANGE_MAX:
+        raise InvalidInputError(f"range {r:g} exceeds {RANGE_MAX:g} turn radii")
+    if not (math.isfinite(tie_tol) and tie_tol >= 0.0):
+        raise InvalidInputError(f"tie tolerance must be finite and >= 0, got {tie_tol!r}")
+
+
+def solve(
+    x: float, y: float, theta: float, omega: float, *, tie_tol: float = DEFAULT_TIE_TOL
+) -> Solution:
+    """Optimal constant-turn strategy for the non-dimensional state (x, y, θ, ω).
+
+    Raises ``InvalidInputError`` for NaN, infinite or out-of-range input and
+    ``DivergingStartError`` when ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
+    """
+    x, y, theta, omega, tie_tol = (float(v) for v in (x, y, theta, omega, tie_tol))
+    _check_scalar(x, y, theta, omega, tie_tol)
+    out = _ca.solve_state(x, y, theta, omega, 1.0, T_MAX, tie_tol)
+    status = out[8:12]
+    if np.all(status == _ca.NOT_CONVERGING):
+        th = theta % (2.0 * math.pi)
+        rdot = (x * math.sin(th) + y * (math.cos(th) - 1.0)) / math.hypot(x, y)
+        raise DivergingStartError(
+            f"diverging start: range rate at t = 0 is {rdot:+.6g} >= 0 "
+            "(the pair is not closing, no maneuver is needed)"
+        )
+    winner = int(out[12])
+    if winner < 0:
+        raise NoClosestApproachError("no closest approach found within the search horizon")
+    candidates = {
+        s: (Candidate(float(out[k]), float(out[4 + k])) if status[k] == _ca.OK else None)
+        for k, s in enumerate(STRATEGIES)
+    }
+    tie = bool(out[13])
+    return Solution(
+        strategy=STRATEGIES[winner],
+        miss=float(out[winner]),
+        time=float(out[4 + winner]),
+        tie_break=tie,
+        miss_deficit=float(out[14]),
+        time_advantage=float(out[15]) if tie else None,
+        candidates=candidates,
+        x=x,
+        y=y,
+        theta=theta,
+        omega=omega,
+        tie_tol=tie_tol,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class BatchCandidate:
+    """One strategy over a batch: NaN where it is not admissible or the row is invalid."""
+
+    miss: NDArray[np.float64]
+    time: NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class BatchSolution:
+    """``solve`` over arrays. Every field has the broadcast shape of the inputs.
+
+    ``strategy`` holds "RR", "LL", "RL", "LR" (or "" where ``error`` is non-zero) and ``code``
+    the matching index 0..3 (or -1). ``error`` is 0 where solved, otherwise one of the
+    ``E_*`` codes, explained by ``ERROR_MESSAGES``.
+    """
+
+    strategy: NDArray[np.str_]
+    code: NDArray[np.int8]
+    miss: NDArray[np.float64]
+    time: NDArray[np.float64]
+    tie_break: NDArray[np.bool_]
+    miss_deficit: NDArray[np.float64]
+    time_advantage: NDArray[np.float64]
+    candidates: Mapping[Strategy, BatchCandidate]
+    error: NDArray[np.int8]
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        return self.error == E_OK
+
+    def row(self, index: int | tuple[int, ...]) -> dict[str, Any]:
+        """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved)."""
+        err = int(self.error[index])
+        if err != E_OK:
+            return {
+                "strategy": None,
+                "miss": None,
+                "time": None,
+                "tie_break": None,
+                "candidates": None,
+                "error": ERROR_MESSAGES[err],
+            }
+        tie = bool(self.tie_break[index])
+        cands: dict[str, Any] = {}
+        for s, c in self.candidates.items():
+            m = float(c.miss[index])
+            cands[s.value] = None if math.isnan(m) else {"miss": m, "time": float(c.time[index])}
+        return {
+            "strategy": str(self.strategy[index]),
+            "miss": float(self.miss[index]),
+            "time": float(self.time[index]),
+            "tie_break": tie,
+            "miss_deficit": float(self.miss_deficit[index]),
+            "time_advantage": float(self.time_advantage[index]) if tie else None,
+            "candidates": cands,
+        }
+
+
+_STRATEGY_NAMES = np.array([s.value for s in STRATEGIES] + [""])
+
+
+def solve_batch(
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    omega: ArrayLike,
+    *,
+    tie_tol: ArrayLike = DEFAULT_TIE_TOL,
+) -> BatchSolution:
+    """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised."""
+    xb, yb, thb, wb, tb = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol))
+    )
+    shape = xb.shape
+    xf, yf, thf, wf, tf = (np.array(a, dtype=np.float64).ravel() for a in (xb, yb, thb, wb, tb))
+    n = xf.size
+    error = np.zeros(n, dtype=np.int8)
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf)
+        r = np.hypot(xf, yf)
+        error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
+        error[r > RANGE_MAX] = E_RANGE
+        error[r == 0.0] = E_ZERO_RANGE
+        error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
+        error[~finite] = E_NONFINITE
+    valid = error == E_OK
+    miss = np.full((n, 4), np.nan)
+    time = np.full((n, 4), np.nan)
+    status = np.full((n, 4), -1, dtype=np.int64)
+    winner = np.full(n, -1, dtype=np.int64)
+    tie = np.zeros(n, dtype=np.bool_)
+    deficit = np.full(n, np.nan)
+    advantage = np.full(n, np.nan)
+    _ca.solve_many(
+        xf,
+        yf,
+        thf,
+        wf,
+        np.ones(n),
+        T_MAX,
+        tf,
+        valid,
+        miss,
+        time,
+        status,
+        winner,
+        tie,
+        deficit,
+        advantage,
+    )
+    diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
+    error[diverging] = E_DIVERGING
+    error[valid & ~diverging & (winner < 0)] = E_NO_ROOT
+    solved = error == E_OK
+    admissible = status == _ca.OK
+    miss[~admissible] = np.nan
+    time[~admissible] = np.nan
+    code = np.where(solved, winner, -1)
+    safe = np.where(solved, winner, 0)
+    rows = np.arange(n)
+    chosen_miss = np.where(solved, miss[rows, safe], np.nan)
+    chosen_time = np.where(solved, time[rows, safe], np.nan)
+    tie &= solved
+    return BatchSolution(
+        strategy=_STRATEGY_NAMES[code].reshape(shape),
+        code=code.astype(np.int8).reshape(shape),
+        miss=chosen_miss.reshape(shape),
+        time=chosen_time.reshape(shape),
+        tie_break=tie.reshape(shape),
+        miss_deficit=np.where(solved, deficit, np.nan).reshape(shape),
+        time_advantage=np.where(tie, advantage, np.nan).reshape(shape),
+        candidates={
+            s: BatchCandidate(miss[:, k].reshape(shape), time[:, k].reshape(shape))
+            for k, s in enumerate(STRATEGIES)
+        },
+        error=error.reshape(shape),
+    )
