@@ -36,7 +36,7 @@ def _digest() -> str:
 
 
 def ensure_env() -> None:
-    if sys.version_info < (3, 11):
+    if sys.version_info < (3, 11):  # noqa: UP036 (run.py runs under any python3 first)
         sys.exit(f"[run.py] Python 3.11 or newer is needed, this is {sys.version.split()[0]}")
     if not PY.exists():
         _say(f"creating {VENV.relative_to(ROOT)}")

@@ -1,0 +1,231 @@
+"""The ``pairadvisor`` command line. Wiring only: parse, call ``advisor``, print.
+
+Angles are radians, lengths and times non-dimensional (units of vehicle 1's minimum turn
+radius and of 1/ω1max), as in the paper. ``--json`` output is a contract that later tools read;
+without it a short table is printed. Errors print one line on stderr and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn, TextIO
+
+from advisor import (
+    DEFAULT_TIE_TOL,
+    STRATEGIES,
+    AdvisorError,
+    Solution,
+    dispersal_curve,
+    dispersal_point,
+    solve,
+    triple_point,
+)
+
+from . import batch, demo_synthesis
+
+EXIT_ERROR = 2
+
+_ANGLE = re.compile(
+    r"^\s*([-+]?(?:\d+(?:\.\d*)?|\.\d+)?)\s*\*?\s*pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$"
+)
+
+
+def parse_number(text: str) -> float:
+    """A float, or a multiple of pi such as ``pi``, ``5pi/6``, ``2*pi/3``, ``-pi/2``."""
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    m = _ANGLE.match(text.lower())
+    if not m:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
+    k = m.group(1)
+    factor = 1.0 if k in ("", "+") else -1.0 if k == "-" else float(k)
+    den = float(m.group(2)) if m.group(2) else 1.0
+    if den == 0.0:
+        raise argparse.ArgumentTypeError(f"division by zero in {text!r}")
+    return factor * math.pi / den
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message (the usage stays available with --help)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def _json_default(o: Any) -> Any:
+    if hasattr(o, "item"):
+        return o.item()
+    raise TypeError(type(o).__name__)
+
+
+def _finite(obj: Any) -> Any:
+    """JSON has no NaN or infinity: map them to null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def dump_json(obj: Any, out: TextIO) -> None:
+    out.write(json.dumps(_finite(obj), default=_json_default, allow_nan=False))
+    out.write("\n")
+
+
+def _fmt(v: float | None, digits: int = 6) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def print_solution(s: Solution, out: TextIO) -> None:
+    out.write(
+        f"state     x={s.x:g}  y={s.y:g}  theta={s.theta:g} rad ({math.degrees(s.theta):.1f} deg)"
+        f"  omega={s.omega:g}\n"
+    )
+    out.write(f"optimal   {s.strategy.value}  miss r_T = {s.miss:.6f}  time T = {s.time:.6f}\n")
+    if s.tie_break:
+        out.write(
+            f"tie-break the maneuver time decided (misses within {s.tie_tol:g}); "
+            f"{s.time_advantage:.6g} shorter than the next tied strategy\n"
+        )
+    out.write("strategy  miss r_T    time T\n")
+    for strat in STRATEGIES:
+        c = s.candidates[strat]
+        mark = "  <- chosen" if strat is s.strategy else ""
+        if c is None:
+            out.write(f"{strat.value:<9} not admissible\n")
+        else:
+            out.write(f"{strat.value:<9} {c.miss:<11.6f} {c.time:.6f}{mark}\n")
+
+
+def _cmd_solve(args: argparse.Namespace, out: TextIO) -> int:
+    if args.batch is not None:
+        if any(v is not None for v in (args.x, args.y, args.theta, args.omega)):
+            raise AdvisorError("give either --batch FILE or --x/--y/--theta/--omega, not both")
+        if not args.json:
+            raise AdvisorError("--batch writes JSON lines: add --json")
+        return batch.solve_csv(args.batch, out, tie_tol=args.tie_tol)
+    missing = [n for n in ("x", "y", "theta", "omega") if getattr(args, n) is None]
+    if missing:
+        raise AdvisorError("missing " + ", ".join("--" + n for n in missing) + " (or --batch FILE)")
+    s = solve(args.x, args.y, args.theta, args.omega, tie_tol=args.tie_tol)
+    if args.json:
+        dump_json(s.to_dict(), out)
+    else:
+        print_solution(s, out)
+    return 0
+
+
+def _cmd_dispersal(args: argparse.Namespace, out: TextIO) -> int:
+    if args.miss is not None:
+        p = dispersal_point(args.curve, args.theta, args.omega, args.miss)
+        if args.json:
+            dump_json(p.to_dict(), out)
+        else:
+            out.write(f"{p.curve.value} dispersal point  theta={p.theta:g}  omega={p.omega:g}\n")
+            out.write(f"miss r_T = {p.miss:.6f}   start x = {p.x:.6f}  y = {p.y:.6f}\n")
+            for s, t in p.times.items():
+                out.write(f"  T_{s.value} = {t:.6f}\n")
+        return 0
+    c = dispersal_curve(
+        args.curve, args.theta, args.omega, points=args.points, miss_max=args.miss_max
+    )
+    if args.json:
+        dump_json(c.to_dict(), out)
+        return 0
+    names = list(c.times)
+    out.write(f"{c.curve.value} dispersal curve  theta={c.theta:g}  omega={c.omega:g}  ")
+    out.write(f"{len(c)} points\n")
+    out.write("miss r_T    x           y           " + "  ".join(f"T_{s.value:<9}" for s in names))
+    out.write("\n")
+    for p in c.points():
+        out.write(f"{p.miss:<11.6f} {p.x:<11.6f} {p.y:<11.6f} ")
+        out.write("  ".join(f"{p.times[s]:<11.6f}" for s in names) + "\n")
+    return 0
+
+
+def _cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
+    tp = triple_point(args.theta, args.omega)
+    if args.json:
+        dump_json(tp.to_dict(), out)
+        return 0
+    out.write(f"triple point  theta={tp.theta:g}  omega={tp.omega:g}\n")
+    out.write(f"miss r_T^tp = {tp.miss:.6f}   start x = {tp.x:.6f}  y = {tp.y:.6f}\n")
+    for s, t in tp.times.items():
+        out.write(f"  T_{s.value} = {t:.6f}\n")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
+    return demo_synthesis.run(out, as_json=args.json)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="pairadvisor",
+        description="Cooperative two-vehicle collision avoidance from the optimal-turn synthesis.",
+    )
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    d = sub.add_parser("demo", help="demonstrate the synthesis: the paper's figures, a diagram")
+    d.add_argument("--json", action="store_true", help="print the figures as JSON")
+    d.set_defaults(func=_cmd_demo)
+
+    s = sub.add_parser("solve", help="optimal strategy for a non-dimensional state")
+    s.add_argument("--x", type=parse_number, help="vehicle 2 right of vehicle 1 (units of R1)")
+    s.add_argument("--y", type=parse_number, help="vehicle 2 ahead of vehicle 1 (units of R1)")
+    s.add_argument("--theta", type=parse_number, help="relative heading, rad (e.g. 5pi/6)")
+    s.add_argument("--omega", type=parse_number, help="turn-rate ratio w2max/w1max > 0")
+    s.add_argument(
+        "--tie-tol",
+        type=parse_number,
+        default=DEFAULT_TIE_TOL,
+        help=f"misses this close tie; the shorter maneuver wins (default {DEFAULT_TIE_TOL:g})",
+    )
+    s.add_argument(
+        "--batch", metavar="FILE.csv", help="CSV with columns x,y,theta,omega ('-' = stdin)"
+    )
+    s.add_argument(
+        "--json", action="store_true", help="JSON output (one line per row with --batch)"
+    )
+    s.set_defaults(func=_cmd_solve)
+
+    ds = sub.add_parser("dispersal", help="a dispersal curve, or one point of it")
+    ds.add_argument(
+        "--curve", required=True, help="rr-ll, rl-ll, rl-rr (lr-ll, lr-rr for theta > pi)"
+    )
+    ds.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    ds.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
+    ds.add_argument("--miss", type=parse_number, help="the point with this miss r_T")
+    ds.add_argument("--points", type=int, default=200, help="points on the whole curve (200)")
+    ds.add_argument("--miss-max", type=parse_number, help="largest r_T on rl-* curves")
+    ds.add_argument("--json", action="store_true")
+    ds.set_defaults(func=_cmd_dispersal)
+
+    t = sub.add_parser("triple", help="the triple point")
+    t.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    t.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(func=_cmd_triple)
+    return p
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None) -> int:
+    out = sys.stdout if out is None else out
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args, out))
+    except AdvisorError as e:
+        sys.stderr.write(f"pairadvisor: error: {e}\n")
+        return EXIT_ERROR
+    except BrokenPipeError:
+        return 0
