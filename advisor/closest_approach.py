@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 #: Convergence of the maneuver time: the last certified step is below this (non-dimensional).
 T_TOL = 1e-13
@@ -64,6 +64,92 @@ _S1 = np.array([1.0, -1.0, 1.0, -1.0])  # RR, LL, RL, LR: vehicle 1
 _S2 = np.array([1.0, -1.0, -1.0, 1.0])  # vehicle 2 (multiplied by ω)
 
 TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def _turn(s, t):
+    """``(e^{ist}, (e^{ist} - 1)/(is))`` from one half-angle sincos, exact for s = 0.
+
+    The half-angle form avoids the cancellation of e^{ist} - 1 at small s t.
+    """
+    h = 0.5 * s * t
+    eh = complex(math.cos(h), math.sin(h))
+    if s == 0.0:
+        return complex(1.0, 0.0), complex(t, 0.0)
+    return eh * eh, eh * (2.0 * math.sin(h) / s)
+
+
+@njit(cache=True)
+def _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max):
+    """First closest approach when both rates are non-zero (the four strategies).
+
+    Then d(t) = P + X(t) + Y(t) with X = B e^{i s2 t}, Y = C e^{i s1 t}, B = ν e^{iθ0}/(i s2),
+    C = i/s1, P = q0 - B - C, and r² = |d|² is a trigonometric polynomial with frequencies s2,
+    s1 and s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|. Hence the global bound
+    |g''| ≤ M = |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³, valid for every step length.
+    """
+    B = nu * complex(math.cos(theta0), math.sin(theta0)) / complex(0.0, s2)
+    C = complex(0.0, 1.0 / s1)
+    P = complex(y0, x0) - B - C
+    aP = abs(P)
+    aB = abs(B)
+    aC = abs(C)
+    # inflated by 1e-12 so that rounding in the bound itself cannot make it too small
+    M = (aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3) * (
+        1.0 + 1e-12
+    )
+    t = 0.0
+    lo = hi = -1.0  # a certified bracket once hi >= 0: g < 0 at lo, g >= 0 at hi, g increasing
+    for it in range(MAX_ITER):
+        X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
+        Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
+        d = P + X + Y
+        v = complex(0.0, s2) * X + complex(0.0, s1) * Y
+        g = d.real * v.real + d.imag * v.imag
+        if it == 0 and g >= 0.0:
+            return 0.0, abs(d), NOT_CONVERGING
+        acc = -(s2 * s2) * X - (s1 * s1) * Y
+        gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
+        if hi >= 0.0:
+            # safeguarded Newton inside the bracket, where the root is unique
+            if g < 0.0:
+                lo = t
+            else:
+                hi = t
+            nxt = t - g / gp if gp > 0.0 else -1.0
+            if not (lo < nxt < hi):
+                nxt = 0.5 * (lo + hi)
+            step = nxt - t
+            if abs(step) < T_TOL or hi - lo < T_TOL:
+                # r² one step on, by Taylor: |d|² + 2 g δ + g' δ² (error below M |δ|³/3)
+                r2 = d.real * d.real + d.imag * d.imag + step * (2.0 * g + gp * step)
+                return nxt, math.sqrt(r2), OK
+            t = nxt
+            continue
+        if g >= 0.0:
+            return t, abs(d), OK  # landed exactly on the root
+        # root of the majorant g + g'τ + Mτ²/2 (stable form for either sign of g')
+        root = math.sqrt(gp * gp - 2.0 * M * g)
+        tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
+        if gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
+            # root of the minorant g + g'τ - Mτ²/2: g(t + up) >= 0, and g' >= g'(t) - Mτ > 0
+            # on [t, t + up] (up lies below the minorant's vertex g'/M), so the first root
+            # of g is the only one in [t + tau, t + up]
+            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
+            lo, hi = t + tau, t + up
+            if lo > t_max:
+                return t_max, abs(d), NO_ROOT
+            # the Newton step -g/g' lies in [tau, up] (majorant above, minorant below the line)
+            step = -g / gp
+            if up - tau < T_TOL:
+                r2 = d.real * d.real + d.imag * d.imag + step * (2.0 * g + gp * step)
+                return t + step, math.sqrt(r2), OK
+            t += min(max(step, tau), up)
+            continue
+        if t + tau > t_max:
+            return t_max, abs(d), NO_ROOT
+        t += tau
+    return t, abs(d), NO_ROOT
 
 
 @njit(cache=True)
@@ -281,39 +367,36 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
 
 
 @njit(cache=True)
-def solve_many(
-    x,
-    y,
-    theta,
-    omega,
-    nu,
-    t_max,
-    tie_tol,
-    valid,
-    miss,
-    time,
-    status,
-    winner,
-    tie,
-    deficit,
-    advantage,
-):
-    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False are skipped."""
-    n = x.shape[0]
-    m = np.empty(4)
-    tm = np.empty(4)
-    st = np.empty(4, dtype=np.int64)
-    for i in range(n):
-        if not valid[i]:
-            winner[i] = -1
-            continue
-        evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, m, tm, st)
-        w, tb, de, ad = decide(m, tm, st, tie_tol[i])
-        for k in range(4):
-            miss[i, k] = m[k]
-            time[i, k] = tm[k]
-            status[i, k] = st[k]
-        winner[i] = w
-        tie[i] = tb
-        deficit[i] = de
-        advantage[i] = ad
+def _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
+               tie, deficit, advantage):  # fmt: skip
+    if not valid[i]:
+        winner[i] = -1
+        return
+    evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, miss[i], time[i], status[i])
+    w, tb, de, ad = decide(miss[i], time[i], status[i], tie_tol[i])
+    winner[i] = w
+    tie[i] = tb
+    deficit[i] = de
+    advantage[i] = ad
+
+
+@njit(cache=True)
+def solve_many(x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner, tie,
+               deficit, advantage):  # fmt: skip
+    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False are skipped.
+
+    ``solve_many_threaded`` is the same with the rows split across threads; both run the same
+    per-row code (``_solve_row``), so their results are bitwise identical.
+    """
+    for i in range(x.shape[0]):
+        _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
+                   tie, deficit, advantage)  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def solve_many_threaded(x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status,
+                        winner, tie, deficit, advantage):  # fmt: skip
+    """:func:`solve_many` with the rows split across numba's threads."""
+    for i in prange(x.shape[0]):
+        _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
+                   tie, deficit, advantage)  # fmt: skip

@@ -36,6 +36,9 @@ RANGE_MAX = 1e6
 #: Horizon of the root search, non-dimensional time (never reached in the supported range).
 T_MAX = 1e7
 
+#: Batches this large use all cores by default (``solve_batch(threads=...)``).
+THREADED_MIN = 4096
+
 # Batch error codes (``BatchSolution.error``); 0 means solved.
 E_OK = 0
 E_NONFINITE = 1
@@ -236,8 +239,14 @@ def solve_batch(
     omega: ArrayLike,
     *,
     tie_tol: ArrayLike = DEFAULT_TIE_TOL,
+    threads: bool | None = None,
 ) -> BatchSolution:
-    """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised."""
+    """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised.
+
+    ``threads``: split the rows across numba's threads (all cores). Default: only for batches
+    of at least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
+    bitwise the same either way.
+    """
     xb, yb, thb, wb, tb = np.broadcast_arrays(
         *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol))
     )
@@ -261,23 +270,10 @@ def solve_batch(
     tie = np.zeros(n, dtype=np.bool_)
     deficit = np.full(n, np.nan)
     advantage = np.full(n, np.nan)
-    _ca.solve_many(
-        xf,
-        yf,
-        thf,
-        wf,
-        np.ones(n),
-        T_MAX,
-        tf,
-        valid,
-        miss,
-        time,
-        status,
-        winner,
-        tie,
-        deficit,
-        advantage,
-    )
+    threaded = n >= THREADED_MIN if threads is None else threads
+    kernel = _ca.solve_many_threaded if threaded else _ca.solve_many
+    kernel(xf, yf, thf, wf, np.ones(n), T_MAX, tf, valid, miss, time, status, winner, tie,
+           deficit, advantage)  # fmt: skip
     diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT

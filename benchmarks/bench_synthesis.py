@@ -41,7 +41,8 @@ def main() -> None:
     states = random_converging_states(rng, 20_000)
     xs, ys, ts, ws = (np.array(c) for c in zip(*states, strict=True))
     solve(*states[0])  # load the compiled kernels
-    solve_batch(xs[:10], ys[:10], ts[:10], ws[:10])
+    solve_batch(xs[:10], ys[:10], ts[:10], ws[:10], threads=False)
+    solve_batch(xs[:10], ys[:10], ts[:10], ws[:10], threads=True)
 
     per_call = []
     for x, y, th, w in states[:5000]:
@@ -50,7 +51,8 @@ def main() -> None:
         per_call.append(time.perf_counter() - t0)
     scalar = statistics.median(per_call)
 
-    batch_conv = median_time(lambda: solve_batch(xs, ys, ts, ws), 7) / xs.size
+    batch_conv = median_time(lambda: solve_batch(xs, ys, ts, ws, threads=False), 7) / xs.size
+    batch_thr = median_time(lambda: solve_batch(xs, ys, ts, ws, threads=True), 7) / xs.size
     gx, gy = np.meshgrid(np.linspace(-4, 4, 400), np.linspace(-4, 4, 400))
     batch_grid = median_time(lambda: solve_batch(gx, gy, 2.6, 4.0), 5) / gx.size
     diagram = median_time(lambda: synthesis_diagram(5 * math.pi / 6, 4.0, n=500), 3)
@@ -64,7 +66,8 @@ def main() -> None:
 
     rows = [
         ("scalar solve, median per call", scalar * 1e6, "us", 50.0),
-        ("solve_batch, converging states, per state", batch_conv * 1e6, "us", 2.0),
+        ("solve_batch, converging states, 1 thread, per state", batch_conv * 1e6, "us", 2.0),
+        ("solve_batch, converging states, all cores, per state", batch_thr * 1e6, "us", 2.0),
         ("solve_batch, 400x400 grid (half diverging), per state", batch_grid * 1e6, "us", 2.0),
         ("synthesis diagram 500x500", diagram, "s", 1.0),
         ("dispersal curve rr-ll, 200 points", curve * 1e3, "ms", 50.0),

@@ -148,22 +148,29 @@ def test_batch_streams():
     assert 1 + len(rest) == 5010
 
 
-@pytest.mark.slow
-def test_batch_of_a_million_rows_in_bounded_memory(tmp_path):
-    import resource
+def _peak_rss_mib(rows: int, tmp_path) -> float:
+    """Peak RSS of one ``solve --batch`` run over ``rows`` rows, read from /proc after exit."""
+    import os
 
-    f = tmp_path / "big.csv"
+    f = tmp_path / f"in{rows}.csv"
     with f.open("w") as fh:
         fh.write("x,y,theta,omega\n")
-        fh.writelines("-0.5,1.2,2.0,1.5\n" for _ in range(1_000_000))
-    out = tmp_path / "out.jsonl"
-    with out.open("w") as fh:
-        p = subprocess.run([str(EXE), "solve", "--batch", str(f), "--json"], stdout=fh,
-                           stderr=subprocess.PIPE, text=True, timeout=3600)  # fmt: skip
-    assert p.returncode == 0, p.stderr
-    assert sum(1 for _ in out.open()) == 1_000_000
-    peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    assert peak_mib < 400, f"peak RSS {peak_mib:.0f} MiB"
+        fh.writelines("-0.5,1.2,2.0,1.5\n" for _ in range(rows))
+    proc = subprocess.Popen(
+        [str(EXE), "solve", "--batch", str(f), "--json"], stdout=subprocess.PIPE, text=True
+    )
+    count = sum(1 for _ in proc.stdout)
+    _, status, usage = os.wait4(proc.pid, 0)
+    assert status == 0 and count == rows
+    return usage.ru_maxrss / 1024
+
+
+@pytest.mark.slow
+def test_batch_of_a_million_rows_in_bounded_memory(tmp_path):
+    """A million rows need no more memory than a hundred thousand: nothing grows per row."""
+    small = _peak_rss_mib(100_000, tmp_path)
+    big = _peak_rss_mib(1_000_000, tmp_path)
+    assert big < 1.15 * small + 10, (small, big)
 
 
 def test_demo_prints_the_papers_figures():

@@ -127,6 +127,18 @@ def test_batch_equals_scalar_exactly():
             assert b.candidates[k].miss[i] == c.miss and b.candidates[k].time[i] == c.time
 
 
+def test_threaded_batch_is_bitwise_the_serial_one():
+    rng = np.random.default_rng(12)
+    x, y = rng.uniform(-4, 4, (2, 20_000))
+    th = rng.uniform(0, 2 * math.pi, 20_000)
+    a = solve_batch(x, y, th, 2.5, threads=False)
+    b = solve_batch(x, y, th, 2.5, threads=True)
+    for f in ("miss", "time", "code", "tie_break", "error"):
+        assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=f in ("miss", "time"))
+    for k in a.candidates:
+        assert np.array_equal(a.candidates[k].time, b.candidates[k].time, equal_nan=True)
+
+
 def test_batch_broadcasts_like_numpy():
     x = np.linspace(-1, 1, 5)[:, None]
     y = np.array([0.5, 1.0, 2.0])[None, :]
