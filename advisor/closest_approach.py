@@ -30,15 +30,20 @@ certified bracket is narrower than ``T_TOL`` (1e-13) and returns its midpoint, o
 lands exactly on the root. A tangency (g touching 0 from below) is a closest approach by (2)
 and is returned as one.
 
-Two bounds M are used:
+Two bounds M are used, in the two branches of ``first_cpa``:
 
-* both rates non-zero (every strategy): r² = |d|² is a trigonometric polynomial with the
-  frequencies s2, s1, s2 - s1, so a global bound follows from its coefficients
-  (``_cpa_turning``), valid for any step;
+* both rates non-zero (every strategy): d = P + B e^{i s2 t} + C e^{i s1 t} with
+  B = ν e^{iθ0}/(i s2), C = i/s1, P = q0 - B - C, so r² = |d|² is a trigonometric polynomial
+  with the frequencies s2, s1, s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|, and
+  |g''| ≤ |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³ for every step length;
 * a zero rate (straight flight, used by the physical layer for roll-in): g'' = 3 Re(v ā) +
   Re(d j̄) with Re(v ā) = ν (s2 - s1) sin θ(t), |j| ≤ ν s2² + s1², |v| ≤ 1 + ν, hence on
   [t, t + h] |g''| ≤ 3ν|s2 - s1| + (ν s2² + s1²)(|d(t)| + (1 + ν) h), with the step h tied to
-  the fastest frequency (``_cpa_general``).
+  the fastest frequency, h = 1/max(|s1|, |s2|, |s2 - s1|).
+
+Both are inflated by 1e-12 so that rounding in the bound cannot make it too small. At the end
+the miss is r² = |d|² + 2gδ + g'δ² one Newton step δ = -g/g' on (inside the bracket), whose
+error Mδ³/3 is far below rounding because the bracket width ≈ Mδ²/g' is below T_TOL.
 """
 
 from __future__ import annotations
@@ -80,216 +85,83 @@ def _turn(s, t):
 
 
 @njit(cache=True)
-def _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max):
-    """First closest approach when both rates are non-zero (the four strategies).
+def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
+    """First closest approach under constant rates s1 (vehicle 1) and s2 (vehicle 2).
 
-    Then d(t) = P + X(t) + Y(t) with X = B e^{i s2 t}, Y = C e^{i s1 t}, B = ν e^{iθ0}/(i s2),
-    C = i/s1, P = q0 - B - C, and r² = |d|² is a trigonometric polynomial with frequencies s2,
-    s1 and s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|. Hence the global bound
-    |g''| ≤ M = |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³, valid for every step length.
-    """
-    B = nu * complex(math.cos(theta0), math.sin(theta0)) / complex(0.0, s2)
-    C = complex(0.0, 1.0 / s1)
-    P = complex(y0, x0) - B - C
-    aP = abs(P)
-    aB = abs(B)
-    aC = abs(C)
-    # inflated by 1e-12 so that rounding in the bound itself cannot make it too small
-    M = (aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3) * (
-        1.0 + 1e-12
-    )
-    t = 0.0
-    lo = hi = -1.0  # a certified bracket once hi >= 0: g < 0 at lo, g >= 0 at hi, g increasing
-    for it in range(MAX_ITER):
-        X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
-        Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
-        d = P + X + Y
-        v = complex(0.0, s2) * X + complex(0.0, s1) * Y
-        g = d.real * v.real + d.imag * v.imag
-        if it == 0 and g >= 0.0:
-            return 0.0, abs(d), NOT_CONVERGING
-        acc = -(s2 * s2) * X - (s1 * s1) * Y
-        gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
-        if hi >= 0.0:
-            # safeguarded Newton inside the bracket, where the root is unique
-            if g < 0.0:
-                lo = t
-            else:
-                hi = t
-            nxt = t - g / gp if gp > 0.0 else -1.0
-            if not (lo < nxt < hi):
-                nxt = 0.5 * (lo + hi)
-            step = nxt - t
-            if abs(step) < T_TOL or hi - lo < T_TOL:
-                # r² one step on, by Taylor: |d|² + 2 g δ + g' δ² (error below M |δ|³/3)
-                r2 = d.real * d.real + d.imag * d.imag + step * (2.0 * g + gp * step)
-                return nxt, math.sqrt(r2), OK
-            t = nxt
-            continue
-        if g >= 0.0:
-            return t, abs(d), OK  # landed exactly on the root
-        # root of the majorant g + g'τ + Mτ²/2 (stable form for either sign of g')
-        root = math.sqrt(gp * gp - 2.0 * M * g)
-        tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
-        if gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
-            # root of the minorant g + g'τ - Mτ²/2: g(t + up) >= 0, and g' >= g'(t) - Mτ > 0
-            # on [t, t + up] (up lies below the minorant's vertex g'/M), so the first root
-            # of g is the only one in [t + tau, t + up]
-            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
-            lo, hi = t + tau, t + up
-            if lo > t_max:
-                return t_max, abs(d), NO_ROOT
-            # the Newton step -g/g' lies in [tau, up] (majorant above, minorant below the line)
-            step = -g / gp
-            if up - tau < T_TOL:
-                r2 = d.real * d.real + d.imag * d.imag + step * (2.0 * g + gp * step)
-                return t + step, math.sqrt(r2), OK
-            t += min(max(step, tau), up)
-            continue
-        if t + tau > t_max:
-            return t_max, abs(d), NO_ROOT
-        t += tau
-    return t, abs(d), NO_ROOT
-
-
-@njit(cache=True)
-def _turn(s, t):
-    """``(e^{ist}, (e^{ist} - 1)/(is))`` from one half-angle sincos, exact for s = 0.
-
-    The half-angle form avoids the cancellation of e^{ist} - 1 at small s t.
-    """
-    h = 0.5 * s * t
-    eh = complex(math.cos(h), math.sin(h))
-    if s == 0.0:
-        return complex(1.0, 0.0), complex(t, 0.0)
-    return eh * eh, eh * (2.0 * math.sin(h) / s)
-
-
-@njit(cache=True)
-def _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max):
-    """First closest approach when both rates are non-zero (the four strategies).
-
-    Then d(t) = P + X(t) + Y(t) with X = B e^{i s2 t}, Y = C e^{i s1 t}, B = ν e^{iθ0}/(i s2),
-    C = i/s1, P = q0 - B - C, and r² = |d|² is a trigonometric polynomial with frequencies s2,
-    s1 and s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|. Hence the global bound
-    |g''| ≤ M = |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³, valid for every step length.
-    """
-    B = nu * complex(math.cos(theta0), math.sin(theta0)) / complex(0.0, s2)
-    C = complex(0.0, 1.0 / s1)
-    P = complex(y0, x0) - B - C
-    aP = abs(P)
-    aB = abs(B)
-    aC = abs(C)
-    # inflated by 1e-12 so that rounding in the bound itself cannot make it too small
-    M = (aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3) * (
-        1.0 + 1e-12
-    )
-    t = 0.0
-    d = P + B + C
-    for it in range(MAX_ITER):
-        X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
-        Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
-        d = P + X + Y
-        v = complex(0.0, s2) * X + complex(0.0, s1) * Y
-        g = d.real * v.real + d.imag * v.imag
-        if g >= 0.0:
-            if it == 0:
-                return 0.0, abs(d), NOT_CONVERGING
-            return t, abs(d), OK
-        acc = -(s2 * s2) * X - (s1 * s1) * Y
-        gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
-        # root of the majorant g + g'τ + Mτ²/2 (stable form for either sign of g')
-        root = math.sqrt(gp * gp - 2.0 * M * g)
-        tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
-        if gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
-            # root of the minorant g + g'τ - Mτ²/2: the first root of g is in [t+tau, t+up]
-            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
-            if up - tau < T_TOL:
-                t += 0.5 * (tau + up)
-                if t > t_max:
-                    return t_max, abs(d), NO_ROOT
-                X = B * complex(math.cos(s2 * t), math.sin(s2 * t))
-                Y = C * complex(math.cos(s1 * t), math.sin(s1 * t))
-                return t, abs(P + X + Y), OK
-        if t + tau > t_max:
-            return t_max, abs(d), NO_ROOT
-        t += tau
-    return t, abs(d), NO_ROOT
-
-
-@njit(cache=True)
-def _turn(s, t):
-    """``(e^{ist}, (e^{ist} - 1)/(is))`` from one half-angle sincos, exact for s = 0."""
-    h = 0.5 * s * t
-    eh = complex(math.cos(h), math.sin(h))
-    if s == 0.0:
-        return complex(1.0, 0.0), complex(t, 0.0)
-    return eh * eh, eh * (2.0 * math.sin(h) / s)
-
-
-@njit(cache=True)
-def _cpa_general(x0, y0, theta0, s1, s2, nu, t_max):
-    """First closest approach for any rates, zero included (straight flight).
-
-    Uses the local bound |g''| ≤ 3ν|s2 - s1| + (ν s2² + s1²)(|d(t)| + (1 + ν) h) on [t, t + h],
-    with h tied to the fastest frequency, h = 1/max(|s1|, |s2|, |s2 - s1|).
+    Returns ``(T, r_T, status)``; ``status`` is OK, NOT_CONVERGING (ṙ(0) ≥ 0) or NO_ROOT (none
+    before ``t_max``). The search is certified, see the module docstring.
     """
     q0 = complex(y0, x0)
     e20 = nu * complex(math.cos(theta0), math.sin(theta0))
-    fmax = max(abs(s1), abs(s2), abs(s2 - s1))
-    hcap = 1.0 / fmax if fmax > 0.0 else t_max
+    turning = s1 != 0.0 and s2 != 0.0
+    if turning:
+        # r² is a trigonometric polynomial: d = P + B e^{i s2 t} + C e^{i s1 t}
+        B = e20 / complex(0.0, s2)
+        C = complex(0.0, 1.0 / s1)
+        P = q0 - B - C
+        aP, aB, aC = abs(P), abs(B), abs(C)
+        M_global = aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3
+        h = math.inf
+    else:
+        B = C = P = complex(0.0, 0.0)
+        M_global = 0.0
+        fmax = max(abs(s1), abs(s2), abs(s2 - s1))
+        h = 1.0 / fmax if fmax > 0.0 else math.inf
     K = 3.0 * nu * abs(s2 - s1)
     L2 = nu * s2 * s2 + s1 * s1
     t = 0.0
-    d = q0
     for it in range(MAX_ITER):
-        e1, a1 = _turn(s1, t)
-        e2, a2 = _turn(s2, t)
-        e2 = e20 * e2
-        d = q0 + e20 * a2 - a1
+        if turning:
+            e2 = B * complex(math.cos(s2 * t), math.sin(s2 * t))  # B e^{i s2 t}
+            e1 = C * complex(math.cos(s1 * t), math.sin(s1 * t))  # C e^{i s1 t}
+            d = P + e2 + e1
+            e2 = complex(0.0, s2) * e2  # ν e^{i(θ0 + s2 t)}
+            e1 = complex(0.0, -s1) * e1  # e^{i s1 t}
+        else:
+            e1, a1 = _turn(s1, t)
+            e2, a2 = _turn(s2, t)
+            d = q0 + e20 * a2 - a1
+            e2 = e20 * e2
         v = e2 - e1
         g = d.real * v.real + d.imag * v.imag
-        if g >= 0.0:
-            if it == 0:
-                return 0.0, abs(d), NOT_CONVERGING
-            return t, abs(d), OK
+        if it == 0 and g >= 0.0:
+            return 0.0, abs(d), NOT_CONVERGING
         acc = complex(0.0, s2) * e2 - complex(0.0, s1) * e1
         gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
-        M = (K + L2 * (abs(d) + (1.0 + nu) * hcap)) * (1.0 + 1e-12)
+        if g >= 0.0:
+            return t, abs(d), OK  # landed exactly on the root
+        if turning:
+            M = M_global
+        elif L2 > 0.0:
+            M = K + L2 * (abs(d) + (1.0 + nu) * h)
+        else:
+            M = 0.0  # both straight
+        M *= 1.0 + 1e-12  # so that rounding in the bound cannot make it too small
         if M > 0.0:
+            # root of the majorant g + g'τ + Mτ²/2 (stable form for either sign of g')
             root = math.sqrt(gp * gp - 2.0 * M * g)
             tau = -2.0 * g / (gp + root) if gp > 0.0 else (root - gp) / M
         elif gp > 0.0:
             tau = -g / gp  # both straight: g is linear and this step is exact
         else:
             return t_max, abs(d), NO_ROOT
-        if tau >= hcap:
-            tau = hcap
-        elif gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
-            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g))
-            if up - tau < T_TOL and up <= hcap:
-                t += 0.5 * (tau + up)
-                if t > t_max:
+        if tau < h and gp > 0.0 and gp * gp + 2.0 * M * g >= 0.0:
+            # root of the minorant g + g'τ - Mτ²/2: g(t + up) >= 0, so the first root of g
+            # lies in [t + tau, t + up]; stop when that bracket is narrow enough
+            up = -2.0 * g / (gp + math.sqrt(gp * gp + 2.0 * M * g)) if M > 0.0 else tau
+            if up - tau < T_TOL and up <= h:
+                if t + up > t_max:
                     return t_max, abs(d), NO_ROOT
-                e1, a1 = _turn(s1, t)
-                e2, a2 = _turn(s2, t)
-                return t, abs(q0 + e20 * a2 - a1), OK
+                # the Newton step δ = -g/g' lies in [tau, up]; r² there by Taylor,
+                # |d|² + 2gδ + g'δ², off by at most Mδ³/3, where Mδ² ≈ g'(up - tau) is tiny
+                step = -g / gp
+                r2 = d.real * d.real + d.imag * d.imag + step * (2.0 * g + gp * step)
+                return t + step, math.sqrt(max(r2, 0.0)), OK
+        tau = min(tau, h)
         if t + tau > t_max:
             return t_max, abs(d), NO_ROOT
         t += tau
     return t, abs(d), NO_ROOT
-
-
-@njit(cache=True)
-def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
-    """First closest approach under constant rates s1 (vehicle 1) and s2 (vehicle 2).
-
-    Returns ``(T, r_T, status)``; see the module docstring for the certified root search.
-    ``status`` is OK, NOT_CONVERGING (ṙ(0) ≥ 0) or NO_ROOT (none before ``t_max``).
-    """
-    if s1 != 0.0 and s2 != 0.0:
-        return _cpa_turning(x0, y0, theta0, s1, s2, nu, t_max)
-    return _cpa_general(x0, y0, theta0, s1, s2, nu, t_max)
 
 
 @njit(cache=True)

@@ -34,7 +34,11 @@ def test_solve_json_contract():
     assert d["strategy"] == s.strategy.value and d["miss"] == s.miss and d["time"] == s.time
     assert d["tie_break"] is False
     assert set(d["candidates"]) == {"RR", "LL", "RL", "LR"}
-    assert d["candidates"]["RL"] == {"miss": s.candidates["RL"].miss, "time": 0.8}
+    assert d["candidates"]["RL"] == {
+        "miss": s.candidates["RL"].miss,
+        "time": s.candidates["RL"].time,
+    }
+    assert d["candidates"]["RL"]["time"] == pytest.approx(0.8, abs=1e-12)  # θ0/(1 + ω)
 
 
 def test_solve_table_and_pi_angles():

@@ -107,12 +107,15 @@ def _bump_peak(x0, y0, th0, s1, s2, t_bump, half_width):
     return float(-res.fun), float(res.x)
 
 
+PEAK = 1e-10
+
+
 def test_near_tangency_is_neither_skipped_nor_invented():
     """Adversarial: r ṙ rises to just below (or just above) zero and falls back before the
-    real closest approach. Shift the start until the bump's peak is within ±1e-9 of zero,
-    then check the kernel returns the late root below and the thin early root above. A
-    search stepping on the fastest frequency alone skips such a root (so did scipy's event
-    location at its default step, see helpers.ivp_first_cpa)."""
+    real closest approach. Shift the start until the bump's peak is at ∓1e-10, then check
+    that the kernel returns the late root below and the thin early root above. A search
+    stepping on the fastest frequency alone skips such a root (so did scipy's event location
+    at its default step, see helpers.ivp_first_cpa)."""
     rng = np.random.default_rng(2)
     done = 0
     for _ in range(200):
@@ -132,23 +135,30 @@ def test_near_tangency_is_neither_skipped_nor_invented():
                 break
         if hi is None:
             continue
-        lo_f, hi_f = 0.0, 1.0
-        for _ in range(80):
-            mid = 0.5 * (lo_f + hi_f)
-            p, _ = _bump_peak(x0 + mid * hi[0], y0 + mid * hi[1], th0, s1, s2, t_bump, hw)
-            if p is None:
-                break
-            if p < 0:
-                lo_f = mid
-            else:
-                hi_f = mid
-            if hi_f - lo_f < 1e-13:
-                break
-        xb, yb = x0 + lo_f * hi[0], y0 + lo_f * hi[1]
-        xa, ya = x0 + hi_f * hi[0], y0 + hi_f * hi[1]
+
+        def crossing(target, hi=hi, x0=x0, y0=y0, th0=th0, s1=s1, s2=s2, t_bump=t_bump, hw=hw):
+            """Offset fraction where the bump's peak crosses ``target`` (bisection)."""
+            lo_f, hi_f = 0.0, 1.0
+            for _ in range(80):
+                mid = 0.5 * (lo_f + hi_f)
+                p, _ = _bump_peak(x0 + mid * hi[0], y0 + mid * hi[1], th0, s1, s2, t_bump, hw)
+                if p is None:
+                    return None
+                if p < target:
+                    lo_f = mid
+                else:
+                    hi_f = mid
+            return lo_f, hi_f
+
+        # peaks at about ∓1e-10: far above rounding (~1e-15), yet a bump only ~1e-5 wide
+        cb, ca = crossing(-PEAK), crossing(PEAK)
+        if cb is None or ca is None:
+            continue
+        xb, yb = x0 + cb[0] * hi[0], y0 + cb[0] * hi[1]
+        xa, ya = x0 + ca[1] * hi[0], y0 + ca[1] * hi[1]
         p_b, t_pb = _bump_peak(xb, yb, th0, s1, s2, t_bump, hw)
         p_a, t_pa = _bump_peak(xa, ya, th0, s1, s2, t_bump, hw)
-        if p_b is None or p_a is None or not (-1e-6 < p_b < 0 < p_a < 1e-6):
+        if p_b is None or p_a is None or not (-2 * PEAK < p_b < 0 < p_a < 2 * PEAK):
             continue
         zero = np.zeros(1)
         g0 = max(g_dense(xb, yb, th0, s1, s2, zero)[0], g_dense(xa, ya, th0, s1, s2, zero)[0])
