@@ -239,8 +239,24 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
 
 
 @njit(cache=True)
-def _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
-               tie, deficit, advantage):  # fmt: skip
+def _solve_row(
+    i,
+    x,
+    y,
+    theta,
+    omega,
+    nu,
+    t_max,
+    tie_tol,
+    valid,
+    miss,
+    time,
+    status,
+    winner,
+    tie,
+    deficit,
+    advantage,
+):
     if not valid[i]:
         winner[i] = -1
         return
@@ -253,22 +269,119 @@ def _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, sta
 
 
 @njit(cache=True)
-def solve_many(x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner, tie,
-               deficit, advantage):  # fmt: skip
+def solve_many(
+    x,
+    y,
+    theta,
+    omega,
+    nu,
+    t_max,
+    tie_tol,
+    valid,
+    miss,
+    time,
+    status,
+    winner,
+    tie,
+    deficit,
+    advantage,
+):
     """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False are skipped.
 
     ``solve_many_threaded`` is the same with the rows split across threads; both run the same
     per-row code (``_solve_row``), so their results are bitwise identical.
     """
     for i in range(x.shape[0]):
-        _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
-                   tie, deficit, advantage)  # fmt: skip
+        _solve_row(
+            i,
+            x,
+            y,
+            theta,
+            omega,
+            nu,
+            t_max,
+            tie_tol,
+            valid,
+            miss,
+            time,
+            status,
+            winner,
+            tie,
+            deficit,
+            advantage,
+        )
 
 
 @njit(cache=True, parallel=True)
-def solve_many_threaded(x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status,
-                        winner, tie, deficit, advantage):  # fmt: skip
+def solve_many_threaded(
+    x,
+    y,
+    theta,
+    omega,
+    nu,
+    t_max,
+    tie_tol,
+    valid,
+    miss,
+    time,
+    status,
+    winner,
+    tie,
+    deficit,
+    advantage,
+):
     """:func:`solve_many` with the rows split across numba's threads."""
     for i in prange(x.shape[0]):
-        _solve_row(i, x, y, theta, omega, nu, t_max, tie_tol, valid, miss, time, status, winner,
-                   tie, deficit, advantage)  # fmt: skip
+        _solve_row(
+            i,
+            x,
+            y,
+            theta,
+            omega,
+            nu,
+            t_max,
+            tie_tol,
+            valid,
+            miss,
+            time,
+            status,
+            winner,
+            tie,
+            deficit,
+            advantage,
+        )
+
+
+@njit(cache=True)
+def propagate(x0, y0, theta0, s1, s2, nu, T):
+    """Body-frame state (x, y, θ) after time T at constant rates (the forward closed form)."""
+    e1, a1 = _turn(s1, T)
+    _, a2 = _turn(s2, T)
+    d = complex(y0, x0) + nu * complex(math.cos(theta0), math.sin(theta0)) * a2 - a1
+    q = d * e1.conjugate()
+    return q.imag, q.real, theta0 + (s2 - s1) * T
+
+
+@njit(cache=True)
+def first_cpa_piecewise(x0, y0, theta0, nu, durations, rates1, rates2):
+    """First closest approach under piecewise-constant rates (roll-in, latency, delays).
+
+    Segment k lasts ``durations[k]`` with rates ``rates1[k]``, ``rates2[k]``; the last segment
+    should be long (it is searched up to its duration). Each segment is searched with the
+    certified kernel and, without a root, propagated exactly to the next. r ṙ is continuous
+    across breakpoints (positions and velocities are), so a segment that starts with ṙ ≥ 0
+    means the closest approach is at that breakpoint. Returns ``(T, r_T, status)``.
+    """
+    x, y, th = x0, y0, theta0
+    t0 = 0.0
+    for k in range(durations.shape[0]):
+        T, r, st = first_cpa(x, y, th, rates1[k], rates2[k], nu, durations[k])
+        if st == OK:
+            return t0 + T, r, OK
+        if st == NOT_CONVERGING:
+            if k == 0:
+                return 0.0, r, NOT_CONVERGING
+            return t0, r, OK
+        x, y, th = propagate(x, y, th, rates1[k], rates2[k], nu, durations[k])
+        t0 += durations[k]
+    return t0, math.hypot(x, y), NO_ROOT

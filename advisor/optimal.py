@@ -48,6 +48,21 @@ E_RANGE = 4
 E_DIVERGING = 5
 E_NO_ROOT = 6
 E_TIE_TOL = 7
+E_SPEED_RATIO = 8
+
+#: Speed ratios ν = V2/V1 supported by the physical advisory. The paper proves constant max-rate
+#: turns optimal for equal speeds only. A brute-force search over piecewise-constant controls
+#: (tests/test_speed_ratio.py) found none better on conflict geometries (straight-line miss
+#: below one turn radius) at ν = 0.9 and 1/0.9, but found switching controls 8.6 % better on
+#: such a geometry at ν = 0.8 (a slow, agile vehicle 2). Outside this range ``solve`` refuses
+#: rather than guesses; the range is symmetric because relabeling maps ν to 1/ν.
+SPEED_RATIO_MIN = 0.9
+SPEED_RATIO_MAX = 1.0 / 0.9
+SPEED_RATIO_MESSAGE = (
+    "speed ratio {nu:.4g} is outside [0.9, 1.111]: constant max-rate turns are verified optimal "
+    "(brute-force search) only for vehicle speeds within about 10 % of each other; beyond, "
+    "turns with switches do better, so no advisory is given"
+)
 
 ERROR_MESSAGES: dict[int, str] = {
     E_NONFINITE: "an input is NaN or infinite",
@@ -57,6 +72,7 @@ ERROR_MESSAGES: dict[int, str] = {
     E_DIVERGING: "diverging start: the range rate at t = 0 is >= 0, no maneuver is needed",
     E_NO_ROOT: "no closest approach found within the search horizon",
     E_TIE_TOL: "tie tolerance must be finite and >= 0",
+    E_SPEED_RATIO: "speed ratio outside the verified range [0.9, 1.111]",
 }
 
 
@@ -90,6 +106,7 @@ class Solution:
     theta: float
     omega: float
     tie_tol: float
+    speed_ratio: float = 1.0
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``pairadvisor solve --json``."""
@@ -104,15 +121,31 @@ class Solution:
                 s.value: (None if c is None else {"miss": c.miss, "time": c.time})
                 for s, c in self.candidates.items()
             },
-            "state": {"x": self.x, "y": self.y, "theta": self.theta, "omega": self.omega},
+            "state": {
+                "x": self.x,
+                "y": self.y,
+                "theta": self.theta,
+                "omega": self.omega,
+                "speed_ratio": self.speed_ratio,
+            },
             "tie_tol": self.tie_tol,
         }
 
 
-def _check_scalar(x: float, y: float, theta: float, omega: float, tie_tol: float) -> None:
-    for name, value in (("x", x), ("y", y), ("theta", theta), ("omega", omega)):
+def _check_scalar(
+    x: float, y: float, theta: float, omega: float, tie_tol: float, nu: float
+) -> None:
+    for name, value in (
+        ("x", x),
+        ("y", y),
+        ("theta", theta),
+        ("omega", omega),
+        ("speed_ratio", nu),
+    ):
         if not math.isfinite(value):
             raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    if not SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX:
+        raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nu))
     if not OMEGA_MIN <= omega <= OMEGA_MAX:
         raise InvalidInputError(
             f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
@@ -128,20 +161,29 @@ def _check_scalar(x: float, y: float, theta: float, omega: float, tie_tol: float
 
 
 def solve(
-    x: float, y: float, theta: float, omega: float, *, tie_tol: float = DEFAULT_TIE_TOL
+    x: float,
+    y: float,
+    theta: float,
+    omega: float,
+    *,
+    tie_tol: float = DEFAULT_TIE_TOL,
+    speed_ratio: float = 1.0,
 ) -> Solution:
     """Optimal constant-turn strategy for the non-dimensional state (x, y, θ, ω).
+
+    ``speed_ratio`` ν = V2/V1 extends the paper's equal-speed model: vehicle 2 flies at ν in
+    units of vehicle 1's speed (the dispersal curves of ``dispersal`` hold for ν = 1 only).
 
     Raises ``InvalidInputError`` for NaN, infinite or out-of-range input and
     ``DivergingStartError`` when ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
     """
-    x, y, theta, omega, tie_tol = (float(v) for v in (x, y, theta, omega, tie_tol))
-    _check_scalar(x, y, theta, omega, tie_tol)
-    out = _ca.solve_state(x, y, theta, omega, 1.0, T_MAX, tie_tol)
+    x, y, theta, omega, tie_tol, nu = (float(v) for v in (x, y, theta, omega, tie_tol, speed_ratio))
+    _check_scalar(x, y, theta, omega, tie_tol, nu)
+    out = _ca.solve_state(x, y, theta, omega, nu, T_MAX, tie_tol)
     status = out[8:12]
     if np.all(status == _ca.NOT_CONVERGING):
         th = theta % (2.0 * math.pi)
-        rdot = (x * math.sin(th) + y * (math.cos(th) - 1.0)) / math.hypot(x, y)
+        rdot = (x * nu * math.sin(th) + y * (nu * math.cos(th) - 1.0)) / math.hypot(x, y)
         raise DivergingStartError(
             f"diverging start: range rate at t = 0 is {rdot:+.6g} >= 0 "
             "(the pair is not closing, no maneuver is needed)"
@@ -167,6 +209,7 @@ def solve(
         theta=theta,
         omega=omega,
         tie_tol=tie_tol,
+        speed_ratio=nu,
     )
 
 
@@ -239,6 +282,7 @@ def solve_batch(
     omega: ArrayLike,
     *,
     tie_tol: ArrayLike = DEFAULT_TIE_TOL,
+    speed_ratio: ArrayLike = 1.0,
     threads: bool | None = None,
 ) -> BatchSolution:
     """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised.
@@ -247,18 +291,23 @@ def solve_batch(
     of at least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
     bitwise the same either way.
     """
-    xb, yb, thb, wb, tb = np.broadcast_arrays(
-        *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol))
+    xb, yb, thb, wb, tb, nb = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol, speed_ratio))
     )
     shape = xb.shape
-    xf, yf, thf, wf, tf = (np.array(a, dtype=np.float64).ravel() for a in (xb, yb, thb, wb, tb))
+    xf, yf, thf, wf, tf, nf = (
+        np.array(a, dtype=np.float64).ravel() for a in (xb, yb, thb, wb, tb, nb)
+    )
     n = xf.size
     error = np.zeros(n, dtype=np.int8)
     with np.errstate(invalid="ignore", over="ignore"):
-        finite = np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf)
+        finite = (
+            np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf) & np.isfinite(nf)
+        )
         r = np.hypot(xf, yf)
         error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
         error[r > RANGE_MAX] = E_RANGE
+        error[~((nf >= SPEED_RATIO_MIN) & (nf <= SPEED_RATIO_MAX))] = E_SPEED_RATIO
         error[r == 0.0] = E_ZERO_RANGE
         error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
         error[~finite] = E_NONFINITE
@@ -272,8 +321,9 @@ def solve_batch(
     advantage = np.full(n, np.nan)
     threaded = n >= THREADED_MIN if threads is None else threads
     kernel = _ca.solve_many_threaded if threaded else _ca.solve_many
-    kernel(xf, yf, thf, wf, np.ones(n), T_MAX, tf, valid, miss, time, status, winner, tie,
-           deficit, advantage)  # fmt: skip
+    kernel(
+        xf, yf, thf, wf, nf, T_MAX, tf, valid, miss, time, status, winner, tie, deficit, advantage
+    )
     diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT

@@ -26,7 +26,7 @@ from advisor import (
     triple_point,
 )
 
-from . import batch, demo_synthesis
+from . import batch, demo_synthesis, snapshot
 
 EXIT_ERROR = 2
 
@@ -164,6 +164,49 @@ def _cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
+    from advisor.advisory import Advisor
+    from advisor.airframes import load_config
+
+    config = load_config(args.airframes)
+    now, states = snapshot.load(args.snapshot)
+    for s in states:
+        config.airframe_of(s.sysid)  # an unknown system id is bad input, not a quiet skip
+    adv = Advisor(config, reference_sysid=args.reference).update(states, now)
+    if adv.error:
+        raise AdvisorError(adv.error)
+    if args.json:
+        dump_json(adv.to_dict(), out)
+        return 0
+    w = out.write
+    w(f"state       {adv.state.value}   ({adv.reason})\n")
+    if adv.unresolved_miss_m is not None:
+        w(
+            f"unresolved  miss {adv.unresolved_miss_m:.1f} m in {adv.time_to_cpa_s:.1f} s "
+            f"(straight flight), range {adv.range_m:.0f} m\n"
+        )
+    if adv.last_moment_s is not None:
+        w(f"last moment {adv.last_moment_s:.1f} s from now\n")
+    if adv.strategy is not None:
+        tb = "  (tie-break: shorter maneuver)" if adv.tie_break else ""
+        w(f"strategy    {adv.strategy.value}{tb}\n")
+        w(
+            f"miss        predicted {adv.predicted_miss_m:.1f} m with roll-in, "
+            f"ideal {adv.ideal_miss_m:.1f} m; closest approach in {adv.maneuver_time_s:.1f} s\n"
+        )
+    for sysid, c in sorted(adv.commands.items()):
+        d = c.to_dict()
+        value = (
+            f"bank {d['bank_deg']:+.1f} deg"
+            if c.kind == "bank"
+            else (f"yaw rate {d['yaw_rate_dps']:+.1f} deg/s")
+        )
+        w(f"command     vehicle {sysid}: {value}\n")
+    if adv.note:
+        w(f"note        {adv.note}\n")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     return demo_synthesis.run(out, as_json=args.json)
 
@@ -209,6 +252,13 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--miss-max", type=parse_number, help="largest r_T on rl-* curves")
     ds.add_argument("--json", action="store_true")
     ds.set_defaults(func=_cmd_dispersal)
+
+    a = sub.add_parser("advise", help="the physical advisory for a two-vehicle snapshot")
+    a.add_argument("snapshot", metavar="SNAPSHOT.json", help="both vehicles' states (see README)")
+    a.add_argument("--airframes", required=True, metavar="FILE.toml", help="airframe file")
+    a.add_argument("--reference", type=int, help="system id taken as vehicle 1 (default: lower)")
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=_cmd_advise)
 
     t = sub.add_parser("triple", help="the triple point")
     t.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")

@@ -26,14 +26,15 @@ def _arc(s: float, t: np.ndarray) -> np.ndarray:
     return np.exp(1j * h) * t * np.sinc(h / np.pi)
 
 
-def _segment(p, psi1, psi2, s1, s2, w, t):
-    """Relative position d and velocity v along one constant-control segment (inertial)."""
-    d = p + np.exp(1j * psi2) * _arc(w * s2, t) - np.exp(1j * psi1) * _arc(s1, t)
-    v = np.exp(1j * (psi2 + w * s2 * t)) - np.exp(1j * (psi1 + s1 * t))
+def _segment(p, psi1, psi2, s1, s2, w, t, nu=1.0):
+    """Relative position d and velocity v along one constant-control segment (inertial);
+    ``nu`` is vehicle 2's speed over vehicle 1's."""
+    d = p + nu * np.exp(1j * psi2) * _arc(w * s2, t) - np.exp(1j * psi1) * _arc(s1, t)
+    v = nu * np.exp(1j * (psi2 + w * s2 * t)) - np.exp(1j * (psi1 + s1 * t))
     return d, v
 
 
-def miss_of_controls(x0, y0, theta0, omega, controls, durations) -> float:
+def miss_of_controls(x0, y0, theta0, omega, controls, durations, nu=1.0) -> float:
     """Miss distance of a piecewise-constant control; 0 if no closest approach is found."""
     p = complex(y0, x0)
     psi1, psi2 = 0.0, theta0
@@ -44,7 +45,7 @@ def miss_of_controls(x0, y0, theta0, omega, controls, durations) -> float:
         if dur <= 0.0:
             continue
         t = np.linspace(0.0, dur, max(3, math.ceil(dur / GRID) + 1))
-        d, v = _segment(p, psi1, psi2, s1, s2, omega, t)
+        d, v = _segment(p, psi1, psi2, s1, s2, omega, t, nu)
         g = (d * np.conj(v)).real
         if k == 0 and g[0] >= 0.0:
             return float(abs(p))  # not converging: the maneuver ends at once
@@ -55,11 +56,11 @@ def miss_of_controls(x0, y0, theta0, omega, controls, durations) -> float:
                 return float(abs(d[0]))
 
             def gf(tt, p=p, psi1=psi1, psi2=psi2, s1=s1, s2=s2):
-                dd, vv = _segment(p, psi1, psi2, s1, s2, omega, np.array([tt]))
+                dd, vv = _segment(p, psi1, psi2, s1, s2, omega, np.array([tt]), nu)
                 return float((dd * np.conj(vv)).real[0])
 
             tr = brentq(gf, t[j - 1], t[j], xtol=1e-14, rtol=1e-14)
-            dd, _ = _segment(p, psi1, psi2, s1, s2, omega, np.array([tr]))
+            dd, _ = _segment(p, psi1, psi2, s1, s2, omega, np.array([tr]), nu)
             return float(abs(dd[0]))
         p = d[-1]
         psi1 += s1 * dur
@@ -92,6 +93,7 @@ def best_piecewise_control(
     seed: int = 0,
     max_evals: int = 600,
     corners: bool = True,
+    nu: float = 1.0,
 ) -> OcpResult:
     """Largest miss over piecewise-constant controls with ``segments`` segments.
 
@@ -106,7 +108,7 @@ def best_piecewise_control(
         nonlocal evals
         evals += 1
         controls, durations = _decode(z, segments, t_scale)
-        return -miss_of_controls(x0, y0, theta0, omega, controls, durations)
+        return -miss_of_controls(x0, y0, theta0, omega, controls, durations, nu)
 
     inits = []
     big = 3.0  # tanh(3) ≈ 0.995: near the max-rate corners
@@ -119,9 +121,11 @@ def best_piecewise_control(
     best = None
     for z0 in inits:
         res = minimize(
-            f, z0, method="Nelder-Mead",
+            f,
+            z0,
+            method="Nelder-Mead",
             options={"maxfev": max_evals, "xatol": 1e-8, "fatol": 1e-12},
-        )  # fmt: skip
+        )
         if best is None or res.fun < best.fun:
             best = res
     controls, durations = _decode(best.x, segments, t_scale)

@@ -51,8 +51,9 @@ def test_solve_table_and_pi_angles():
 
 def test_tie_break_from_the_command_line():
     q = dispersal_point("rr-ll", 5 * math.pi / 6, 4.0, 0.6)
-    p = run("solve", "--x", repr(q.x), "--y", repr(q.y), "--theta", "5pi/6", "--omega", "4",
-            "--json")  # fmt: skip
+    p = run(
+        "solve", "--x", repr(q.x), "--y", repr(q.y), "--theta", "5pi/6", "--omega", "4", "--json"
+    )
     d = json.loads(p.stdout)
     assert d["tie_break"] is True and d["strategy"] == "RR"
 
@@ -83,16 +84,36 @@ def test_bad_input_exits_nonzero_with_one_line(args, fragment):
 
 
 def test_dispersal_point_and_curve_json():
-    p = run("dispersal", "--curve", "rr-ll", "--theta", "5pi/6", "--omega", "4", "--miss",
-            "0.6", "--json")  # fmt: skip
+    p = run(
+        "dispersal",
+        "--curve",
+        "rr-ll",
+        "--theta",
+        "5pi/6",
+        "--omega",
+        "4",
+        "--miss",
+        "0.6",
+        "--json",
+    )
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     q = dispersal_point("rr-ll", 5 * math.pi / 6, 4.0, 0.6)
     assert d["curve"] == "rr-ll" and d["miss"] == 0.6
     assert d["x"] == q.x and d["y"] == q.y
     assert d["times"] == {"RR": q.times["RR"], "LL": q.times["LL"]}
-    p = run("dispersal", "--curve", "rl-rr", "--theta", "2.0", "--omega", "0.5", "--points",
-            "30", "--json")  # fmt: skip
+    p = run(
+        "dispersal",
+        "--curve",
+        "rl-rr",
+        "--theta",
+        "2.0",
+        "--omega",
+        "0.5",
+        "--points",
+        "30",
+        "--json",
+    )
     d = json.loads(p.stdout)
     assert d["curve"] == "rl-rr" and len(d["points"]) == 30
     assert set(d["points"][0]) >= {"curve", "miss", "x", "y", "times"}
@@ -135,8 +156,11 @@ def test_batch_streams():
     """The first results come out before the input ends: the batch is not held in memory."""
     proc = subprocess.Popen(
         [str(EXE), "solve", "--batch", "-", "--json"],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     row = "-0.5,1.2,2.0,1.5\n"
     proc.stdin.write("x,y,theta,omega\n" + row * 5000)  # more than one chunk
     proc.stdin.flush()

@@ -10,8 +10,9 @@ import pytest
 from advisor import Curve, Strategy, synthesis_diagram
 
 
-@pytest.mark.parametrize(("theta", "omega"), [(5 * math.pi / 6, 1.0), (5 * math.pi / 6, 4.0),
-                                              (2.0, 0.5), (1.0, 2.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("theta", "omega"), [(5 * math.pi / 6, 1.0), (5 * math.pi / 6, 4.0), (2.0, 0.5), (1.0, 2.0)]
+)
 def test_regions_are_rr_ll_rl_on_the_converging_side(theta, omega):
     d = synthesis_diagram(theta, omega, n=121)
     X, Y = np.meshgrid(d.x, d.y)

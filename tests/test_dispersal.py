@@ -115,8 +115,14 @@ def test_section_vi_maneuver_times_on_rr_ll_curve(theta):
 # --- every point against the direct method ---------------------------------------------------
 
 
-CASES = [(2 * math.pi / 3, 1.0), (5 * math.pi / 6, 4.0), (5 * math.pi / 6, 0.5), (math.pi / 3, 2.0),
-         (2.9, 0.3), (1.0, 0.8)]  # fmt: skip
+CASES = [
+    (2 * math.pi / 3, 1.0),
+    (5 * math.pi / 6, 4.0),
+    (5 * math.pi / 6, 0.5),
+    (math.pi / 3, 2.0),
+    (2.9, 0.3),
+    (1.0, 0.8),
+]
 
 
 @pytest.mark.parametrize(("theta", "omega"), CASES)

@@ -1,0 +1,233 @@
+"""Two vehicles' states, as the link layer delivers them, in the plane and in the paper's units.
+
+``VehicleState`` is the boundary type (SI units and radians, the unit in each name). It is put
+into a local tangent plane (``geodesy``), dead-reckoned along its current turn to a common
+instant, and the pair is expressed as the paper's non-dimensional state with a reference
+vehicle: lengths in R1 = V1/ω1max and times in 1/ω1max of the reference, θ the course of the
+other minus the reference's, ω = ω2max/ω1max and the speed ratio ν = V2/V1.
+
+Vehicles fly the path of their *course* (the direction of their ground velocity, a unicycle);
+a multirotor's yaw may differ from it. Turn rates of fixed wings use the ground speed (no wind
+model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .airframes import Airframe
+from .errors import InvalidInputError
+from .geodesy import TangentPlane
+
+#: Below this ground speed a vehicle cannot be modelled as flying a path.
+MIN_SPEED_MPS = 0.5
+MAX_SPEED_MPS = 400.0
+ALT_MIN_M = -1000.0
+ALT_MAX_M = 100_000.0
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """One vehicle's telemetry at ``time_s`` (the advisor's clock, seconds).
+
+    ``roll_rad`` (fixed wing) and ``yaw_rate_rps`` (multirotor) give the current turn, from
+    which roll-in starts; when absent the vehicle is taken as flying straight.
+    """
+
+    sysid: int
+    time_s: float
+    lat_rad: float
+    lon_rad: float
+    alt_m: float
+    vn_mps: float
+    ve_mps: float
+    vd_mps: float
+    heading_rad: float | None = None
+    roll_rad: float | None = None
+    yaw_rate_rps: float | None = None
+
+    def validate(self) -> None:
+        """Raise ``InvalidInputError`` naming the vehicle and the field for impossible input."""
+        who = f"vehicle {self.sysid}"
+        if not (isinstance(self.sysid, int) and 1 <= self.sysid <= 255):
+            raise InvalidInputError(f"system id must be an integer in 1..255, got {self.sysid!r}")
+        for name in ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v)):
+                raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
+        for name in ("heading_rad", "roll_rad", "yaw_rate_rps"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int | float) and math.isfinite(v)):
+                raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
+        if abs(self.lat_rad) > math.pi / 2:
+            raise InvalidInputError(
+                f"{who}: latitude {math.degrees(self.lat_rad):.6g} deg is outside [-90, 90]"
+            )
+        if abs(self.lon_rad) > math.pi:
+            raise InvalidInputError(
+                f"{who}: longitude {math.degrees(self.lon_rad):.6g} deg is outside [-180, 180]"
+            )
+        if not ALT_MIN_M <= self.alt_m <= ALT_MAX_M:
+            raise InvalidInputError(f"{who}: altitude {self.alt_m:g} m is not plausible")
+        if self.roll_rad is not None and abs(self.roll_rad) >= math.radians(89.0):
+            raise InvalidInputError(f"{who}: roll {math.degrees(self.roll_rad):.4g} deg")
+        v = math.hypot(self.vn_mps, self.ve_mps)
+        if v > MAX_SPEED_MPS:
+            raise InvalidInputError(f"{who}: ground speed {v:.4g} m/s is not plausible")
+        if v < MIN_SPEED_MPS:
+            raise InvalidInputError(
+                f"{who}: ground speed {v:.3g} m/s is below {MIN_SPEED_MPS} m/s: a hovering or "
+                "stopped vehicle has no path to turn"
+            )
+
+
+@dataclass(frozen=True)
+class Track:
+    """A vehicle in the tangent plane (metres, radians, seconds)."""
+
+    sysid: int
+    time_s: float
+    north_m: float
+    east_m: float
+    alt_m: float
+    climb_mps: float
+    speed_mps: float
+    course: float  # rad, clockwise from north
+    turn_rate: float  # rad/s, current
+    airframe: Airframe
+
+    @property
+    def max_turn_rate(self) -> float:
+        return self.airframe.max_turn_rate(self.speed_mps)
+
+    def at(self, t: float) -> Track:
+        """Dead-reckoned along its current turn to time ``t`` (exact arc)."""
+        dt = t - self.time_s
+        w = self.turn_rate
+        h = 0.5 * w * dt
+        # chord of the arc: length V dt sinc(h), direction course + h
+        chord = self.speed_mps * dt * (math.sin(h) / h if h != 0.0 else 1.0)
+        return Track(
+            self.sysid,
+            t,
+            self.north_m + chord * math.cos(self.course + h),
+            self.east_m + chord * math.sin(self.course + h),
+            self.alt_m + self.climb_mps * dt,
+            self.climb_mps,
+            self.speed_mps,
+            self.course + w * dt,
+            w,
+            self.airframe,
+        )
+
+
+def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Track:
+    """Telemetry into the plane. The current turn rate comes from the roll angle (fixed wing,
+    coordinated turn) or the yaw rate (multirotor), clamped to the airframe's limit."""
+    state.validate()
+    ned = plane.to_ned(state.lat_rad, state.lon_rad, state.alt_m)
+    v = plane.velocity_to_plane(
+        state.lat_rad, state.lon_rad, np.array([state.vn_mps, state.ve_mps, state.vd_mps])
+    )
+    speed = math.hypot(v[0], v[1])
+    if airframe.is_fixed_wing:
+        rate = airframe.turn_rate_of(state.roll_rad or 0.0, speed)
+    else:
+        rate = state.yaw_rate_rps or 0.0
+    lim = airframe.max_turn_rate(speed)
+    rate = max(-lim, min(lim, rate))
+    return Track(
+        state.sysid,
+        state.time_s,
+        float(ned[0]),
+        float(ned[1]),
+        state.alt_m,
+        float(-v[2]),
+        speed,
+        math.atan2(v[1], v[0]),
+        rate,
+        airframe,
+    )
+
+
+@dataclass(frozen=True)
+class Nondimensional:
+    """The pair in the paper's units with ``reference_sysid`` as vehicle 1."""
+
+    reference_sysid: int
+    other_sysid: int
+    x: float
+    y: float
+    theta: float
+    omega: float
+    speed_ratio: float
+    length_m: float  # R1 = V1 / ω1max
+    time_s: float  # 1 / ω1max
+    rate_rps: float  # ω1max
+
+    def to_dict(self) -> dict[str, float | int]:
+        return {
+            "reference_sysid": self.reference_sysid,
+            "x": self.x,
+            "y": self.y,
+            "theta": self.theta,
+            "omega": self.omega,
+            "speed_ratio": self.speed_ratio,
+            "length_scale_m": self.length_m,
+            "time_scale_s": self.time_s,
+        }
+
+
+def nondimensional(ref: Track, other: Track) -> Nondimensional:
+    """The paper's (x, y, θ, ω) and ν for two tracks at the same instant."""
+    if abs(ref.time_s - other.time_s) > 1e-9:
+        raise ValueError("tracks must be at the same instant")
+    w1 = ref.max_turn_rate
+    R1 = ref.speed_mps / w1
+    dn = other.north_m - ref.north_m
+    de = other.east_m - ref.east_m
+    c, s = math.cos(ref.course), math.sin(ref.course)
+    y = (dn * c + de * s) / R1
+    x = (-dn * s + de * c) / R1
+    theta = (other.course - ref.course) % (2.0 * math.pi)
+    return Nondimensional(
+        ref.sysid,
+        other.sysid,
+        x,
+        y,
+        theta,
+        other.max_turn_rate / w1,
+        other.speed_mps / ref.speed_mps,
+        R1,
+        1.0 / w1,
+        w1,
+    )
+
+
+def straight_line_cpa(a: Track, b: Track) -> tuple[float, float]:
+    """Time from ``a.time_s`` to the closest approach flying straight, and its horizontal miss.
+
+    A time ≤ 0 means the range is already opening."""
+    if abs(a.time_s - b.time_s) > 1e-9:
+        raise ValueError("tracks must be at the same instant")
+    dn, de = b.north_m - a.north_m, b.east_m - a.east_m
+    vn = b.speed_mps * math.cos(b.course) - a.speed_mps * math.cos(a.course)
+    ve = b.speed_mps * math.sin(b.course) - a.speed_mps * math.sin(a.course)
+    v2 = vn * vn + ve * ve
+    t = -(dn * vn + de * ve) / v2 if v2 > 0.0 else 0.0
+    tt = max(t, 0.0)
+    return t, math.hypot(dn + vn * tt, de + ve * tt)
+
+
+def vertically_separated(a: Track, b: Track, horizon_s: float, threshold_m: float) -> bool:
+    """True when the altitude difference stays ≥ ``threshold_m`` over [0, horizon_s]
+    (altitudes extrapolated at the current climb rates)."""
+    dz = b.alt_m - a.alt_m
+    dvz = b.climb_mps - a.climb_mps
+    end = dz + dvz * max(horizon_s, 0.0)
+    if dz * end <= 0.0:
+        return False  # the altitude difference changes sign: they cross
+    return min(abs(dz), abs(end)) >= threshold_m

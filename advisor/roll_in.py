@@ -1,0 +1,133 @@
+"""How a turn command bites: turn-rate profiles with latency and roll-in, as constant pieces.
+
+A vehicle flying at turn rate r0 is commanded, after a delay, to turn at its maximum rate in
+one sense. Its turn rate follows its airframe's response:
+
+* fixed wing, roll-rate limit p: the bank ramps linearly to ±max_bank, and the turn rate is
+  g tan(bank)/V. Over a piece from bank b_a to b_b the *mean* turn rate is exact:
+  (g/V) (ln cos b_a - ln cos b_b) / (b_b - b_a), so headings at the breakpoints are exact;
+* fixed wing, time constant τ: bank = b_t + (b_0 - b_t) e^{-t/τ}; pieces over 7τ with the mean
+  rate by Simpson's rule (the bank is then within 0.1 % of its target, and held there);
+* multirotor, yaw-acceleration limit a: the rate ramps linearly (mean rate exact);
+* multirotor, time constant τ: rate = r_t + (r_0 - r_t) e^{-t/τ} (mean rate exact), over 7τ.
+
+Each ramp is cut into ``PIECES`` (``LAG_PIECES``) pieces; positions then differ from the
+continuous response by centimetres (tests compare with scipy's integration of it). The
+result feeds ``closest_approach.first_cpa_piecewise``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .airframes import Airframe, G
+
+PIECES = 6  # pieces of a linear ramp (mean rates exact)
+LAG_PIECES = 14  # pieces of a first-order response
+LAG_HORIZON = 7.0  # time constants after which it is taken as settled (e^-7 < 0.1 %)
+
+
+@dataclass(frozen=True)
+class RateProfile:
+    """Piecewise-constant turn rate: ``rates[k]`` (rad/s) for ``durations[k]`` (s); the last
+    piece lasts for ever (``math.inf``)."""
+
+    durations: tuple[float, ...]
+    rates: tuple[float, ...]
+
+    def rate_at(self, t: float) -> float:
+        acc = 0.0
+        for d, r in zip(self.durations, self.rates, strict=True):
+            acc += d
+            if t < acc:
+                return r
+        return self.rates[-1]
+
+
+def _mean_tan_rate(b_a: float, b_b: float, speed: float) -> float:
+    if abs(b_b - b_a) < 1e-12:
+        return G * math.tan(0.5 * (b_a + b_b)) / speed
+    return G / speed * (math.log(math.cos(b_a)) - math.log(math.cos(b_b))) / (b_b - b_a)
+
+
+def profile(
+    airframe: Airframe, speed_mps: float, current_rate: float, sense: int, delay_s: float
+) -> RateProfile:
+    """Turn-rate profile when, after ``delay_s`` at ``current_rate``, the vehicle is commanded
+    to its maximum turn in ``sense`` (+1 right, -1 left, 0 wings level / no yaw)."""
+    durs: list[float] = []
+    rates: list[float] = []
+    if delay_s > 0.0:
+        durs.append(delay_s)
+        rates.append(current_rate)
+    resp = airframe.response
+    if airframe.is_fixed_wing:
+        b_max = airframe.max_bank
+        b0 = max(-b_max, min(b_max, airframe.control_of(current_rate, speed_mps)))
+        bt = sense * b_max
+        if resp.rate_limit is not None:
+            t_r = abs(bt - b0) / resp.rate_limit
+            if t_r > 0.0:
+                bank = np.linspace(b0, bt, PIECES + 1)
+                for a, b in itertools.pairwise(bank):
+                    durs.append(t_r / PIECES)
+                    rates.append(_mean_tan_rate(float(a), float(b), speed_mps))
+        else:
+            tau = resp.time_constant_s
+            if b0 != bt:
+
+                def rate(t: float) -> float:
+                    return G * math.tan(bt + (b0 - bt) * math.exp(-t / tau)) / speed_mps
+
+                edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+                for ta, tb in itertools.pairwise(edges):
+                    durs.append(float(tb - ta))
+                    rates.append((rate(ta) + 4.0 * rate(0.5 * (ta + tb)) + rate(tb)) / 6.0)
+        final = airframe.turn_rate_of(bt, speed_mps)
+    else:
+        r_max = airframe.max_yaw_rate
+        r0 = max(-r_max, min(r_max, current_rate))
+        rt = sense * r_max
+        if resp.rate_limit is not None:
+            t_r = abs(rt - r0) / resp.rate_limit
+            if t_r > 0.0:
+                lvl = np.linspace(r0, rt, PIECES + 1)
+                for a, b in itertools.pairwise(lvl):
+                    durs.append(t_r / PIECES)
+                    rates.append(float(0.5 * (a + b)))
+        else:
+            tau = resp.time_constant_s
+            if r0 != rt:
+                edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+                for ta, tb in itertools.pairwise(edges):
+                    mean = rt + (r0 - rt) * tau * (math.exp(-ta / tau) - math.exp(-tb / tau)) / (
+                        tb - ta
+                    )
+                    durs.append(float(tb - ta))
+                    rates.append(float(mean))
+        final = rt
+    durs.append(math.inf)
+    rates.append(final)
+    return RateProfile(tuple(durs), tuple(rates))
+
+
+def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float):
+    """Both vehicles' profiles on common breakpoints, non-dimensional (durations in units of
+    ``time_unit_s``, rates in units of ``rate_unit``), as arrays for the kernel. The infinite
+    last piece becomes a long finite one."""
+    edges = sorted(
+        {0.0}
+        | {float(e) for e in np.cumsum(p1.durations[:-1])}
+        | {float(e) for e in np.cumsum(p2.durations[:-1])}
+    )
+    durs, r1, r2 = [], [], []
+    for a, b in zip(edges, [*edges[1:], math.inf], strict=True):
+        mid = a + 0.5 * (b - a) if math.isfinite(b) else a + 1.0
+        durs.append((b - a) / time_unit_s if math.isfinite(b) else 1e7)
+        r1.append(p1.rate_at(mid) / rate_unit)
+        r2.append(p2.rate_at(mid) / rate_unit)
+    return np.array(durs), np.array(r1), np.array(r2)

@@ -1,0 +1,102 @@
+"""The two-vehicle snapshot JSON of ``pairadvisor advise`` (what the link layer produces).
+
+    {"time_s": t, "vehicles": [{"sysid": 1, "lat_deg": …, "lon_deg": …, "alt_m": …,
+      "vn_mps": …, "ve_mps": …, "vd_mps": …, "heading_deg": …, "time_s": …,
+      "roll_deg": …, "yaw_rate_dps": …}, {…}]}
+
+``roll_deg`` and ``yaw_rate_dps`` are optional (the current turn, for roll-in). Degrees become
+radians here, at the edge.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from advisor import AdvisorError
+from advisor.encounter import VehicleState
+
+REQUIRED = ("sysid", "lat_deg", "lon_deg", "alt_m", "vn_mps", "ve_mps", "vd_mps", "time_s")
+OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")
+
+
+def _num(where: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise AdvisorError(f"{where}: {key} must be a number, got {v!r}")
+    if not math.isfinite(v):
+        raise AdvisorError(f"{where}: {key} must be finite, got {v!r}")
+    return float(v)
+
+
+def vehicle_from_dict(d: Any, where: str) -> VehicleState:
+    if not isinstance(d, dict):
+        raise AdvisorError(f"{where}: must be an object")
+    missing = [k for k in REQUIRED if k not in d]
+    if missing:
+        raise AdvisorError(f"{where}: missing {', '.join(missing)}")
+    extra = sorted(set(d) - set(REQUIRED) - set(OPTIONAL))
+    if extra:
+        raise AdvisorError(f"{where}: unknown key {extra[0]!r}")
+    sysid = d["sysid"]
+    if isinstance(sysid, bool) or not isinstance(sysid, int):
+        raise AdvisorError(f"{where}: sysid must be an integer, got {sysid!r}")
+    opt = {k: (None if d.get(k) is None else _num(where, k, d[k])) for k in OPTIONAL}
+    return VehicleState(
+        sysid=sysid,
+        time_s=_num(where, "time_s", d["time_s"]),
+        lat_rad=math.radians(_num(where, "lat_deg", d["lat_deg"])),
+        lon_rad=math.radians(_num(where, "lon_deg", d["lon_deg"])),
+        alt_m=_num(where, "alt_m", d["alt_m"]),
+        vn_mps=_num(where, "vn_mps", d["vn_mps"]),
+        ve_mps=_num(where, "ve_mps", d["ve_mps"]),
+        vd_mps=_num(where, "vd_mps", d["vd_mps"]),
+        heading_rad=None if opt["heading_deg"] is None else math.radians(opt["heading_deg"]),
+        roll_rad=None if opt["roll_deg"] is None else math.radians(opt["roll_deg"]),
+        yaw_rate_rps=None if opt["yaw_rate_dps"] is None else math.radians(opt["yaw_rate_dps"]),
+    )
+
+
+def vehicle_to_dict(v: VehicleState) -> dict[str, Any]:
+    d: dict[str, Any] = {
+        "sysid": v.sysid,
+        "lat_deg": math.degrees(v.lat_rad),
+        "lon_deg": math.degrees(v.lon_rad),
+        "alt_m": v.alt_m,
+        "vn_mps": v.vn_mps,
+        "ve_mps": v.ve_mps,
+        "vd_mps": v.vd_mps,
+        "time_s": v.time_s,
+    }
+    if v.heading_rad is not None:
+        d["heading_deg"] = math.degrees(v.heading_rad)
+    if v.roll_rad is not None:
+        d["roll_deg"] = math.degrees(v.roll_rad)
+    if v.yaw_rate_rps is not None:
+        d["yaw_rate_dps"] = math.degrees(v.yaw_rate_rps)
+    return d
+
+
+def parse(data: Any, source: str = "<snapshot>") -> tuple[float, list[VehicleState]]:
+    if not isinstance(data, dict) or "vehicles" not in data or "time_s" not in data:
+        raise AdvisorError(f'{source}: expected {{"time_s": t, "vehicles": [...]}}')
+    now = _num(source, "time_s", data["time_s"])
+    vs = data["vehicles"]
+    if not isinstance(vs, list) or len(vs) != 2:
+        raise AdvisorError(f"{source}: vehicles must be a list of exactly two states")
+    states = [vehicle_from_dict(v, f"{source}: vehicles[{i}]") for i, v in enumerate(vs)]
+    if states[0].sysid == states[1].sysid:
+        raise AdvisorError(f"{source}: both vehicles have system id {states[0].sysid}")
+    return now, states
+
+
+def load(path: str | Path) -> tuple[float, list[VehicleState]]:
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise AdvisorError(f"{p}: cannot read: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise AdvisorError(f"{p}: not valid JSON: {e}") from None
+    return parse(data, str(p))
