@@ -237,6 +237,7 @@ class Advisor:
         self.released_at: float | None = None
         self.plane: TangentPlane | None = None
         self.engaged_prediction_m: float | None = None
+        self.engaged_courses: dict[int, float] = {}
 
     # -- helpers --
 
@@ -290,6 +291,34 @@ class Advisor:
                 break
         return lo, m0
 
+    def _recovery_miss(self, ref: Track, other: Track) -> float:
+        """Closest approach if both turned back now, at their maximum rate, to the courses they
+        flew when the advisory engaged, then flew straight (``stay`` recovery: straight on).
+
+        Sampled over the return and 60 s beyond at 0.05 s along exact arcs; the range only
+        grows after the last turn ends and the pair is opening (straight flight)."""
+        if self.settings.recovery is Recovery.STAY or not self.engaged_courses:
+            return math.inf
+        t = np.arange(0.0, 60.0, 0.05)
+        paths = []
+        for tr in (ref, other):
+            target = self.engaged_courses.get(tr.sysid, tr.course)
+            err = (target - tr.course + math.pi) % (2.0 * math.pi) - math.pi
+            w = math.copysign(tr.max_turn_rate, err)
+            t_turn = abs(err) / tr.max_turn_rate
+            tt = np.minimum(t, t_turn)
+            # heading course + w tt, position: arc for tt then straight for t - tt
+            h = 0.5 * w * tt
+            chord = tr.speed_mps * tt * np.sinc(h / np.pi)
+            n = tr.north_m + chord * np.cos(tr.course + h)
+            e = tr.east_m + chord * np.sin(tr.course + h)
+            c_end = tr.course + w * tt
+            n = n + tr.speed_mps * (t - tt) * np.cos(c_end)
+            e = e + tr.speed_mps * (t - tt) * np.sin(c_end)
+            paths.append((n, e))
+        d = np.hypot(paths[0][0] - paths[1][0], paths[0][1] - paths[1][1])
+        return float(d.min())
+
     def _commands(self, strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
         cmds = {}
         for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
@@ -329,9 +358,9 @@ class Advisor:
         rng = math.hypot(other.north_m - ref.north_m, other.east_m - ref.east_m)
         t_cpa, unresolved = straight_line_cpa(ref, other)
         separated = vertically_separated(ref, other, max(t_cpa, 0.0), st.vertical_separation_m)
-        conflict = (
-            (not separated) and 0.0 < t_cpa <= st.look_ahead_s and unresolved < st.required_miss_m
-        )
+        # within the look-ahead, or (slow closure) already within the alert range
+        near = t_cpa <= st.look_ahead_s or rng <= st.alert_range_m
+        conflict = (not separated) and t_cpa > 0.0 and near and unresolved < st.required_miss_m
         common = {
             "unresolved_miss_m": unresolved,
             "time_to_cpa_s": t_cpa,
@@ -388,6 +417,7 @@ class Advisor:
             self.state = AlertState.RESOLUTION
             self.strategy, self.tie_break = strategy, tie
             self.engaged_prediction_m = out[strategy].predicted_miss_m
+            self.engaged_courses = {ref.sysid: ref.course, other.sysid: other.course}
             late = (
                 ""
                 if best_now >= st.required_miss_m + st.engage_margin_m
@@ -410,6 +440,15 @@ class Advisor:
 
         # in resolution
         opening = _range_rate(ref, other) > 0.0
+        if opening and t_cpa <= 0.0 and rng >= st.required_miss_m:
+            back = self._recovery_miss(ref, other)
+            if back < st.required_miss_m:
+                opening = False  # returning to the courses flown before would close again
+                hold = f"; holding: the way back to the previous courses comes {back:.0f} m close"
+            else:
+                hold = ""
+        else:
+            hold = ""
         if opening and t_cpa <= 0.0 and rng >= st.required_miss_m:
             self.state = AlertState.CLEAR_OF_CONFLICT
             self.released_at = now_s
@@ -440,7 +479,7 @@ class Advisor:
         best, _ = _decide(
             {s: (o.predicted_miss_m, o.predicted_time_s) for s, o in out.items()}, st.tie_tol_m
         )
-        reason = f"holding {self.strategy.value}"
+        reason = f"holding {self.strategy.value}{hold}"
         if best is not None and best is not self.strategy:
             if not cur.admissible:
                 reason = f"{self.strategy.value} no longer admissible: switch to {best.value}"

@@ -115,6 +115,7 @@ class AlertSettings:
     required_miss_m: float
     vertical_separation_m: float
     look_ahead_s: float
+    alert_range_m: float = 150.0
     tie_tol_m: float = 1.0
     switch_margin_m: float = 10.0
     engage_margin_m: float = 10.0
@@ -166,6 +167,7 @@ _ALERTING_KEYS = {
     "required_miss_m": (1.0, 1e5, None),
     "vertical_separation_m": (0.0, 1e5, None),
     "look_ahead_s": (1.0, 3600.0, None),
+    "alert_range_m": (0.0, 1e5, 150.0),
     "tie_tol_m": (0.0, 1e3, 1.0),
     "switch_margin_m": (0.0, 1e4, 10.0),
     "engage_margin_m": (0.0, 1e4, 10.0),

@@ -207,8 +207,117 @@ def _cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _print_run(r: dict, out: TextIO) -> None:
+    w = out.write
+    w(f"scenario   {r.get('scenario', 'run')}\n")
+    w(f"states     {' -> '.join(r['states'])}\n")
+    if r["strategy"] is None:
+        w("strategy   none: no resolution was needed\n")
+    else:
+        tb = " (tie-break: the shorter maneuver)" if r["tie_break"] else ""
+        w(f"strategy   {r['strategy']}{tb}, engaged at t = {r['engage_time_s']:.1f} s\n")
+        w(f"miss       unresolved {r['unresolved_miss_m']:.1f} m, ")
+        w(f"predicted {r['predicted_miss_m']:.1f} m")
+        if "achieved_miss_m" in r:
+            w(f", achieved {r['achieved_miss_m']:.1f} m (truth)")
+        w("\n")
+    w(
+        f"switches   {r['switches']}, stale commands {r['stale_commands']}, "
+        f"commands sent {r['commands_sent']}\n"
+    )
+    w(f"cycle      p50 {r['cycle_ms_p50']:.2f} ms, p99 {r['cycle_ms_p99']:.2f} ms ")
+    w(f"over {r['cycles']} cycles\n")
+    if r.get("recording"):
+        w(f"recording  {r['recording']}  (rerun {r['recording']})\n")
+    for e in r.get("errors", []):
+        w(f"note       {e}\n")
+
+
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
-    return demo_synthesis.run(out, as_json=args.json)
+    from sim.scenarios import SCENARIOS
+
+    from . import runs
+
+    if args.list:
+        out.write("\n".join(SCENARIOS) + "\n")
+        return 0
+    if args.synthesis:
+        return demo_synthesis.run(out, as_json=args.json)
+    r = runs.simulate(args.scenario, fast=args.fast, faults=args.faults, seed=args.seed)
+    if args.json:
+        keep = (
+            "scenario",
+            "strategy",
+            "tie_break",
+            "unresolved_miss_m",
+            "predicted_miss_m",
+            "achieved_miss_m",
+            "maneuver_time_s",
+            "engage_time_s",
+            "switches",
+            "stale_commands",
+            "cycle_ms_p50",
+            "cycle_ms_p99",
+            "recording",
+        )
+        dump_json(
+            {k: r[k] for k in keep} | {"details": {k: v for k, v in r.items() if k not in keep}},
+            out,
+        )
+    else:
+        _print_run(r, out)
+    return 0
+
+
+def _cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
+    from sim.server import SimError, main
+
+    try:
+        return main(args, out)
+    except SimError as e:
+        raise AdvisorError(str(e)) from None
+
+
+def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
+    from link.mavlink import EndpointError
+
+    from . import runs
+
+    config = runs.load_airframes(args.airframes)
+    if not 1 <= len(args.connect) <= 2:
+        raise AdvisorError("give --connect once (both vehicles) or twice (one each)")
+    try:
+        r = runs.advise_only(config, args.connect, duration=args.duration, fast=args.fast)
+    except EndpointError as e:
+        raise AdvisorError(str(e)) from None
+    if args.json:
+        dump_json(r, out)
+    else:
+        _print_run(r, out)
+    return 0
+
+
+def _cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
+    from . import runs
+
+    if args.n < 1:
+        raise AdvisorError("--n must be at least 1")
+    r = runs.evaluate(args.n, faults=args.faults, seed=args.seed, progress=sys.stderr)
+    if args.json:
+        dump_json(r, out)
+        return 0
+    q = r["achieved_over_optimal"]
+    out.write(
+        f"{r['n']} random encounters ({r['engaged']} engaged), faults: {r['faults'] or 'none'}\n"
+    )
+    if q["p50"] is not None:
+        out.write(
+            f"achieved / optimal miss: min {q['min']:.3f}  p5 {q['p5']:.3f}  "
+            f"median {q['p50']:.3f}  p95 {q['p95']:.3f}  max {q['max']:.3f}\n"
+        )
+    out.write(f"below the required {r['required_miss_m']:g} m: {r['below_required']}\n")
+    out.write(f"stale commands: {r['stale_commands']}, switches: {r['switches']}\n")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -218,9 +327,42 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    d = sub.add_parser("demo", help="demonstrate the synthesis: the paper's figures, a diagram")
-    d.add_argument("--json", action="store_true", help="print the figures as JSON")
+    d = sub.add_parser("demo", help="a simulated encounter resolved over real MAVLink/UDP")
+    d.add_argument("--scenario", default="head_on", help="scenario name (see --list)")
+    d.add_argument("--fast", action="store_true", help="lockstep, faster than real time")
+    d.add_argument("--list", action="store_true", help="print the scenario names")
+    d.add_argument("--faults", help='simulated faults, e.g. "loss=0.3,latency=0.3"')
+    d.add_argument("--seed", type=int, default=0, help="seed of the faults")
+    d.add_argument("--synthesis", action="store_true", help="the paper's figures instead")
+    d.add_argument("--json", action="store_true")
     d.set_defaults(func=_cmd_demo)
+
+    from sim.server import add_arguments as sim_arguments
+
+    sm = sub.add_parser("sim", help="only the simulated pair (real time), for other tools")
+    sim_arguments(sm)
+    sm.set_defaults(func=_cmd_sim)
+
+    r = sub.add_parser("run", help="only the advisor, against anything that speaks MAVLink")
+    r.add_argument("--airframes", required=True, metavar="FILE.toml")
+    r.add_argument(
+        "--connect",
+        action="append",
+        required=True,
+        metavar="ENDPOINT",
+        help="e.g. udpin:127.0.0.1:14550 (twice: one endpoint per vehicle)",
+    )
+    r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
+    r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=_cmd_run)
+
+    e = sub.add_parser("eval", help="Monte-Carlo over random simulated encounters")
+    e.add_argument("--n", type=int, default=20, help="number of encounters")
+    e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=_cmd_eval)
 
     s = sub.add_parser("solve", help="optimal strategy for a non-dimensional state")
     s.add_argument("--x", type=parse_number, help="vehicle 2 right of vehicle 1 (units of R1)")

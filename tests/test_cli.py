@@ -202,10 +202,10 @@ def test_batch_of_a_million_rows_in_bounded_memory(tmp_path):
 
 
 def test_demo_prints_the_papers_figures():
-    p = run("demo")
+    p = run("demo", "--synthesis")
     assert p.returncode == 0, p.stderr
     assert "Figure 4" in p.stdout and "0.683013" in p.stdout
     assert "synthesis diagram" in p.stdout
-    d = json.loads(run("demo", "--json").stdout)
+    d = json.loads(run("demo", "--synthesis", "--json").stdout)
     rows = d["figures6_7"]["rows"]
     assert [r["chosen"] for r in rows] == [r["paper_rule"] for r in rows]

@@ -1,0 +1,365 @@
+"""The advisor's MAVLink boundary: two vehicles' telemetry in, commands and announcements out.
+
+``PairLink`` connects to one endpoint that carries both vehicles (a router, a SITL swarm) or to
+one endpoint each; it identifies vehicles by system id from their HEARTBEAT, requests the
+streams it needs (MAV_CMD_SET_MESSAGE_INTERVAL), decodes GLOBAL_POSITION_INT, ATTITUDE and
+SYSTEM_TIME into typed, SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends
+what the advisor decided: SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED
+velocity + yaw rate (multirotor), mode changes with COMMAND_ACK and retries, COLLISION and
+STATUSTEXT to the ground station. It never chooses a strategy.
+
+Time: a state carries the vehicle's time mapped onto the advisor's clock, from SYSTEM_TIME
+(unix time against time_boot_ms) when the vehicle sends it, otherwise from the earliest
+receipt. A malformed datagram or a message from a system that is not one of the two vehicles
+is counted and dropped, never fatal. Every datagram in and out goes to the tlog if one is
+given: [uint64 big-endian unix µs][packet], the format MAVProxy and Mission Planner write.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import select
+import struct
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import BinaryIO
+
+from advisor.advisory import Command
+from advisor.encounter import VehicleState
+
+from .mavlink import Identity, mavlink, open_endpoint
+
+OWN_SYSID = 250
+OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
+MODE_ACK_TIMEOUT_S = 1.0
+MODE_RETRIES = 3
+STREAM_REQUEST_PERIOD_S = 5.0  # re-request streams until they arrive at the asked rate
+
+_ATT_TYPE_MASK = 0b0100_0111  # ignore body rates and thrust: attitude (roll) only
+_VEL_TYPE_MASK = 0b0000_0111 | 0b0001_1100_0000 | 0b0100_0000_0000  # velocity + yaw rate
+
+
+@dataclass
+class Tick:
+    """A TIMESYNC request from a vehicle: in lockstep runs, the simulator's clock."""
+
+    conn: object
+    ts1: int
+
+
+@dataclass
+class LinkVehicle:
+    sysid: int
+    conn: object = None
+    fixed_wing: bool | None = None
+    custom_mode: int | None = None
+    last_heartbeat: float = -math.inf
+    boot_offset: float | None = None  # advisor time = boot time + this (SYSTEM_TIME)
+    recv_offset: float | None = None  # fallback: min over messages of (receipt - boot time)
+    gpi: tuple | None = None
+    att: tuple | None = None
+    last_gpi_time: float = -math.inf  # advisor clock at receipt
+    counts: dict[str, int] = field(default_factory=dict)
+    gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
+    streams_requested_at: float = -math.inf
+
+    def to_clock(self, boot_s: float) -> float | None:
+        off = self.boot_offset if self.boot_offset is not None else self.recv_offset
+        return None if off is None else boot_s + off
+
+    def rate_hz(self, now: float, window: float = 2.0) -> float:
+        n = sum(1 for t in self.gpi_receipts if now - t <= window)
+        return n / window
+
+
+@dataclass
+class ModeRequest:
+    sysid: int
+    mode: int
+    sent_at: float
+    tries: int = 1
+    done: bool = False
+    failed: bool = False
+
+
+class PairLink:
+    """Both vehicles over MAVLink. ``clock()`` is the advisor's time (wall, or lockstep)."""
+
+    def __init__(
+        self,
+        endpoints: Iterable[str],
+        vehicles: Iterable[int],
+        *,
+        clock: Callable[[], float],
+        stream_hz: float = 50.0,
+        tlog: BinaryIO | None = None,
+    ):
+        self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
+        if not self.conns:
+            raise ValueError("need at least one endpoint")
+        self.vehicles = {s: LinkVehicle(s) for s in vehicles}
+        self.clock = clock
+        self.stream_hz = stream_hz
+        self.tlog = tlog
+        self.me = Identity(OWN_SYSID, OWN_COMPID)
+        self.modes: dict[int, ModeRequest] = {}
+        self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
+        self.events: list[str] = []
+
+    # --- reading -----------------------------------------------------------------------
+
+    def _log(self, data: bytes) -> None:
+        if self.tlog is not None:
+            self.tlog.write(struct.pack(">Q", int(self.clock() * 1e6)) + data)
+
+    def poll(self, timeout: float = 0.0) -> list[Tick]:
+        """Read everything pending (waiting up to ``timeout`` for the first datagram)."""
+        socks = [c.port for c in self.conns if hasattr(c, "port")]
+        if timeout > 0 and socks:
+            select.select(socks, [], [], timeout)
+        ticks: list[Tick] = []
+        for conn in self.conns:
+            while True:
+                try:
+                    msg = conn.recv_msg()
+                except Exception:  # hostile bytes: count, drop, carry on
+                    self.counts["malformed"] += 1
+                    continue
+                if msg is None:
+                    break
+                if msg.get_type() == "BAD_DATA":
+                    self.counts["malformed"] += 1
+                    continue
+                try:
+                    self._handle(conn, msg, ticks)
+                except Exception:  # a decodable message with absurd content
+                    self.counts["malformed"] += 1
+        self._service_modes()
+        return ticks
+
+    def _handle(self, conn, msg, ticks: list[Tick]) -> None:
+        src = msg.get_srcSystem()
+        v = self.vehicles.get(src)
+        if v is None:
+            self.counts["foreign"] += 1
+            return
+        self.counts["received"] += 1
+        buf = msg.get_msgbuf()
+        if buf:
+            self._log(bytes(buf))
+        now = self.clock()
+        kind = msg.get_type()
+        v.conn = conn
+        v.counts[kind] = v.counts.get(kind, 0) + 1
+        if kind == "HEARTBEAT":
+            if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+                return  # a GCS or companion sharing the id: not the vehicle
+            v.fixed_wing = msg.type == mavlink.MAV_TYPE_FIXED_WING
+            v.custom_mode = int(msg.custom_mode)
+            v.last_heartbeat = now
+            if now - v.streams_requested_at > STREAM_REQUEST_PERIOD_S and (
+                v.rate_hz(now) < 0.6 * self.stream_hz
+            ):
+                self.request_streams(src)
+        elif kind == "SYSTEM_TIME":
+            if msg.time_unix_usec > 0:
+                v.boot_offset = msg.time_unix_usec * 1e-6 - msg.time_boot_ms * 1e-3
+        elif kind == "GLOBAL_POSITION_INT":
+            t_boot = msg.time_boot_ms * 1e-3
+            off = now - t_boot
+            v.recv_offset = off if v.recv_offset is None else min(v.recv_offset, off)
+            v.gpi = (
+                t_boot,
+                msg.lat * 1e-7,
+                msg.lon * 1e-7,
+                msg.alt * 1e-3,
+                msg.vx * 0.01,
+                msg.vy * 0.01,
+                msg.vz * 0.01,
+                msg.hdg,
+            )
+            v.last_gpi_time = now
+            v.gpi_receipts.append(now)
+        elif kind == "ATTITUDE":
+            v.att = (msg.time_boot_ms * 1e-3, float(msg.roll), float(msg.yawspeed))
+        elif kind == "COMMAND_ACK":
+            self.counts["acks"] += 1
+            req = self.modes.get(src)
+            if (
+                req is not None
+                and msg.command == mavlink.MAV_CMD_DO_SET_MODE
+                and msg.result == mavlink.MAV_RESULT_ACCEPTED
+            ):
+                req.done = True
+        elif kind == "TIMESYNC" and msg.tc1 == 0:
+            ticks.append(Tick(conn, int(msg.ts1)))
+
+    def state(self, sysid: int) -> VehicleState | None:
+        """The latest state of a vehicle, stamped with its own time on the advisor's clock."""
+        v = self.vehicles[sysid]
+        if v.gpi is None:
+            return None
+        t_boot, lat, lon, alt, vn, ve, vd, hdg = v.gpi
+        t = v.to_clock(t_boot)
+        if t is None:
+            return None
+        roll = yaw_rate = None
+        if v.att is not None and abs(v.att[0] - t_boot) < 1.0:
+            roll, yaw_rate = v.att[1], v.att[2]
+        return VehicleState(
+            sysid=sysid,
+            time_s=t,
+            lat_rad=math.radians(lat),
+            lon_rad=math.radians(lon),
+            alt_m=alt,
+            vn_mps=vn,
+            ve_mps=ve,
+            vd_mps=vd,
+            heading_rad=None if hdg == 65535 else math.radians(hdg * 0.01),
+            roll_rad=roll if v.fixed_wing else None,
+            yaw_rate_rps=yaw_rate if v.fixed_wing is False else None,
+        )
+
+    # --- writing -----------------------------------------------------------------------
+
+    def _send(self, data: bytes, conn=None) -> None:
+        for c in [conn] if conn is not None else self.conns:
+            c.write(data)
+        self.counts["sent"] += 1
+        self._log(data)
+
+    def _to(self, sysid: int, msg) -> None:
+        v = self.vehicles[sysid]
+        self._send(self.me.pack(msg), v.conn)
+
+    def answer_tick(self, tick: Tick, now: float) -> None:
+        self._send(
+            self.me.pack(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1)),
+            tick.conn,
+        )
+
+    def request_streams(self, sysid: int) -> None:
+        v = self.vehicles[sysid]
+        v.streams_requested_at = self.clock()
+        us = 1e6 / self.stream_hz
+        for mid, interval in (
+            (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, us),
+            (mavlink.MAVLINK_MSG_ID_ATTITUDE, us),
+            (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, 1e6),
+        ):
+            self._to(
+                sysid,
+                mavlink.MAVLink_command_long_message(
+                    sysid, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mid, interval, 0, 0, 0, 0, 0
+                ),
+            )
+
+    def set_mode(self, sysid: int, mode: int) -> None:
+        """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried."""
+        self.modes[sysid] = ModeRequest(sysid, mode, self.clock())
+        self._send_mode(sysid, mode)
+
+    def _send_mode(self, sysid: int, mode: int) -> None:
+        self._to(
+            sysid,
+            mavlink.MAVLink_command_long_message(
+                sysid,
+                1,
+                mavlink.MAV_CMD_DO_SET_MODE,
+                0,
+                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                mode,
+                0,
+                0,
+                0,
+                0,
+                0,
+            ),
+        )
+
+    def _service_modes(self) -> None:
+        now = self.clock()
+        for req in self.modes.values():
+            if req.done or req.failed:
+                continue
+            v = self.vehicles[req.sysid]
+            if v.custom_mode == req.mode:
+                req.done = True
+            elif now - req.sent_at > MODE_ACK_TIMEOUT_S:
+                if req.tries >= MODE_RETRIES:
+                    req.failed = True
+                    self.events.append(f"vehicle {req.sysid}: mode {req.mode} not acknowledged")
+                else:
+                    req.tries += 1
+                    req.sent_at = now
+                    self._send_mode(req.sysid, req.mode)
+
+    def mode_confirmed(self, sysid: int, mode: int) -> bool:
+        req = self.modes.get(sysid)
+        return req is not None and req.mode == mode and req.done
+
+    def send_command(self, cmd: Command, state: VehicleState, now: float) -> None:
+        """One vehicle's half of the strategy, from its latest state."""
+        if cmd.kind == "bank":
+            r = cmd.value
+            q = [math.cos(0.5 * r), math.sin(0.5 * r), 0.0, 0.0]
+            msg = mavlink.MAVLink_set_attitude_target_message(
+                0, cmd.sysid, 1, _ATT_TYPE_MASK, q, 0.0, 0.0, 0.0, 0.0
+            )
+        else:
+            speed = math.hypot(state.vn_mps, state.ve_mps)
+            course = math.atan2(state.ve_mps, state.vn_mps) + cmd.value * max(
+                0.0, now - state.time_s
+            )
+            msg = mavlink.MAVLink_set_position_target_local_ned_message(
+                0,
+                cmd.sysid,
+                1,
+                mavlink.MAV_FRAME_LOCAL_NED,
+                _VEL_TYPE_MASK,
+                0.0,
+                0.0,
+                0.0,
+                speed * math.cos(course),
+                speed * math.sin(course),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                cmd.value,
+            )
+        self._to(cmd.sysid, msg)
+
+    def announce(self, text: str, severity: int = mavlink.MAV_SEVERITY_NOTICE) -> None:
+        """STATUSTEXT to whoever listens (the ground station behind a router)."""
+        self._send(
+            self.me.pack(
+                mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace"))
+            )
+        )
+
+    def collision(
+        self, threat_id: int, threat: int, t_min: float, d_alt: float, d_horiz: float
+    ) -> None:
+        """COLLISION about vehicle ``threat_id``: level, time to and size of the minimum miss."""
+        self._send(
+            self.me.pack(
+                mavlink.MAVLink_collision_message(
+                    mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
+                    threat_id,
+                    mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
+                    threat,
+                    float(t_min),
+                    float(d_alt),
+                    float(d_horiz),
+                )
+            )
+        )
+
+    def close(self) -> None:
+        for c in self.conns:
+            with contextlib.suppress(OSError):
+                c.close()

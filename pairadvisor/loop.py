@@ -1,0 +1,278 @@
+"""The advisory loop: the link's states into the advisor, its advisory out to both vehicles.
+
+Real time: a cycle every 1/``cycle_hz`` s of wall clock, the advisor's clock being the wall
+(telemetry timestamps are mapped onto it by the link). Lockstep (``fast``): a cycle per tick
+of the simulator's clock, answered once the cycle's commands are out, so the run is
+deterministic and the advisor's clock is telemetry time only.
+
+Per cycle: the advisory; on ``engage`` both vehicles to GUIDED (their previous modes noted),
+COLLISION and STATUSTEXT; while in ``resolution`` the commands, which exist only when the
+states are fresh (the advisor's rule, checked again here); on ``switch`` a STATUSTEXT; on
+``release`` the recovery action (previous mode, AUTO, or stay). The recorder is fed data,
+never asked to decide.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from advisor.advisory import Advisor, Advisory, AlertState
+from advisor.airframes import Config, Recovery
+from link.mavlink import auto_mode, guided_mode, mavlink
+from link.pair import PairLink
+
+
+@dataclass
+class LoopSummary:
+    """What the run looked like from the advisor's side."""
+
+    strategy: str | None = None
+    tie_break: bool | None = None
+    unresolved_miss_m: float | None = None
+    predicted_miss_m: float | None = None
+    ideal_miss_m: float | None = None
+    maneuver_time_s: float | None = None
+    engage_time_s: float | None = None
+    release_time_s: float | None = None
+    switches: int = 0
+    engagements: int = 0
+    stale_commands: int = 0
+    commands_sent: int = 0
+    cycles: int = 0
+    cycle_ms: list[float] = field(default_factory=list)
+    states: list[str] = field(default_factory=list)
+    link: dict = field(default_factory=dict)
+    errors: list[str] = field(default_factory=list)
+    min_believed_range_m: float = math.inf
+
+    def to_dict(self) -> dict:
+        ms = np.array(self.cycle_ms) if self.cycle_ms else np.array([math.nan])
+        return {
+            "strategy": self.strategy,
+            "tie_break": self.tie_break,
+            "unresolved_miss_m": self.unresolved_miss_m,
+            "predicted_miss_m": self.predicted_miss_m,
+            "ideal_miss_m": self.ideal_miss_m,
+            "maneuver_time_s": self.maneuver_time_s,
+            "engage_time_s": self.engage_time_s,
+            "release_time_s": self.release_time_s,
+            "switches": self.switches,
+            "engagements": self.engagements,
+            "stale_commands": self.stale_commands,
+            "commands_sent": self.commands_sent,
+            "cycles": self.cycles,
+            "cycle_ms_p50": float(np.percentile(ms, 50)),
+            "cycle_ms_p99": float(np.percentile(ms, 99)),
+            "states": self.states,
+            "link": self.link,
+            "errors": self.errors[:20],
+        }
+
+
+class AdvisoryLoop:
+    def __init__(
+        self,
+        config: Config,
+        endpoints: list[str],
+        *,
+        fast: bool = False,
+        cycle_hz: float = 10.0,
+        stream_hz: float = 50.0,
+        recorder=None,
+        tlog=None,
+        wall: Callable[[], float] = time.time,
+    ):
+        self.config = config
+        self.fast = fast
+        self.cycle_s = 1.0 / cycle_hz
+        self._now = math.nan if fast else wall()
+        self.wall = wall
+        self.sysids = sorted(config.vehicles)
+        self.link = PairLink(
+            endpoints, self.sysids, clock=self.clock, stream_hz=stream_hz, tlog=tlog
+        )
+        self.advisor = Advisor(config)
+        self.recorder = recorder
+        self.summary = LoopSummary()
+        self.previous_modes: dict[int, int] = {}
+        self._last_state: AlertState | None = None
+        self._start_wall = time.monotonic()
+
+    def clock(self) -> float:
+        """The advisor's time: the wall, or in lockstep the simulator's latest tick."""
+        if self.fast:
+            return self._now if math.isfinite(self._now) else 0.0
+        return self.wall()
+
+    # --- one cycle ---------------------------------------------------------------------
+
+    def cycle(self, now: float) -> Advisory | None:
+        t0 = time.perf_counter()
+        states = [self.link.state(s) for s in self.sysids]
+        present = [s for s in states if s is not None]
+        if len(present) < 2:
+            self._record_cycle(t0)
+            return None
+        if len(self.sysids) > 2:
+            present = present[:2]
+        adv = self.advisor.update(present, now)
+        if adv.error and (not self.summary.errors or self.summary.errors[-1] != adv.error):
+            self.summary.errors.append(adv.error)
+        self._act(adv, now, present)
+        if self.recorder is not None:
+            self.recorder.cycle(now, self.summary.cycles, present, adv, self.link, self.advisor)
+        if adv.range_m is not None:
+            self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
+        if adv.state is not self._last_state:
+            self.summary.states.append(adv.state.value)
+            self._last_state = adv.state
+        self._record_cycle(t0)
+        return adv
+
+    def _record_cycle(self, t0: float) -> None:
+        self.summary.cycles += 1
+        self.summary.cycle_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _act(self, adv: Advisory, now: float, states) -> None:
+        link, s = self.link, self.summary
+        by_id = {st.sysid: st for st in states}
+        if "engage" in adv.events:
+            s.engagements += 1
+            if s.engagements == 1:  # the summary describes the encounter's first resolution
+                s.strategy = adv.strategy.value
+                s.tie_break = adv.tie_break
+                s.unresolved_miss_m = adv.unresolved_miss_m
+                s.predicted_miss_m = adv.predicted_miss_m
+                s.ideal_miss_m = adv.ideal_miss_m
+                s.maneuver_time_s = adv.maneuver_time_s
+                s.engage_time_s = now
+            for sysid in by_id:
+                v = link.vehicles[sysid]
+                if v.custom_mode is not None:
+                    self.previous_modes[sysid] = v.custom_mode
+                link.set_mode(sysid, guided_mode(bool(v.fixed_wing)))
+            why = " tie-break" if adv.tie_break else ""
+            link.announce(
+                f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
+                mavlink.MAV_SEVERITY_WARNING,
+            )
+        if "switch" in adv.events:
+            s.switches = adv.switches
+            link.announce(
+                f"PA switch {adv.strategy.value}: {adv.reason}"[:50], mavlink.MAV_SEVERITY_WARNING
+            )
+        announce = bool(adv.events) and adv.state in (AlertState.TRAFFIC, AlertState.RESOLUTION)
+        if announce or "release" in adv.events:
+            threat = {
+                AlertState.TRAFFIC: mavlink.MAV_COLLISION_THREAT_LEVEL_LOW,
+                AlertState.RESOLUTION: mavlink.MAV_COLLISION_THREAT_LEVEL_HIGH,
+            }.get(adv.state, mavlink.MAV_COLLISION_THREAT_LEVEL_NONE)
+            t_min = (
+                adv.maneuver_time_s
+                if adv.maneuver_time_s is not None
+                else (adv.time_to_cpa_s or 0.0)
+            )
+            miss = (
+                adv.predicted_miss_m
+                if adv.predicted_miss_m is not None
+                else (adv.unresolved_miss_m or 0.0)
+            )
+            for sysid in by_id:
+                other = next(o for o in by_id if o != sysid)
+                dalt = abs(by_id[other].alt_m - by_id[sysid].alt_m)
+                link.collision(other, threat, t_min, dalt, miss)
+        if "release" in adv.events:
+            if s.release_time_s is None:
+                s.release_time_s = now
+            rec = adv.recovery or Recovery.PREVIOUS_MODE
+            for sysid in by_id:
+                v = link.vehicles[sysid]
+                if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
+                    link.set_mode(sysid, self.previous_modes[sysid])
+                elif rec is Recovery.RESUME_MISSION:
+                    link.set_mode(sysid, auto_mode(bool(v.fixed_wing)))
+            link.announce(f"PA release: {rec.value}")
+        if adv.state is AlertState.RESOLUTION and adv.commands:
+            limit = self.config.alerting.max_state_age_s
+            for sysid, cmd in adv.commands.items():
+                st = by_id[sysid]
+                if now - st.time_s > limit:  # never from stale data (the advisor's rule too)
+                    s.stale_commands += 1
+                    continue
+                link.send_command(cmd, st, now)
+                s.commands_sent += 1
+
+    # --- the run -----------------------------------------------------------------------
+
+    def run(
+        self,
+        duration_s: float | None = None,
+        *,
+        stop_after_clear_s: float | None = None,
+        idle_timeout_s: float = 10.0,
+        stop: Callable[[], bool] | None = None,
+    ) -> LoopSummary:
+        """Cycle until ``duration_s`` (advisor clock), until ``stop_after_clear_s`` after a
+        release, until ``stop()`` is true, or (lockstep) until the simulator stops ticking
+        for ``idle_timeout_s``."""
+        start = None
+        next_cycle = self.clock()
+        last_tick_wall = time.monotonic()
+        released_at = None
+        try:
+            while True:
+                if stop is not None and stop():
+                    break
+                if self.fast:
+                    ticks = self.link.poll(0.05)
+                    if not ticks:
+                        if time.monotonic() - last_tick_wall > idle_timeout_s:
+                            break
+                        continue
+                    last_tick_wall = time.monotonic()
+                    ts = max(t.ts1 for t in ticks)
+                    self._now = ts * 1e-9
+                    now = self._now
+                    # a tick may arrive with the telemetry of its instant still in flight:
+                    self.link.poll(0.0)
+                    adv = self.cycle(now)
+                    for t in ticks:
+                        self.link.answer_tick(t, now)
+                else:
+                    now = self.clock()
+                    self.link.poll(max(0.0, min(0.01, next_cycle - now)))
+                    now = self.clock()
+                    if now < next_cycle:
+                        continue
+                    next_cycle += self.cycle_s
+                    if next_cycle < now:
+                        next_cycle = now + self.cycle_s
+                    for t in self.link.poll(0.0):
+                        self.link.answer_tick(t, now)
+                    adv = self.cycle(now)
+                if start is None:
+                    start = now
+                if adv is not None and "release" in adv.events:
+                    released_at = now
+                if duration_s is not None and now - start >= duration_s:
+                    break
+                if (
+                    stop_after_clear_s is not None
+                    and released_at is not None
+                    and now - released_at >= stop_after_clear_s
+                ):
+                    break
+        finally:
+            self.summary.link = dict(self.link.counts)
+            self.summary.link["vehicles"] = {
+                str(k): {"messages": sum(v.counts.values()), "mode": v.custom_mode}
+                for k, v in self.link.vehicles.items()
+            }
+            self.summary.link["events"] = list(self.link.events)
+            self.link.close()
+        return self.summary

@@ -1,0 +1,132 @@
+"""Seeded faults on one vehicle's downlink: loss, latency, reordering, dropout, GPS noise.
+
+    --faults "loss=0.3,latency=0.3,2.dropout=20:5,gps=2,reorder=0.05"
+
+A key applies to every vehicle, or to one when prefixed by its system id (``2.dropout``).
+``dropout=START:DURATION`` silences the vehicle's telemetry over that span of simulator time;
+``garbage=P`` sends a malformed datagram with probability P per telemetry message. Faults act
+on what the vehicle sends (telemetry, acknowledgements); the lockstep clock is exempt.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+
+class FaultSpecError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    loss: float = 0.0
+    latency_s: float = 0.0
+    reorder: float = 0.0
+    dropout: tuple[float, float] | None = None
+    gps_sigma_m: float = 0.0
+    garbage: float = 0.0
+
+    @property
+    def any(self) -> bool:
+        return self != FaultSpec()
+
+
+_KEYS = {
+    "loss": "loss",
+    "latency": "latency_s",
+    "reorder": "reorder",
+    "dropout": "dropout",
+    "gps": "gps_sigma_m",
+    "garbage": "garbage",
+}
+
+
+def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
+    """Per-vehicle fault specs from the ``--faults`` string."""
+    specs = {s: FaultSpec() for s in sysids}
+    if not text:
+        return specs
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise FaultSpecError(f"fault {item!r}: expected KEY=VALUE")
+        key, value = (p.strip() for p in item.split("=", 1))
+        targets = sysids
+        if "." in key:
+            sid, key = key.split(".", 1)
+            try:
+                targets = [int(sid)]
+            except ValueError:
+                raise FaultSpecError(f"fault {item!r}: {sid!r} is not a system id") from None
+            if targets[0] not in specs:
+                raise FaultSpecError(f"fault {item!r}: no vehicle with system id {sid}")
+        if key not in _KEYS:
+            raise FaultSpecError(f"fault {item!r}: unknown key (known: {', '.join(_KEYS)})")
+        try:
+            if key == "dropout":
+                a, b = (float(v) for v in value.split(":"))
+                if not (a >= 0 and b > 0):
+                    raise ValueError
+                parsed: object = (a, b)
+            else:
+                parsed = float(value)
+                lim = 1.0 if key in ("loss", "reorder", "garbage") else 1e4
+                if not (math.isfinite(parsed) and 0.0 <= parsed <= lim):
+                    raise ValueError
+        except ValueError:
+            raise FaultSpecError(f"fault {item!r}: bad value {value!r}") from None
+        for t in targets:
+            specs[t] = replace(specs[t], **{_KEYS[key]: parsed})
+    return specs
+
+
+class FaultyDownlink:
+    """Datagrams from one vehicle pass through here on their way out."""
+
+    def __init__(self, spec: FaultSpec, seed: int):
+        self.spec = spec
+        self.rng = np.random.default_rng(seed)
+        self._queue: list[tuple[float, int, bytes]] = []
+        self._n = 0
+        self.counts = {"sent": 0, "lost": 0, "silenced": 0, "garbage": 0, "reordered": 0}
+
+    def gps_noise(self):
+        s = self.spec.gps_sigma_m
+        return (0.0, 0.0) if s <= 0 else (self.rng.normal(0, s), self.rng.normal(0, s))
+
+    def silent(self, now_s: float) -> bool:
+        d = self.spec.dropout
+        return d is not None and d[0] <= now_s < d[0] + d[1]
+
+    def submit(self, now_s: float, data: bytes) -> None:
+        sp = self.spec
+        if self.silent(now_s):
+            self.counts["silenced"] += 1
+            return
+        if sp.loss > 0 and self.rng.random() < sp.loss:
+            self.counts["lost"] += 1
+            return
+        due = now_s + sp.latency_s
+        if sp.reorder > 0 and self.rng.random() < sp.reorder:
+            due += 0.05  # held back behind the datagrams that follow
+            self.counts["reordered"] += 1
+        self._n += 1
+        heapq.heappush(self._queue, (due, self._n, data))
+        if sp.garbage > 0 and self.rng.random() < sp.garbage:
+            self._n += 1
+            junk = bytes(self.rng.integers(0, 256, int(self.rng.integers(1, 64)), dtype=np.uint8))
+            heapq.heappush(self._queue, (due, self._n, b"\xfd" + junk))
+            self.counts["garbage"] += 1
+
+    def release(self, now_s: float) -> list[bytes]:
+        out = []
+        while self._queue and self._queue[0][0] <= now_s + 1e-9:
+            out.append(heapq.heappop(self._queue)[2])
+        self.counts["sent"] += len(out)
+        return out

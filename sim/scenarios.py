@@ -1,0 +1,270 @@
+"""Named encounters for the simulated pair, and seeded random ones for Monte-Carlo.
+
+Every scenario is a pair of airframes (its own airframe file, written by ``pairadvisor sim
+--airframes-out``) and initial states set so that the encounter is real: flying straight, the
+pair would pass closer than the required miss. Vehicles start in AUTO on a mission leg along
+their initial course, which is what they return to afterwards.
+
+Two scenarios start *on* a feature of the synthesis, placed so that when a command sent at
+t = 0 takes effect (after the configured latency, flying straight) the pair sits on it:
+``tie_break`` on an RR-LL dispersal point (RR and LL give the same miss; the paper's rule
+names the shorter one) and ``near_triple`` at the triple point. Their first advisory cycle
+is at t = 0 in the lockstep mode, where the simulator waits for the advisor before moving.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+
+import numpy as np
+
+from advisor import Curve, dispersal_point, triple_point
+from advisor.airframes import Config, parse_config
+from advisor.geodesy import TangentPlane
+
+from .dynamics import VehicleModel
+from .vehicle import SimVehicle, Waypoint
+
+#: ArduPilot SITL's default home (CMAC, Canberra).
+HOME_LAT_DEG = -35.363261
+HOME_LON_DEG = 149.165230
+ALT_M = 584.0 + 100.0
+
+AIRFRAMES = """\
+[airframes.trainer]
+kind = "fixed_wing"
+max_bank_deg = 45.0
+roll_rate_dps = 90.0
+command = "bank"
+cruise_speed_mps = 18.0
+
+[airframes.surveyor]
+kind = "fixed_wing"
+max_bank_deg = 30.0
+roll_time_constant_s = 0.5
+command = "bank"
+cruise_speed_mps = 18.0
+
+[airframes.quad]
+kind = "multirotor"
+max_yaw_rate_dps = 45.0
+yaw_accel_dps2 = 90.0
+command = "yaw_rate"
+cruise_speed_mps = 15.5
+"""
+
+ALERTING = """
+[alerting]
+required_miss_m = 50.0
+vertical_separation_m = 30.0
+look_ahead_s = 30.0
+alert_range_m = 150.0
+tie_tol_m = 1.0
+switch_margin_m = 10.0
+engage_margin_m = 10.0
+engage_lead_s = 2.0
+latency_s = 0.3
+max_state_age_s = 1.0
+release_hold_s = 3.0
+recovery = "previous_mode"
+"""
+
+
+@dataclass(frozen=True)
+class Start:
+    sysid: int
+    airframe: str
+    north_m: float
+    east_m: float
+    course_deg: float
+    speed_mps: float
+    alt_m: float = ALT_M
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    starts: tuple[Start, Start]
+    duration_s: float = 90.0
+    expect_strategy: str | None = None  # the paper's rule, where the scenario is built on it
+
+    def airframe_toml(self) -> str:
+        vehicles = "\n".join(f'{s.sysid} = "{s.airframe}"' for s in self.starts)
+        return f"{AIRFRAMES}\n[vehicles]\n{vehicles}\n{ALERTING}"
+
+    def config(self) -> Config:
+        return parse_config(tomllib.loads(self.airframe_toml()), f"scenario {self.name}")
+
+    def plane(self) -> TangentPlane:
+        return TangentPlane(math.radians(HOME_LAT_DEG), math.radians(HOME_LON_DEG), 0.0)
+
+    def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=(37.0, 123.0)) -> list[SimVehicle]:
+        cfg, plane = self.config(), self.plane()
+        out = []
+        for s, boot in zip(self.starts, boot_offsets_s, strict=True):
+            m = VehicleModel(
+                s.sysid,
+                cfg.airframe_of(s.sysid),
+                plane,
+                s.north_m,
+                s.east_m,
+                s.alt_m,
+                math.radians(s.course_deg),
+                s.speed_mps,
+            )
+            c = m.course
+            leg = [Waypoint(s.north_m + 6000.0 * math.cos(c), s.east_m + 6000.0 * math.sin(c))]
+            out.append(SimVehicle(m, leg, boot_time_s=-boot, epoch_s=epoch_s))
+        return out
+
+
+def _meeting(name, desc, a, b, crossing_deg, va, vb, t_meet=40.0, miss_m=12.0, **kw):
+    """Vehicle a flies north from the origin; b crosses its track at ``crossing_deg`` so that,
+    flying straight, they would pass ``miss_m`` apart after ``t_meet`` seconds."""
+    c = math.radians(crossing_deg)
+    pn, pe = va * t_meet, miss_m
+    bn, be = pn - vb * t_meet * math.cos(c), pe - vb * t_meet * math.sin(c)
+    return Scenario(
+        name, desc, (Start(1, a, 0.0, 0.0, 0.0, va), Start(2, b, bn, be, crossing_deg, vb)), **kw
+    )
+
+
+def _rates(a: str, b: str, speed: float) -> tuple[float, float]:
+    cfg = parse_config(tomllib.loads(f'{AIRFRAMES}\n[vehicles]\n1 = "{a}"\n2 = "{b}"\n{ALERTING}'))
+    return cfg.airframe_of(1).max_turn_rate(speed), cfg.airframe_of(2).max_turn_rate(speed)
+
+
+def _on_synthesis_point(name, desc, theta_deg, miss_m=None, triple=False, **kw):
+    """Trainer (1) and surveyor (2) at 18 m/s placed on the RR-LL curve (or the triple point)
+    at the moment a command sent at t = 0 takes effect."""
+    V = 18.0
+    w1, w2 = _rates("trainer", "surveyor", V)
+    R1, omega = V / w1, w2 / w1
+    theta = math.radians(theta_deg)
+    if triple:
+        p = triple_point(theta, omega)
+        x, y = p.x, p.y
+    else:
+        p = dispersal_point(Curve.RR_LL, theta, omega, miss_m / R1)
+        x, y = p.x, p.y
+    lat = tomllib.loads(ALERTING)["alerting"]["latency_s"]
+    back = V * lat
+    n2 = y * R1 - back * math.cos(theta)
+    e2 = x * R1 - back * math.sin(theta)
+    return Scenario(
+        name,
+        desc,
+        (Start(1, "trainer", -back, 0.0, 0.0, V), Start(2, "surveyor", n2, e2, theta_deg, V)),
+        **kw,
+    )
+
+
+def _build() -> dict[str, Scenario]:
+    sc = [
+        _meeting(
+            "head_on",
+            "trainer and surveyor head-on, 12 m apart",
+            "trainer",
+            "surveyor",
+            180.0,
+            18.0,
+            18.0,
+        ),
+        _meeting(
+            "crossing_90",
+            "trainer and surveyor crossing at 90°",
+            "trainer",
+            "surveyor",
+            90.0,
+            18.0,
+            18.0,
+        ),
+        _meeting(
+            "crossing_120",
+            "crossing at 120°, the surveyor from the right",
+            "trainer",
+            "surveyor",
+            240.0,
+            18.0,
+            18.0,
+        ),
+        Scenario(
+            "overtaking",
+            "the surveyor (19.8 m/s) overtakes the trainer (18 m/s) 8 m to its side",
+            (
+                Start(1, "trainer", 0.0, 0.0, 0.0, 18.0),
+                Start(2, "surveyor", -150.0, 8.0, 0.0, 19.8),
+            ),
+            duration_s=150.0,
+        ),
+        _meeting(
+            "fixed_wing_quad",
+            "surveyor (16 m/s, 20°/s) and a quadcopter (15.5 m/s, 45°/s: ω ≈ 2.2) crossing at 100°",
+            "surveyor",
+            "quad",
+            100.0,
+            16.0,
+            15.5,
+        ),
+        _on_synthesis_point(
+            "tie_break",
+            "on an RR-LL dispersal point (θ0 = 150°, ω = 0.58): "
+            "RR and LL tie, the shorter maneuver (LL) wins",
+            150.0,
+            miss_m=78.0,
+            expect_strategy="LL",
+            duration_s=60.0,
+        ),
+        _on_synthesis_point(
+            "near_triple",
+            "at the triple point (θ0 = 145°, ω = 0.58): RR, LL and RL within a metre",
+            145.0,
+            triple=True,
+            duration_s=60.0,
+        ),
+    ]
+    return {s.name: s for s in sc}
+
+
+SCENARIOS = _build()
+
+
+def random_scenario(seed: int) -> Scenario:
+    """A seeded random encounter: airframes, crossing angle, speeds within the supported ratio,
+    straight-line miss below the required one, meeting 35-50 s after the start."""
+    rng = np.random.default_rng(seed)
+    pairs = [
+        ("trainer", "surveyor"),
+        ("trainer", "trainer"),
+        ("surveyor", "surveyor"),
+        ("trainer", "quad"),
+        ("surveyor", "quad"),
+    ]
+    a, b = pairs[int(rng.integers(len(pairs)))]
+    va = float(rng.uniform(15.5, 19.0))
+    vb = float(va * rng.uniform(0.92, 1.08))
+    angle = float(rng.uniform(60.0, 300.0))
+    t_meet = float(rng.uniform(35.0, 50.0))
+    miss = float(rng.uniform(-40.0, 40.0))
+    name = f"random_{seed}"
+    desc = f"random encounter (seed {seed})"
+    return _meeting(name, desc, a, b, angle, va, vb, t_meet=t_meet, miss_m=miss)
+
+
+def get(name: str) -> Scenario:
+    if name in SCENARIOS:
+        return SCENARIOS[name]
+    if name.startswith("random_"):
+        try:
+            return random_scenario(int(name.split("_", 1)[1]))
+        except ValueError:
+            pass
+    raise KeyError(
+        f"unknown scenario {name!r}: choose one of {', '.join(SCENARIOS)} or random_SEED"
+    )
+
+
+__all__ = ["SCENARIOS", "Scenario", "Start", "get", "random_scenario"]

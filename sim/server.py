@@ -1,0 +1,270 @@
+"""The simulated pair as a process: two MAVLink 2 vehicles on real UDP (or TCP) endpoints.
+
+Real time (default): physics at 100 Hz paced by the wall clock, for use with any MAVLink tool.
+
+Lockstep (``--fast``): deterministic and faster than real time. After each 0.1 s of simulator
+time the simulator sends a TIMESYNC request (tc1 = 0, ts1 = its clock in ns) from a vehicle on
+every endpoint and waits until the advisor answers it (tc1 ≠ 0, same ts1), handling whatever
+else arrives meanwhile (commands, mode changes, requests) at that simulator time. The advisor
+keeps its clock from these ticks and from telemetry time, never the wall, and seeded faults
+then repeat exactly. The simulator does not move before the first answer.
+
+Truth (the minimum separation, from the dynamics, not from telemetry) is printed at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import select
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from link.mavlink import EndpointError, mavlink, open_endpoint
+
+from .faults import FaultSpecError, FaultyDownlink, parse_faults
+from .scenarios import SCENARIOS, Scenario, get
+from .vehicle import SimVehicle
+
+PHYSICS_DT = 0.01
+TICK_S = 0.1
+FAST_EPOCH = 1_700_000_000.0  # unix time at simulator time 0 in lockstep runs (deterministic)
+ACK_TIMEOUT_S = 30.0  # wall seconds to wait for the advisor in lockstep before giving up
+
+
+class SimError(RuntimeError):
+    pass
+
+
+@dataclass
+class Truth:
+    """Separation from the dynamics at every physics step: the overall minimum, and the
+    minimum over each 0.1 s bin (so that a window of the run can be judged afterwards)."""
+
+    min_separation_m: float = math.inf
+    time_of_min_s: float = 0.0
+    bins: list[float] = field(default_factory=list)
+    track: list[tuple[float, float, float, float, float]] = field(default_factory=list)
+
+    def update(self, t: float, a: SimVehicle, b: SimVehicle, keep_track: bool) -> None:
+        ma, mb = a.model, b.model
+        d = math.hypot(ma.north_m - mb.north_m, ma.east_m - mb.east_m)
+        if d < self.min_separation_m:
+            self.min_separation_m, self.time_of_min_s = d, t
+        k = int(t / TICK_S + 1e-9)
+        while len(self.bins) <= k:
+            self.bins.append(math.inf)
+        self.bins[k] = min(self.bins[k], d)
+        if keep_track:
+            self.track.append((t, ma.north_m, ma.east_m, mb.north_m, mb.east_m))
+
+
+class SimServer:
+    def __init__(
+        self,
+        scenario: Scenario,
+        outs: list[str],
+        *,
+        fast: bool = False,
+        faults: str | None = None,
+        seed: int = 0,
+        epoch_s: float | None = None,
+        keep_track: bool = False,
+    ):
+        if not 1 <= len(outs) <= 2:
+            raise SimError("give one endpoint (both vehicles) or two (one each)")
+        self.scenario = scenario
+        self.fast = fast
+        self.epoch = (FAST_EPOCH if fast else time.time()) if epoch_s is None else epoch_s
+        self.vehicles = scenario.vehicles(epoch_s=self.epoch)
+        sysids = [v.sysid for v in self.vehicles]
+        specs = parse_faults(faults, sysids)
+        self.downlinks = {
+            v.sysid: FaultyDownlink(specs[v.sysid], seed * 1000 + v.sysid) for v in self.vehicles
+        }
+        for v in self.vehicles:
+            if specs[v.sysid].gps_sigma_m > 0:
+                v.gps_noise = self.downlinks[v.sysid].gps_noise
+        self.conns = [
+            open_endpoint(o, source_system=self.vehicles[0].sysid, source_component=1) for o in outs
+        ]
+        # vehicle → connection: one shared, or one each
+        self.conn_of = {
+            v.sysid: self.conns[min(i, len(self.conns) - 1)] for i, v in enumerate(self.vehicles)
+        }
+        self.truth = Truth()
+        self.keep_track = keep_track
+        self.t = 0.0
+        self.counts = {"received": 0, "bad_data": 0, "ticks": 0}
+
+    # --- I/O ---------------------------------------------------------------------------
+
+    def _emit(self) -> None:
+        for v in self.vehicles:
+            dl = self.downlinks[v.sysid]
+            for _, data in v.due(self.t):
+                dl.submit(self.t, data)
+            conn = self.conn_of[v.sysid]
+            for data in dl.release(self.t):
+                conn.write(data)
+
+    def _receive(self, timeout: float) -> list:
+        """Read what arrived (waiting up to ``timeout``), dispatch it, return TIMESYNC answers."""
+        answers = []
+        socks = [c.port for c in self.conns if hasattr(c, "port")]
+        if timeout > 0 and socks:
+            select.select(socks, [], [], timeout)
+        for conn in self.conns:
+            while True:
+                try:
+                    msg = conn.recv_msg()
+                except Exception:  # a malformed datagram must never stop the simulator
+                    self.counts["bad_data"] += 1
+                    continue
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == "BAD_DATA":
+                    self.counts["bad_data"] += 1
+                    continue
+                self.counts["received"] += 1
+                if kind == "TIMESYNC" and msg.tc1 != 0:
+                    answers.append((conn, msg.ts1))
+                    continue
+                for v in self.vehicles:
+                    if self.conn_of[v.sysid] is not conn:
+                        continue
+                    for reply in v.handle(msg, self.t):
+                        self.downlinks[v.sysid].submit(self.t, reply)
+        for v in self.vehicles:
+            conn = self.conn_of[v.sysid]
+            for data in self.downlinks[v.sysid].release(self.t):
+                conn.write(data)
+        return answers
+
+    def _tick(self) -> None:
+        """Lockstep: announce the simulator time on every endpoint and wait for the answers."""
+        t_ns = round((self.epoch + self.t) * 1e9)
+        waiting = set()
+        for conn in self.conns:
+            v = next(v for v in self.vehicles if self.conn_of[v.sysid] is conn)
+            conn.write(v.identity.pack(mavlink.MAVLink_timesync_message(0, t_ns)))
+            waiting.add(id(conn))
+        deadline = time.monotonic() + ACK_TIMEOUT_S
+        last_resend = time.monotonic()
+        while waiting:
+            for conn, ts1 in self._receive(0.05):
+                if ts1 == t_ns:
+                    waiting.discard(id(conn))
+            now = time.monotonic()
+            if now > deadline:
+                raise SimError(f"lockstep: no answer from the advisor for {ACK_TIMEOUT_S:g} s")
+            if waiting and now - last_resend > 1.0:  # a lost tick is sent again
+                for conn in self.conns:
+                    if id(conn) in waiting:
+                        v = next(v for v in self.vehicles if self.conn_of[v.sysid] is conn)
+                        conn.write(v.identity.pack(mavlink.MAVLink_timesync_message(0, t_ns)))
+                last_resend = now
+        self.counts["ticks"] += 1
+
+    def _step(self) -> None:
+        for v in self.vehicles:
+            v.control(self.t)
+        for v in self.vehicles:
+            v.model.step(PHYSICS_DT)
+        self.t = round(self.t + PHYSICS_DT, 9)
+        self.truth.update(self.t, self.vehicles[0], self.vehicles[1], self.keep_track)
+        self._emit()
+
+    # --- the run -----------------------------------------------------------------------
+
+    def run(self, duration_s: float) -> dict:
+        self.truth.update(0.0, self.vehicles[0], self.vehicles[1], self.keep_track)
+        self._emit()
+        steps_per_tick = round(TICK_S / PHYSICS_DT)
+        start = time.monotonic()
+        while self.t < duration_s - 1e-9:
+            if self.fast:
+                self._tick()
+                for _ in range(steps_per_tick):
+                    self._step()
+            else:
+                wall = time.monotonic() - start
+                while self.t + PHYSICS_DT <= wall and self.t < duration_s:
+                    self._step()
+                self._receive(max(0.0, min(PHYSICS_DT, self.t + PHYSICS_DT - wall)))
+        for c in self.conns:
+            c.close()
+        return self.summary()
+
+    def summary(self) -> dict:
+        return {
+            "scenario": self.scenario.name,
+            "min_separation_m": self.truth.min_separation_m,
+            "time_of_min_s": self.truth.time_of_min_s,
+            "separation_bin_s": TICK_S,
+            "separation_bins_m": [round(b, 3) for b in self.truth.bins],
+            "duration_s": self.t,
+            "epoch_s": self.epoch,
+            "faults": {str(k): d.counts for k, d in self.downlinks.items()},
+            "counts": self.counts,
+            "vehicles": {
+                str(v.sysid): {
+                    "mode": v.mode,
+                    "handled": v.counts["handled"],
+                    "foreign": v.counts["foreign"],
+                }
+                for v in self.vehicles
+            },
+        }
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="head_on", help="a scenario name (--list) or random_SEED")
+    p.add_argument(
+        "--out",
+        action="append",
+        metavar="ENDPOINT",
+        help="where the vehicles talk, e.g. udpout:127.0.0.1:14550 (twice: one each)",
+    )
+    p.add_argument("--airframes-out", metavar="FILE", help="write the scenario's airframe file")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--fast", action="store_true", help="lockstep with the advisor, deterministic")
+    p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2"')
+    p.add_argument("--seed", type=int, default=0, help="seed of the faults")
+    p.add_argument("--list", action="store_true", help="print the scenario names")
+    p.add_argument("--json", action="store_true", help="print what really happened as JSON")
+
+
+def main(args: argparse.Namespace, out=sys.stdout) -> int:
+    if args.list:
+        out.write("\n".join(SCENARIOS) + "\n")
+        return 0
+    try:
+        scenario = get(args.scenario)
+    except KeyError as e:
+        raise SimError(str(e.args[0])) from None
+    if args.airframes_out:
+        Path(args.airframes_out).write_text(scenario.airframe_toml(), encoding="utf-8")
+    if not args.out:
+        raise SimError("give --out ENDPOINT (for example udpout:127.0.0.1:14550)")
+    duration = scenario.duration_s if args.duration is None else args.duration
+    if not (math.isfinite(duration) and duration > 0):
+        raise SimError(f"--duration must be > 0, got {duration!r}")
+    try:
+        server = SimServer(scenario, args.out, fast=args.fast, faults=args.faults, seed=args.seed)
+    except (EndpointError, FaultSpecError) as e:
+        raise SimError(str(e)) from None
+    summary = server.run(duration)
+    if args.json:
+        out.write(json.dumps(summary) + "\n")
+    else:
+        out.write(
+            f"{summary['scenario']}: minimum separation {summary['min_separation_m']:.1f} m "
+            f"at t = {summary['time_of_min_s']:.1f} s\n"
+        )
+    out.flush()
+    return 0

@@ -1,0 +1,317 @@
+"""One simulated vehicle as a MAVLink 2 system that behaves like ArduPilot (Plane or Copter).
+
+Sockets are not here (``sim.server``): a ``SimVehicle`` takes decoded messages in and gives
+packed bytes out, so it can be driven by real UDP, by a test, or by a lockstep clock.
+
+Behaviour copied from ArduPilot (field notes):
+- HEARTBEAT with the vehicle type, ``MAV_AUTOPILOT_ARDUPILOTMEGA`` and the custom mode;
+  GLOBAL_POSITION_INT, ATTITUDE, VFR_HUD and SYS_STATUS at their stream intervals, which
+  MAV_CMD_SET_MESSAGE_INTERVAL changes (-1 disables, 0 restores the default);
+- MAV_CMD_REQUEST_MESSAGE for AUTOPILOT_VERSION and HOME_POSITION; SET_MODE and
+  MAV_CMD_DO_SET_MODE with ArduPilot custom modes (Plane GUIDED 15, AUTO 10; Copter GUIDED 4,
+  AUTO 3), acknowledged with COMMAND_ACK; unknown commands get MAV_RESULT_UNSUPPORTED;
+- in GUIDED a fixed wing follows SET_ATTITUDE_TARGET's roll (clamped to its limit), a
+  multirotor SET_POSITION_TARGET_LOCAL_NED's velocity direction and yaw rate; a target not
+  refreshed for 3 s lapses (the wing levels, the multirotor stops turning);
+- AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
+- TIMESYNC requests are answered; messages addressed to another system are ignored.
+
+Simplifications, stated: constant speed (the airframe model of ``sim.dynamics``), no altitude
+control (altitude held), a multirotor keeps its speed after a lapse instead of stopping.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from link.mavlink import Identity, auto_mode, guided_mode, mavlink
+
+from .dynamics import VehicleModel
+
+GUIDED_TIMEOUT_S = 3.0
+STEER_GAIN = 0.6  # 1/s: turn-rate command per radian of course error in AUTO
+DEFAULT_INTERVALS_S = {  # ArduPilot-like default stream rates (low; clients ask for more)
+    "HEARTBEAT": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "GLOBAL_POSITION_INT": 1.0,
+    "ATTITUDE": 1.0,
+    "VFR_HUD": 0.5,
+    "SYS_STATUS": 1.0,
+}
+_MSG_IDS = {
+    "GLOBAL_POSITION_INT": mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    "ATTITUDE": mavlink.MAVLINK_MSG_ID_ATTITUDE,
+    "VFR_HUD": mavlink.MAVLINK_MSG_ID_VFR_HUD,
+    "SYS_STATUS": mavlink.MAVLINK_MSG_ID_SYS_STATUS,
+    "HEARTBEAT": mavlink.MAVLINK_MSG_ID_HEARTBEAT,
+    "SYSTEM_TIME": mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
+}
+_NAMES = {v: k for k, v in _MSG_IDS.items()}
+
+
+@dataclass
+class Waypoint:
+    north_m: float
+    east_m: float
+
+
+@dataclass
+class SimVehicle:
+    """A simulated ArduPilot vehicle around a ``VehicleModel`` (the truth)."""
+
+    model: VehicleModel
+    mission: list[Waypoint] = field(default_factory=list)
+    mode: int = -1  # custom mode; -1 → AUTO of the vehicle's kind
+    boot_time_s: float = 0.0  # on the simulator's clock
+    epoch_s: float = 0.0  # unix time at simulator time 0 (SYSTEM_TIME maps boot time to it)
+    gps_noise: object = None  # callable() -> (dn, de) metres, from faults
+    intervals: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_INTERVALS_S))
+
+    def __post_init__(self) -> None:
+        self.sysid = self.model.sysid
+        self.fixed_wing = self.model.airframe.is_fixed_wing
+        if self.mode < 0:
+            self.mode = auto_mode(self.fixed_wing)
+        self.identity = Identity(self.sysid, 1)
+        self._next_due = {k: 0.0 for k in self.intervals}
+        self._target: tuple[float, ...] | None = None  # (value[, vn, ve], time received)
+        self._wp = 0
+        self.home = self.model.plane.from_ned([self.model.north_m, self.model.east_m, 0.0])
+        self.counts = {"foreign": 0, "handled": 0}
+
+    # --- incoming ------------------------------------------------------------------------
+
+    def addressed(self, msg) -> bool:
+        target = getattr(msg, "target_system", None)
+        return target is None or target in (0, self.sysid)
+
+    def handle(self, msg, now_s: float) -> list[bytes]:
+        """React to one decoded message; returns the packed replies."""
+        if not self.addressed(msg):
+            self.counts["foreign"] += 1
+            return []
+        self.counts["handled"] += 1
+        kind = msg.get_type()
+        if kind == "COMMAND_LONG":
+            return self._command(msg, now_s)
+        if kind == "SET_MODE":
+            self.mode = int(msg.custom_mode)
+            self._target = None
+            return []
+        if kind == "SET_ATTITUDE_TARGET" and self.fixed_wing and self.in_guided:
+            if not msg.type_mask & 0b1000_0000:  # attitude not ignored
+                w, x, y, z = msg.q
+                roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+                self._target = (roll, now_s)
+            return []
+        if kind == "SET_POSITION_TARGET_LOCAL_NED" and not self.fixed_wing and self.in_guided:
+            if not msg.type_mask & 0b0000_1000_0000_0000:  # yaw rate not ignored
+                self._target = (float(msg.yaw_rate), float(msg.vx), float(msg.vy), now_s)
+            return []
+        if kind == "TIMESYNC" and msg.tc1 == 0:
+            t_ns = round((self.epoch_s + now_s) * 1e9)
+            return [self.identity.pack(mavlink.MAVLink_timesync_message(t_ns, msg.ts1))]
+        return []
+
+    def _ack(self, command: int, result: int, msg) -> bytes:
+        return self.identity.pack(
+            mavlink.MAVLink_command_ack_message(
+                command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+        )
+
+    def _command(self, msg, now_s: float) -> list[bytes]:
+        c = int(msg.command)
+        ok = mavlink.MAV_RESULT_ACCEPTED
+        if c == mavlink.MAV_CMD_DO_SET_MODE:
+            self.mode = int(msg.param2)
+            self._target = None
+            return [self._ack(c, ok, msg)]
+        if c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            name = _NAMES.get(int(msg.param1))
+            if name is None:
+                return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
+            us = msg.param2
+            if us < 0:
+                self.intervals[name] = math.inf
+            elif us == 0:
+                self.intervals[name] = DEFAULT_INTERVALS_S[name]
+            else:
+                self.intervals[name] = max(us * 1e-6, 0.001)
+            self._next_due[name] = now_s
+            return [self._ack(c, ok, msg)]
+        if c == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            mid = int(msg.param1)
+            if mid == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+                return [self._ack(c, ok, msg), self._autopilot_version()]
+            if mid == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
+                return [self._ack(c, ok, msg), self._home_position()]
+            name = _NAMES.get(mid)
+            if name is not None:
+                return [self._ack(c, ok, msg), self._message(name, now_s)]
+            return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
+        return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
+
+    # --- flying --------------------------------------------------------------------------
+
+    @property
+    def in_guided(self) -> bool:
+        return self.mode == guided_mode(self.fixed_wing)
+
+    @property
+    def in_auto(self) -> bool:
+        return self.mode == auto_mode(self.fixed_wing)
+
+    def control(self, now_s: float) -> None:
+        """Set the model's control target from the mode (called before each physics step)."""
+        m = self.model
+        if (
+            self.in_guided
+            and self._target is not None
+            and now_s - self._target[-1] <= GUIDED_TIMEOUT_S
+        ):
+            if self.fixed_wing:
+                m.command(self._target[0])
+            else:
+                yaw_rate, vn, ve, t = self._target
+                course_cmd = math.atan2(ve, vn) + yaw_rate * (now_s - t)
+                err = (course_cmd - m.course + math.pi) % (2 * math.pi) - math.pi
+                m.command(yaw_rate + STEER_GAIN * err)
+            return
+        if self.in_guided:
+            self._target = None  # lapsed
+            m.command(0.0)
+            return
+        if self.in_auto and self._wp < len(self.mission):
+            wp = self.mission[self._wp]
+            dn, de = wp.north_m - m.north_m, wp.east_m - m.east_m
+            if math.hypot(dn, de) < max(3.0 * m.speed_mps, 30.0):
+                self._wp += 1
+                return self.control(now_s)
+            err = (math.atan2(de, dn) - m.course + math.pi) % (2 * math.pi) - math.pi
+            rate = max(
+                -m.airframe.max_turn_rate(m.speed_mps),
+                min(m.airframe.max_turn_rate(m.speed_mps), STEER_GAIN * err),
+            )
+            m.command(m.airframe.control_of(rate, m.speed_mps))
+            return
+        m.command(0.0)
+
+    # --- outgoing ------------------------------------------------------------------------
+
+    def boot_ms(self, now_s: float) -> int:
+        return round((now_s - self.boot_time_s) * 1000.0) & 0xFFFFFFFF
+
+    def due(self, now_s: float) -> Iterable[tuple[str, bytes]]:
+        """Telemetry messages due at ``now_s`` (stream scheduling)."""
+        for name, interval in self.intervals.items():
+            if not math.isfinite(interval):
+                continue
+            if now_s + 1e-9 >= self._next_due[name]:
+                nxt = self._next_due[name] + interval
+                self._next_due[name] = nxt if nxt > now_s else now_s + interval
+                yield name, self._message(name, now_s)
+
+    def _position(self):
+        m = self.model
+        n, e = m.north_m, m.east_m
+        if self.gps_noise is not None:
+            dn, de = self.gps_noise()
+            n, e = n + dn, e + de
+        lat, lon, _ = m.plane.from_ned([n, e, -m.alt_m])
+        return lat, lon
+
+    def _message(self, name: str, now_s: float) -> bytes:
+        m = self.model
+        if name == "HEARTBEAT":
+            kind = mavlink.MAV_TYPE_FIXED_WING if self.fixed_wing else mavlink.MAV_TYPE_QUADROTOR
+            msg = mavlink.MAVLink_heartbeat_message(
+                kind,
+                mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                217,
+                self.mode,
+                mavlink.MAV_STATE_ACTIVE,
+                3,
+            )
+        elif name == "GLOBAL_POSITION_INT":
+            lat, lon = self._position()
+            vn, ve = m.speed_mps * math.cos(m.course), m.speed_mps * math.sin(m.course)
+            msg = mavlink.MAVLink_global_position_int_message(
+                self.boot_ms(now_s),
+                round(math.degrees(lat) * 1e7),
+                round(math.degrees(lon) * 1e7),
+                round(m.alt_m * 1000),
+                round((m.alt_m - self.home[2]) * 1000),
+                round(vn * 100),
+                round(ve * 100),
+                round(-m.climb_mps * 100),
+                round(math.degrees(m.course) * 100) % 36000,
+            )
+        elif name == "ATTITUDE":
+            roll = m.control if self.fixed_wing else 0.0
+            yaw = (m.course + math.pi) % (2 * math.pi) - math.pi
+            msg = mavlink.MAVLink_attitude_message(
+                self.boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, m.turn_rate
+            )
+        elif name == "VFR_HUD":
+            msg = mavlink.MAVLink_vfr_hud_message(
+                m.speed_mps,
+                m.speed_mps,
+                round(math.degrees(m.course)) % 360,
+                50,
+                m.alt_m,
+                m.climb_mps,
+            )
+        elif name == "SYSTEM_TIME":
+            msg = mavlink.MAVLink_system_time_message(
+                round((self.epoch_s + now_s) * 1e6), self.boot_ms(now_s)
+            )
+        elif name == "SYS_STATUS":
+            sensors = 0b1111111
+            msg = mavlink.MAVLink_sys_status_message(
+                sensors, sensors, sensors, 200, 16_200, 1500, 80, 0, 0, 0, 0, 0, 0
+            )
+        else:
+            raise KeyError(name)
+        return self.identity.pack(msg)
+
+    def _autopilot_version(self) -> bytes:
+        caps = (
+            mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+            | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+            | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+            | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        )
+        msg = mavlink.MAVLink_autopilot_version_message(
+            caps,
+            (4 << 24) | (5 << 16),
+            0,
+            0,
+            0,
+            [0] * 8,
+            [0] * 8,
+            [0] * 8,
+            0x1209,
+            0x5741,
+            self.sysid,
+        )
+        return self.identity.pack(msg)
+
+    def _home_position(self) -> bytes:
+        lat, lon, alt = self.home
+        msg = mavlink.MAVLink_home_position_message(
+            round(math.degrees(lat) * 1e7),
+            round(math.degrees(lon) * 1e7),
+            round(alt * 1000),
+            0.0,
+            0.0,
+            0.0,
+            [1.0, 0.0, 0.0, 0.0],
+            0.0,
+            0.0,
+            0.0,
+        )
+        return self.identity.pack(msg)
