@@ -53,6 +53,10 @@ from .optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN, T_MA
 from .roll_in import merge, profile
 from .strategies import STRATEGIES, Strategy
 
+#: A state stamped further than this ahead of the advisor's clock is treated as stale (a clock
+#: mismatch), like one that is too old.
+FUTURE_TOL_S = 0.25
+
 EQUAL_SPEED_NOTE = (
     "the paper's dispersal curves assume equal speeds; with speed ratio {nu:.3g} the strategies "
     "are evaluated directly"
@@ -342,17 +346,32 @@ class Advisor:
                 switches=self.switches,
             )
         stale = tuple(
-            s.sysid for s in states if now_s - s.time_s > st.max_state_age_s or s.time_s > now_s
+            s.sysid
+            for s in states
+            if now_s - s.time_s > st.max_state_age_s or s.time_s - now_s > FUTURE_TOL_S
         )
         if stale:
             ages = ", ".join(f"{s.sysid}: {now_s - s.time_s:.2f} s" for s in states)
+            cmds: dict[int, Command] = {}
+            if self.state is AlertState.RESOLUTION and self.strategy is not None:
+                # the vehicle with fresh data keeps flying its half of the committed strategy
+                # (its command depends on nothing stale); the stale one gets nothing
+                cmds = {
+                    k: c
+                    for k, c in self._commands(self.strategy, ref, other).items()
+                    if k not in stale
+                }
             return Advisory(
                 now_s,
                 self.state,
                 self.strategy,
                 stale=stale,
+                commands=cmds,
                 switches=self.switches,
-                reason=f"stale state, no command (ages {ages}; limit {st.max_state_age_s:g} s)",
+                reason=(
+                    f"stale state of {', '.join(map(str, stale))}, no command to it "
+                    f"(ages {ages}; limit {st.max_state_age_s:g} s)"
+                ),
             )
 
         rng = math.hypot(other.north_m - ref.north_m, other.east_m - ref.east_m)

@@ -13,13 +13,22 @@ from __future__ import annotations
 
 import os
 import re
+import socket
 
 os.environ["MAVLINK20"] = "1"
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-__all__ = ["Endpoint", "Identity", "mavlink", "mavutil", "open_endpoint", "parse_endpoint"]
+__all__ = [
+    "Endpoint",
+    "Identity",
+    "mavlink",
+    "mavutil",
+    "open_endpoint",
+    "parse_endpoint",
+    "receive",
+]
 
 _ENDPOINT = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):([^:]+):(\d{1,5})$")
 
@@ -107,3 +116,51 @@ class Identity:
 
     def pack(self, msg) -> bytes:
         return msg.pack(self.mav)
+
+
+def receive(conn) -> tuple[list, int]:
+    """Everything waiting on a connection: ``(messages, malformed)``.
+
+    Over UDP every datagram holds whole packets, so the parser is reset at each datagram
+    boundary: a malformed datagram whose header claims a long payload cannot swallow the
+    packets that follow it (pymavlink's stream parser would wait for those bytes, and eat
+    the next datagrams). BAD_DATA and undecodable bytes are counted, never raised.
+    """
+    msgs: list = []
+    bad = 0
+    mav = conn.mav
+    if not hasattr(conn, "port") or conn.port.type != socket.SOCK_DGRAM:
+        while True:  # a byte stream (TCP): pymavlink's own framing
+            try:
+                m = conn.recv_msg()
+            except Exception:
+                bad += 1
+                continue
+            if m is None:
+                return msgs, bad
+            if m.get_type() == "BAD_DATA":
+                bad += 1
+            else:
+                msgs.append(m)
+    while True:
+        try:
+            data = conn.recv()
+        except OSError:
+            return msgs, bad
+        if not data:
+            return msgs, bad
+        try:
+            got = mav.parse_buffer(data) or []
+        except Exception:
+            got = []
+            bad += 1
+        for m in got:
+            if m.get_type() == "BAD_DATA":
+                bad += 1
+            else:
+                msgs.append(m)
+        if mav.buf_len() > 0:  # a partial packet at the end of a datagram: garbage
+            bad += 1
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2

@@ -29,7 +29,7 @@ from typing import BinaryIO
 from advisor.advisory import Command
 from advisor.encounter import VehicleState
 
-from .mavlink import Identity, mavlink, open_endpoint
+from .mavlink import Identity, mavlink, open_endpoint, receive
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
@@ -121,17 +121,9 @@ class PairLink:
             select.select(socks, [], [], timeout)
         ticks: list[Tick] = []
         for conn in self.conns:
-            while True:
-                try:
-                    msg = conn.recv_msg()
-                except Exception:  # hostile bytes: count, drop, carry on
-                    self.counts["malformed"] += 1
-                    continue
-                if msg is None:
-                    break
-                if msg.get_type() == "BAD_DATA":
-                    self.counts["malformed"] += 1
-                    continue
+            msgs, bad = receive(conn)
+            self.counts["malformed"] += bad
+            for msg in msgs:
                 try:
                     self._handle(conn, msg, ticks)
                 except Exception:  # a decodable message with absurd content

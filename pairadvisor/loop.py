@@ -101,6 +101,7 @@ class AdvisoryLoop:
         self.summary = LoopSummary()
         self.previous_modes: dict[int, int] = {}
         self._last_state: AlertState | None = None
+        self._seen_both = False
         self._start_wall = time.monotonic()
 
     def clock(self) -> float:
@@ -241,6 +242,9 @@ class AdvisoryLoop:
                     # a tick may arrive with the telemetry of its instant still in flight:
                     self.link.poll(0.0)
                     adv = self.cycle(now)
+                    if adv is None and self.summary.engagements == 0 and not self._seen_both:
+                        continue  # hold the simulator until both vehicles are known
+                    self._seen_both = True
                     for t in ticks:
                         self.link.answer_tick(t, now)
                 else:

@@ -191,7 +191,7 @@ def advise_only(
         tlog = tlog_path.open("wb")
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog)
-        s = loop.run(duration, idle_timeout_s=20.0 if fast else math.inf)
+        s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
     finally:
         if recorder is not None:
             recorder.close()

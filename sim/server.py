@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from link.mavlink import EndpointError, mavlink, open_endpoint
+from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 
 from .faults import FaultSpecError, FaultyDownlink, parse_faults
 from .scenarios import SCENARIOS, Scenario, get
@@ -118,20 +118,11 @@ class SimServer:
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
         for conn in self.conns:
-            while True:
-                try:
-                    msg = conn.recv_msg()
-                except Exception:  # a malformed datagram must never stop the simulator
-                    self.counts["bad_data"] += 1
-                    continue
-                if msg is None:
-                    break
-                kind = msg.get_type()
-                if kind == "BAD_DATA":
-                    self.counts["bad_data"] += 1
-                    continue
+            msgs, bad = receive(conn)
+            self.counts["bad_data"] += bad
+            for msg in msgs:
                 self.counts["received"] += 1
-                if kind == "TIMESYNC" and msg.tc1 != 0:
+                if msg.get_type() == "TIMESYNC" and msg.tc1 != 0:
                     answers.append((conn, msg.ts1))
                     continue
                 for v in self.vehicles:
@@ -162,7 +153,13 @@ class SimServer:
             now = time.monotonic()
             if now > deadline:
                 raise SimError(f"lockstep: no answer from the advisor for {ACK_TIMEOUT_S:g} s")
-            if waiting and now - last_resend > 1.0:  # a lost tick is sent again
+            if waiting and now - last_resend > 1.0:
+                # nothing yet: repeat this instant's telemetry (a router may have dropped it
+                # while starting) and the tick; the advisor answers once it sees both vehicles
+                for v in self.vehicles:
+                    conn = self.conn_of[v.sysid]
+                    for name in ("HEARTBEAT", "SYSTEM_TIME", "GLOBAL_POSITION_INT", "ATTITUDE"):
+                        conn.write(v._message(name, self.t))
                 for conn in self.conns:
                     if id(conn) in waiting:
                         v = next(v for v in self.vehicles if self.conn_of[v.sysid] is conn)

@@ -183,8 +183,12 @@ def test_stale_state_gives_no_command_and_holds_the_state():
     first = adv.update([v1.state(0.0), v2.state(0.0)], 0.0)
     assert first.state is S.RESOLUTION and first.commands
     late = adv.update([v1.state(1.0), v2.state(0.0)], 1.2)  # vehicle 2's state is 1.2 s old
-    assert late.state is S.RESOLUTION and not late.commands
+    assert late.state is S.RESOLUTION and 2 not in late.commands
     assert late.stale == (2,) and "stale" in late.reason and "limit 1 s" in late.reason
+    # vehicle 1, whose data is fresh, keeps its half of the committed strategy
+    assert late.commands[1] == first.commands[1]
+    both = adv.update([v1.state(0.0), v2.state(0.0)], 1.2)
+    assert not both.commands and both.stale == (1, 2)
     fresh = adv.update([v1.state(1.3), v2.state(1.3)], 1.3)
     assert fresh.commands
 

@@ -1,0 +1,358 @@
+"""The closed loop over real UDP between real processes: every scenario, determinism, faults,
+hostile datagrams, and two third-party MAVLink programs (MAVProxy as the router, MAVSDK as a
+client of the simulator)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from link.mavlink import mavutil
+from pairadvisor import runs
+from pairadvisor.loop import AdvisoryLoop
+from sim.scenarios import SCENARIOS, get
+
+ROOT = Path(__file__).resolve().parents[1]
+EXE = Path(sys.executable).with_name("pairadvisor")
+
+
+def _free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("logs")
+    return {name: runs.simulate(name, fast=True, logs=logs) for name in SCENARIOS}
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_every_scenario_resolves(results, name):
+    r = results[name]
+    assert "resolution" in r["states"] and "clear_of_conflict" in r["states"], r["states"]
+    assert r["unresolved_miss_m"] < r["required_miss_m"]  # the encounter was real
+    assert r["achieved_miss_m"] >= r["required_miss_m"]
+    assert r["achieved_miss_m"] >= 0.9 * r["predicted_miss_m"]
+    assert r["stale_commands"] == 0 and r["commands_sent"] > 0
+    if r["expected_strategy"] is not None:
+        assert r["strategy"] == r["expected_strategy"] and r["tie_break"], r
+    # the recording and the raw MAVLink traffic exist
+    assert Path(r["recording"]).stat().st_size > 1000
+    assert Path(r["tlog"]).stat().st_size > 1000
+
+
+def test_the_tie_break_scenario_follows_the_papers_rule(results):
+    r = results["tie_break"]
+    assert r["engage_time_s"] == pytest.approx(0.0, abs=1e-6)
+    assert r["strategy"] == "LL" and r["tie_break"] is True
+
+
+def test_lockstep_runs_are_deterministic():
+    a = runs.simulate("crossing_120", fast=True, faults="loss=0.1,gps=1.5", seed=7, record=False)
+    b = runs.simulate("crossing_120", fast=True, faults="loss=0.1,gps=1.5", seed=7, record=False)
+    for k in (
+        "strategy",
+        "achieved_miss_m",
+        "predicted_miss_m",
+        "engage_time_s",
+        "commands_sent",
+        "switches",
+        "states",
+    ):
+        assert a[k] == b[k], k
+
+
+def _commands_never_from_stale_data(tlog: str, limit_s: float) -> int:
+    """Read the tlog: every command sent must follow a position from that vehicle received at
+    most ``limit_s`` (plus telemetry latency) earlier. Returns the number of commands seen."""
+    m = mavutil.mavlink_connection(tlog)
+    last_gpi: dict[int, float] = {}
+    n = 0
+    while True:
+        msg = m.recv_match()
+        if msg is None:
+            break
+        kind = msg.get_type()
+        if kind == "GLOBAL_POSITION_INT":
+            last_gpi[msg.get_srcSystem()] = msg._timestamp
+        elif kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
+            t = msg.target_system
+            assert t in last_gpi
+            assert msg._timestamp - last_gpi[t] <= limit_s + 1e-6, (t, msg._timestamp)
+            n += 1
+    return n
+
+
+def test_faults_loss_latency_and_a_dropout_mid_maneuver(tmp_path):
+    """30 % loss, 300 ms latency on both vehicles, vehicle 1 silent for 5 s during the
+    maneuver: the loop keeps running, sends nothing stale, and recovers."""
+    clean = runs.simulate("head_on", fast=True, record=False)
+    t_engage = clean["engage_time_s"]
+    faults = f"loss=0.3,latency=0.3,1.dropout={t_engage + 0.5}:5"
+    r = runs.simulate("head_on", fast=True, faults=faults, seed=1, logs=tmp_path)
+    assert r["stale_commands"] == 0
+    assert r["sim"]["faults"]["1"]["silenced"] > 0 and r["sim"]["faults"]["1"]["lost"] > 0
+    assert "clear_of_conflict" in r["states"] and r["states"][-1] == "clear"  # it recovered
+    assert r["achieved_miss_m"] >= r["required_miss_m"]
+    n = _commands_never_from_stale_data(r["tlog"], limit_s=1.0 + 0.3 + 0.05)
+    assert n == r["commands_sent"] > 0
+
+
+def test_malformed_and_foreign_datagrams_never_stop_the_loop(tmp_path):
+    scenario = get("head_on")
+    loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True)
+    port = loop.link.conns[0].port.getsockname()[1]
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sim",
+            "--scenario",
+            "head_on",
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            "--fast",
+            "--json",
+            "--faults",
+            "garbage=0.05",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    stop = threading.Event()
+
+    def hostile():
+        import random
+
+        from link.mavlink import Identity, mavlink
+
+        rnd = random.Random(5)
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        stranger = Identity(77, 1)
+        while not stop.is_set():
+            s.sendto(
+                bytes(rnd.randrange(256) for _ in range(rnd.randrange(1, 300))), ("127.0.0.1", port)
+            )
+            s.sendto(b"\xfd\xff" + bytes(20), ("127.0.0.1", port))  # a truncated MAVLink 2 header
+            hb = mavlink.MAVLink_heartbeat_message(2, 3, 0, 4, 4, 3)
+            s.sendto(stranger.pack(hb), ("127.0.0.1", port))  # a system not in the pair
+            time.sleep(0.01)
+
+    th = threading.Thread(target=hostile, daemon=True)
+    th.start()
+    try:
+        summary = loop.run(idle_timeout_s=30.0, stop=lambda: proc.poll() is not None)
+    finally:
+        stop.set()
+        th.join(timeout=5)
+        proc.wait(timeout=30)
+    truth = json.loads(proc.stdout.read().strip().splitlines()[-1])
+    d = summary.to_dict()
+    assert d["link"]["malformed"] > 10 and d["link"]["foreign"] > 10
+    assert "clear_of_conflict" in d["states"]
+    assert truth["min_separation_m"] >= 50.0
+
+
+@pytest.mark.skipif(
+    shutil.which("mavproxy.py", path=str(EXE.parent)) is None, reason="MAVProxy is a test extra"
+)
+def test_through_mavproxy_as_the_router(tmp_path):
+    """sim → MAVProxy (headless, from PyPI) → pairadvisor run, in lockstep: the same decision
+    as without the router, and MAVProxy's own tlog holds the encounter."""
+    a, b = _free_udp_port(), _free_udp_port()
+    af = tmp_path / "airframes.toml"
+    af.write_text(get("tie_break").airframe_toml())
+    mp = subprocess.Popen(
+        [
+            str(EXE.parent / "mavproxy.py"),
+            f"--master=udpin:127.0.0.1:{a}",
+            f"--out=udpout:127.0.0.1:{b}",
+            "--daemon",
+            f"--state-basedir={tmp_path}",
+            f"--logfile={tmp_path / 'mavproxy.tlog'}",
+            "--streamrate=-1",
+            "--default-modules=",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        cwd=tmp_path,
+    )
+    try:
+        time.sleep(2.0)
+        sim = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "sim",
+                "--scenario",
+                "tie_break",
+                "--out",
+                f"udpout:127.0.0.1:{a}",
+                "--fast",
+                "--json",
+            ],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        run = subprocess.run(
+            [
+                str(EXE),
+                "run",
+                "--airframes",
+                str(af),
+                "--connect",
+                f"udpin:127.0.0.1:{b}",
+                "--fast",
+                "--json",
+            ],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+        sim_out, _ = sim.communicate(timeout=60)
+    finally:
+        mp.terminate()
+        mp.wait(timeout=10)
+    assert run.returncode == 0, run.stderr
+    d = json.loads(run.stdout)
+    truth = json.loads(sim_out.strip().splitlines()[-1])
+    assert d["strategy"] == "LL" and d["tie_break"] is True
+    assert d["stale_commands"] == 0
+    assert truth["min_separation_m"] >= 50.0
+    assert (tmp_path / "mavproxy.tlog").stat().st_size > 10_000
+
+
+def test_mavsdk_sees_both_simulated_vehicles():
+    """MAVSDK (its native API, from PyPI) connects to `pairadvisor sim`, finds both vehicles
+    and reads their positions, which match the scenario's starts."""
+    from mavsdk import Mavsdk
+    from mavsdk.mavsdk import ComponentType, Configuration
+    from mavsdk.plugins.telemetry import Telemetry
+
+    port = _free_udp_port()
+    sim = subprocess.Popen(
+        [
+            str(EXE),
+            "sim",
+            "--scenario",
+            "crossing_90",
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            "--duration",
+            "12",
+            "--json",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        m.add_any_connection(f"udpin://127.0.0.1:{port}")
+        t0 = time.monotonic()
+        while len(m.get_systems()) < 2 and time.monotonic() - t0 < 10:
+            time.sleep(0.1)
+        systems = {s.get_system_id(): s for s in m.get_systems()}
+        assert set(systems) == {1, 2}
+        tels = {k: Telemetry(s) for k, s in systems.items()}
+        for t in tels.values():
+            t.set_rate_position(10.0)
+        pos = {}
+        while time.monotonic() - t0 < 12:
+            pos = {k: t.position() for k, t in tels.items()}
+            if all(math.isfinite(p.latitude_deg) for p in pos.values()):
+                break
+            time.sleep(0.1)
+        sc = get("crossing_90")
+        plane = sc.plane()
+        for start in sc.starts:
+            p = pos[start.sysid]
+            n, e, _ = plane.to_ned(math.radians(p.latitude_deg), math.radians(p.longitude_deg), 0)
+            # within the distance flown since the start
+            assert math.hypot(n - start.north_m, e - start.east_m) <= start.speed_mps * 13.0
+            assert p.absolute_altitude_m == pytest.approx(start.alt_m, abs=1.0)
+    finally:
+        sim.wait(timeout=30)
+        m.destroy()
+
+
+def test_eval_runs_random_encounters():
+    p = subprocess.run(
+        [str(EXE), "eval", "--n", "2", "--seed", "11", "--json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["n"] == 2 and d["below_required"] == 0 and d["stale_commands"] == 0
+    assert "eval [" in p.stderr  # the progress bar
+
+
+def test_demo_cli(tmp_path):
+    env = dict(os.environ)
+    p = subprocess.run([str(EXE), "demo", "--list"], capture_output=True, text=True)
+    assert p.stdout.split() == list(SCENARIOS)
+    p = subprocess.run(
+        [str(EXE), "demo", "--scenario", "tie_break", "--fast", "--json"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    for k in (
+        "scenario",
+        "strategy",
+        "tie_break",
+        "unresolved_miss_m",
+        "predicted_miss_m",
+        "achieved_miss_m",
+        "maneuver_time_s",
+        "engage_time_s",
+        "switches",
+        "stale_commands",
+        "cycle_ms_p50",
+        "cycle_ms_p99",
+        "recording",
+    ):
+        assert k in d
+    assert d["recording"].startswith("logs/") and (tmp_path / d["recording"]).exists()
+    bad = subprocess.run(
+        [str(EXE), "demo", "--scenario", "nowhere", "--fast"], capture_output=True, text=True
+    )
+    assert bad.returncode != 0 and "unknown scenario" in bad.stderr
+    bad = subprocess.run(
+        [
+            str(EXE),
+            "run",
+            "--airframes",
+            str(ROOT / "examples/airframes.toml"),
+            "--connect",
+            "serial:/dev/null",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode != 0 and len(bad.stderr.strip().splitlines()) == 1
