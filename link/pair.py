@@ -21,6 +21,7 @@ import contextlib
 import math
 import select
 import struct
+import time
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -106,6 +107,7 @@ class PairLink:
         self.me = Identity(OWN_SYSID, OWN_COMPID)
         self.modes: dict[int, ModeRequest] = {}
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
+        self.busy_s = 0.0  # time spent reading and decoding (not waiting)
         self.events: list[str] = []
 
     # --- reading -----------------------------------------------------------------------
@@ -119,6 +121,7 @@ class PairLink:
         socks = [c.port for c in self.conns if hasattr(c, "port")]
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
+        t0 = time.perf_counter()
         ticks: list[Tick] = []
         for conn in self.conns:
             msgs, bad = receive(conn)
@@ -129,6 +132,7 @@ class PairLink:
                 except Exception:  # a decodable message with absurd content
                     self.counts["malformed"] += 1
         self._service_modes()
+        self.busy_s += time.perf_counter() - t0
         return ticks
 
     def _handle(self, conn, msg, ticks: list[Tick]) -> None:

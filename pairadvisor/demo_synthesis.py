@@ -80,6 +80,7 @@ def run(out: TextIO, *, as_json: bool = False) -> int:
         w(f"   {r['chosen']}{tb:<13} {r['paper_rule']}\n")
     w("\n")
     w(textplot.render(synthesis_diagram(5.0 * math.pi / 6.0, 4.0, n=2)) + "\n\n")
-    w("Try: pairadvisor solve --x -0.3 --y 1.1 --theta 5pi/6 --omega 4\n")
+    w("Try: pairadvisor demo --scenario tie_break --fast\n")
+    w("     pairadvisor solve --x -0.3 --y 1.1 --theta 5pi/6 --omega 4\n")
     w("     pairadvisor dispersal --curve rr-ll --theta 5pi/6 --omega 4 --miss 0.6 --json\n")
     return 0

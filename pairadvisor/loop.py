@@ -136,8 +136,12 @@ class AdvisoryLoop:
         return adv
 
     def _record_cycle(self, t0: float) -> None:
+        """A cycle's cost: decoding the telemetry received since the last cycle, plus the
+        cycle itself (advisory, commands, recording)."""
+        decode = self.link.busy_s
+        self.link.busy_s = 0.0
         self.summary.cycles += 1
-        self.summary.cycle_ms.append((time.perf_counter() - t0) * 1e3)
+        self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
 
     def _act(self, adv: Advisory, now: float, states) -> None:
         link, s = self.link, self.summary

@@ -29,6 +29,7 @@ STATE_CODE = {
     AlertState.CLEAR_OF_CONFLICT: 3,
 }
 COLORS = {0: (66, 135, 245), 1: (245, 130, 48)}
+TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
 
 
 class Recorder:
@@ -68,7 +69,7 @@ class Recorder:
                     f"world/vehicle{st.sysid}",
                     rr.Points3D([p], labels=[f"{st.sysid}"], colors=[color], radii=[3.0]),
                 )
-                if len(path) > 1:
+                if len(path) > 1 and cycle % TRACK_EVERY == 0:
                     self.rec.log(
                         f"world/vehicle{st.sysid}/track",
                         rr.LineStrips3D([np.array(path)], colors=[color]),
