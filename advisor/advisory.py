@@ -126,6 +126,7 @@ class Advisory:
     stale: tuple[int, ...] = ()
     note: str = ""
     error: str | None = None  # bad input or a refusal: no command, and why
+    tracks: tuple[Track, ...] = ()  # the two vehicles at ``time_s``, as the advisor saw them
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``pairadvisor advise --json``."""
@@ -368,6 +369,7 @@ class Advisor:
                 stale=stale,
                 commands=cmds,
                 switches=self.switches,
+                tracks=(ref, other),
                 reason=(
                     f"stale state of {', '.join(map(str, stale))}, no command to it "
                     f"(ages {ages}; limit {st.max_state_age_s:g} s)"
@@ -385,6 +387,7 @@ class Advisor:
             "time_to_cpa_s": t_cpa,
             "range_m": rng,
             "switches": self.switches,
+            "tracks": (ref, other),
         }
         events: list[str] = []
 

@@ -13,6 +13,7 @@ import math
 import re
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
 from advisor import (
@@ -233,6 +234,79 @@ def _print_run(r: dict, out: TextIO) -> None:
         w(f"note       {e}\n")
 
 
+def _rerun_args(p: argparse.ArgumentParser, connect_flag: str = "--connect") -> None:
+    """rerun's usual choices (the examples' script_add_args): a file is always written."""
+    g = p.add_argument_group("rerun")
+    g.add_argument("--save", metavar="FILE.rrd", help="write the recording here, not in logs/")
+    g.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
+    g.add_argument(
+        connect_flag,
+        dest="rerun_connect",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="URL",
+        help="stream to a running viewer (default URL if omitted)",
+    )
+
+
+def _viewer(args: argparse.Namespace):
+    from .runs import Viewer
+
+    return Viewer(save=args.save, spawn=args.spawn, connect=args.rerun_connect)
+
+
+def _cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
+    from advisor.airframes import load_config
+
+    from . import runs
+    from .replay import replay
+
+    config = load_config(args.airframes) if args.airframes else None
+    rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{Path(args.tlog).stem}")[0]
+    r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr)
+    if args.json:
+        dump_json(r, out)
+        return 0
+    w = out.write
+    w(
+        f"log        {r['log']} ({r['messages']} messages, vehicles {r['vehicles']}, "
+        f"cycles at {r['clock']})\n"
+    )
+    w(f"states     {' -> '.join(r['states'])}\n")
+    if r["strategy"]:
+        tb = " (tie-break)" if r["tie_break"] else ""
+        w(
+            f"strategy   {r['strategy']}{tb} at {r['engage_time_s']:.1f}, predicted "
+            f"{r['predicted_miss_m']:.1f} m; {r['commands']} commands\n"
+        )
+    else:
+        w("strategy   none: the advisor would not have acted\n")
+    w(f"live       {r['live']['commands']} commands sent by the advisor in the log\n")
+    w(f"recording  {r['recording']}\n")
+    return 0
+
+
+def _cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
+    from . import runs
+    from .recorder import Recorder, diagram_blueprint, log_diagram
+
+    if not 11 <= args.n <= 2001:
+        raise AdvisorError("--n must be in [11, 2001]")
+    rrd = Path(args.out) if args.out else runs.recording_paths("diagram")[0]
+    name = f"synthesis diagram theta={args.theta:g} omega={args.omega:g}"
+    rec = Recorder(rrd, recording_name=name, layout=diagram_blueprint())
+    try:
+        log_diagram(rec.rec, args.theta, args.omega, n=args.n, trajectories=True, strict=True)
+    finally:
+        rec.close()
+    if args.json:
+        dump_json({"theta": args.theta, "omega": args.omega, "recording": str(rrd)}, out)
+    else:
+        out.write(f"synthesis diagram theta0 = {args.theta:g}, omega = {args.omega:g}: {rrd}\n")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     from sim.scenarios import SCENARIOS
 
@@ -243,7 +317,9 @@ def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         return 0
     if args.synthesis:
         return demo_synthesis.run(out, as_json=args.json)
-    r = runs.simulate(args.scenario, fast=args.fast, faults=args.faults, seed=args.seed)
+    r = runs.simulate(
+        args.scenario, fast=args.fast, faults=args.faults, seed=args.seed, viewer=_viewer(args)
+    )
     if args.json:
         keep = (
             "scenario",
@@ -287,7 +363,9 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     if not 1 <= len(args.connect) <= 2:
         raise AdvisorError("give --connect once (both vehicles) or twice (one each)")
     try:
-        r = runs.advise_only(config, args.connect, duration=args.duration, fast=args.fast)
+        r = runs.advise_only(
+            config, args.connect, duration=args.duration, fast=args.fast, viewer=_viewer(args)
+        )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None
     if args.json:
@@ -302,7 +380,9 @@ def _cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
 
     if args.n < 1:
         raise AdvisorError("--n must be at least 1")
-    r = runs.evaluate(args.n, faults=args.faults, seed=args.seed, progress=sys.stderr)
+    r = runs.evaluate(
+        args.n, faults=args.faults, seed=args.seed, progress=sys.stderr, viewer=_viewer(args)
+    )
     if args.json:
         dump_json(r, out)
         return 0
@@ -335,6 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0, help="seed of the faults")
     d.add_argument("--synthesis", action="store_true", help="the paper's figures instead")
     d.add_argument("--json", action="store_true")
+    _rerun_args(d)
     d.set_defaults(func=_cmd_demo)
 
     from sim.server import add_arguments as sim_arguments
@@ -355,6 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
     r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
     r.add_argument("--json", action="store_true")
+    _rerun_args(r, connect_flag="--rerun-connect")
     r.set_defaults(func=_cmd_run)
 
     e = sub.add_parser("eval", help="Monte-Carlo over random simulated encounters")
@@ -362,7 +444,23 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--json", action="store_true")
+    _rerun_args(e)
     e.set_defaults(func=_cmd_eval)
+
+    rp = sub.add_parser("replay", help="rerun the advisor over a telemetry log (tlog)")
+    rp.add_argument("tlog", metavar="FLIGHT.tlog")
+    rp.add_argument("--airframes", metavar="FILE.toml", help="default: generic limits by type")
+    rp.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_replay_NAME.rrd")
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=_cmd_replay)
+
+    dg = sub.add_parser("diagram", help="the synthesis diagram for theta0, omega, as a recording")
+    dg.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    dg.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
+    dg.add_argument("--n", type=int, default=301, help="grid points per side (301)")
+    dg.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_diagram.rrd")
+    dg.add_argument("--json", action="store_true")
+    dg.set_defaults(func=_cmd_diagram)
 
     s = sub.add_parser("solve", help="optimal strategy for a non-dimensional state")
     s.add_argument("--x", type=parse_number, help="vehicle 2 right of vehicle 1 (units of R1)")

@@ -26,6 +26,8 @@ from advisor.airframes import Config, Recovery
 from link.mavlink import auto_mode, guided_mode, mavlink
 from link.pair import PairLink
 
+from .recorder import LinkStats
+
 
 @dataclass
 class LoopSummary:
@@ -102,6 +104,8 @@ class AdvisoryLoop:
         self.previous_modes: dict[int, int] = {}
         self._last_state: AlertState | None = None
         self._seen_both = False
+        self.keep_advisories = False
+        self.advisories: list[Advisory] = []
         self._start_wall = time.monotonic()
 
     def clock(self) -> float:
@@ -126,7 +130,17 @@ class AdvisoryLoop:
             self.summary.errors.append(adv.error)
         self._act(adv, now, present)
         if self.recorder is not None:
-            self.recorder.cycle(now, self.summary.cycles, present, adv, self.link, self.advisor)
+            stats = LinkStats(
+                {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
+                self.link.counts["malformed"],
+                self.link.counts["foreign"],
+            )
+            al = self.config.alerting
+            self.recorder.cycle(
+                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
+            )
+        if self.keep_advisories:
+            self.advisories.append(adv)
         if adv.range_m is not None:
             self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
         if adv.state is not self._last_state:

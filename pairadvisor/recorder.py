@@ -1,26 +1,39 @@
-"""rerun recordings of runs: fed with the loop's data, it never decides anything.
+"""rerun recordings: fed with what the loop saw and the advisor decided; it decides nothing.
 
-Entities (telemetry time and cycle number as timelines):
+Timelines: ``telemetry`` (the advisor's clock, unix time) and ``cycle`` (advisory cycle number).
+rerun's 2D views point y down, so every 2D entity is logged as (x, -y): north (the map) and
+"ahead of vehicle 1" (the paper's plane) are up on the screen. Readers undo the sign.
 
-- ``world/vehicle{id}``: position (east, north, altitude) and label; ``world/vehicle{id}/track``
-  the path so far;
-- ``advisory/miss/{RR,LL,RL,LR}`` predicted miss each strategy would give (m),
-  ``advisory/chosen`` the committed strategy's predicted miss, ``advisory/range``,
-  ``advisory/time_to_cpa``, ``advisory/last_moment``, ``advisory/state`` (0 clear, 1 traffic,
-  2 resolution, 3 clear of conflict);
-- ``events``: engage, switch, tie-break, release, stale data, as a text log with the reason.
+- ``world/`` (a 2D map, east right, north up, metres in the run's tangent plane):
+  ``vehicle{id}`` position and label, ``vehicle{id}/heading`` (3 s of flight), ``vehicle{id}/
+  track``, ``vehicle{id}/required_miss`` (the required-miss circle), ``predicted/{S}`` both
+  vehicles' predicted paths under each strategy S with roll-in (the chosen one drawn wide);
+- ``relative/`` (the paper's plane for the current θ and ω, units of R1, equal speeds):
+  ``regions`` (each start coloured by its optimal strategy), ``zero_range_rate``,
+  ``curves/{rr-ll,rl-ll,rl-rr}``, ``triple``, ``pair`` (the pair's relative position);
+- ``advisory/``: ``miss/{S}`` predicted miss each strategy would give and ``miss/chosen``,
+  ``ideal/{S}`` (instant turns), ``range``, ``time/to_cpa``, ``time/last_moment`` (s),
+  ``state`` (0 clear, 1 traffic, 2 resolution, 3 clear of conflict);
+- ``commands/vehicle{id}/{commanded,flown}``: bank (deg) or yaw rate (deg/s);
+- ``link/vehicle{id}/{rate_hz,state_age_s}``, ``link/{malformed,foreign}``;
+- ``events``: engage, switch, tie-break, release, stale data, with the reason.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
+from advisor import Curve, synthesis_diagram, triple_point
 from advisor.advisory import Advisory, AlertState
-from advisor.encounter import to_track
+from advisor.errors import AdvisorError
+from advisor.paths import strategy_paths
+from advisor.strategies import STRATEGIES, Strategy
 
 STATE_CODE = {
     AlertState.CLEAR: 0,
@@ -28,72 +41,315 @@ STATE_CODE = {
     AlertState.RESOLUTION: 2,
     AlertState.CLEAR_OF_CONFLICT: 3,
 }
-COLORS = {0: (66, 135, 245), 1: (245, 130, 48)}
+VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
+STRATEGY_COLORS = {
+    Strategy.RR: (214, 39, 40),
+    Strategy.LL: (31, 119, 180),
+    Strategy.RL: (44, 160, 44),
+    Strategy.LR: (148, 103, 189),
+}
 TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
+DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
+DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
+DIAGRAM_GRID = 61
+
+
+def blueprint() -> rrb.Blueprint:
+    """Map and relative plane side by side, time series below, events at the bottom."""
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Horizontal(
+                rrb.Spatial2DView(origin="world", name="map (east, north, m)"),
+                rrb.Spatial2DView(origin="relative", name="the paper's plane (R1)"),
+            ),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="advisory/miss", name="miss per strategy (m)"),
+                rrb.TimeSeriesView(
+                    origin="advisory/time", name="time to CPA, to the last moment (s)"
+                ),
+                rrb.TimeSeriesView(origin="advisory/state", name="alerting state"),
+            ),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="advisory/range", name="range (m)"),
+                rrb.TimeSeriesView(origin="commands", name="commanded vs flown (deg, deg/s)"),
+                rrb.TimeSeriesView(origin="link", name="link"),
+            ),
+            rrb.TextLogView(origin="events", name="events"),
+            row_shares=[3, 2, 2, 1],
+        ),
+        collapse_panels=False,
+    )
+
+
+def diagram_blueprint() -> rrb.Blueprint:
+    """The synthesis diagram alone (``pairadvisor diagram``)."""
+    return rrb.Blueprint(
+        rrb.Spatial2DView(origin="relative", name="synthesis of optimal control (units of R1)"),
+        collapse_panels=True,
+    )
+
+
+def _annotation() -> rr.AnnotationContext:
+    return rr.AnnotationContext(
+        [(s.code, s.value, STRATEGY_COLORS[s]) for s in STRATEGIES]
+        + [(4, "diverging", (60, 60, 60))]
+    )
+
+
+@dataclass
+class LinkStats:
+    """What the loop knows of the link at a cycle (plain data for the recorder)."""
+
+    rate_hz: dict[int, float] = field(default_factory=dict)
+    malformed: int = 0
+    foreign: int = 0
 
 
 class Recorder:
+    """One rerun recording. ``path`` is always written; ``spawn`` / ``connect_url`` also stream
+    to a viewer (rerun's usual choices)."""
+
     def __init__(
         self,
         path: str | Path | None = None,
         *,
         application_id: str = "pairadvisor",
-        stream: rr.RecordingStream | None = None,
+        spawn: bool = False,
+        connect_url: str | None = None,
+        recording_name: str = "",
+        layout: rrb.Blueprint | None = None,
     ):
-        self.rec = stream or rr.RecordingStream(application_id)
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            self.rec.save(str(path))
+        self.rec = rr.RecordingStream(application_id)
+        self.rec.set_log_time_enabled(False)  # deterministic, and smaller
+        sinks: list = []
         self.path = None if path is None else Path(path)
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(self.path)))
+        if spawn:
+            self.rec.spawn(connect=False)
+            sinks.append(rr.GrpcSink())
+        if connect_url is not None:
+            sinks.append(rr.GrpcSink(connect_url or None))
+        if sinks:
+            self.rec.set_sinks(*sinks, default_blueprint=layout or blueprint())
+        if recording_name:
+            self.rec.send_recording_name(recording_name)
+        self.rec.log("relative", _annotation(), static=True)
         self.tracks: dict[int, list[list[float]]] = {}
-        self._stale_logged = False
+        self._stale = False
+        self._diagram_key: tuple[float, float] | None = None
+        self._diagram_time = -math.inf
+        self._paths_key = None
 
-    def _time(self, t: float, cycle: int) -> None:
-        self.rec.set_time("telemetry", timestamp=t)
-        self.rec.set_time("cycle", sequence=cycle)
+    # --- per cycle ---------------------------------------------------------------------
 
-    def cycle(self, now: float, cycle: int, states, adv: Advisory, link, advisor) -> None:
-        self._time(now, cycle)
-        plane = advisor.plane
-        if plane is not None:
-            for i, st in enumerate(sorted(states, key=lambda s: s.sysid)):
-                try:
-                    tr = to_track(st, plane, advisor.config.airframe_of(st.sysid))
-                except Exception:
-                    continue
-                p = [tr.east_m, tr.north_m, tr.alt_m]
-                path = self.tracks.setdefault(st.sysid, [])
-                path.append(p)
-                color = COLORS.get(i, (200, 200, 200))
-                self.rec.log(
-                    f"world/vehicle{st.sysid}",
-                    rr.Points3D([p], labels=[f"{st.sysid}"], colors=[color], radii=[3.0]),
+    def cycle(
+        self,
+        now: float,
+        cycle: int,
+        adv: Advisory,
+        states,
+        required_miss_m: float,
+        latency_s: float,
+        link: LinkStats | None = None,
+    ) -> None:
+        rec = self.rec
+        rec.set_time("telemetry", timestamp=now)
+        rec.set_time("cycle", sequence=cycle)
+        self._world(adv, cycle, required_miss_m, latency_s)
+        self._relative(adv, now)
+        self._advisory(adv)
+        self._commands(adv, states)
+        if link is not None:
+            for st in states:
+                rec.log(
+                    f"link/vehicle{st.sysid}/rate_hz", rr.Scalars(link.rate_hz.get(st.sysid, 0.0))
                 )
-                if len(path) > 1 and cycle % TRACK_EVERY == 0:
-                    self.rec.log(
-                        f"world/vehicle{st.sysid}/track",
-                        rr.LineStrips3D([np.array(path)], colors=[color]),
-                    )
+                rec.log(f"link/vehicle{st.sysid}/state_age_s", rr.Scalars(now - st.time_s))
+            rec.log("link/malformed", rr.Scalars(link.malformed))
+            rec.log("link/foreign", rr.Scalars(link.foreign))
+        for e in adv.events:
+            level = "WARN" if e in ("engage", "switch", "tie-break") else "INFO"
+            rec.log("events", rr.TextLog(f"{e}: {adv.reason}", level=level))
+        if adv.stale and not self._stale:
+            rec.log("events", rr.TextLog(f"stale data: {adv.reason}", level="WARN"))
+        if adv.error:
+            rec.log("events", rr.TextLog(f"error: {adv.error}", level="ERROR"))
+        self._stale = bool(adv.stale)
+
+    def _world(self, adv: Advisory, cycle: int, required: float, latency: float) -> None:
+        rec = self.rec
+        ring = np.linspace(0.0, 2.0 * math.pi, 49)
+        for i, tr in enumerate(sorted(adv.tracks, key=lambda t: t.sysid)):
+            color = VEHICLE_COLORS[i % 2]
+            p = [tr.east_m, -tr.north_m]  # rerun's 2D y points down: north up
+            path = self.tracks.setdefault(tr.sysid, [])
+            path.append(p)
+            base = f"world/vehicle{tr.sysid}"
+            rec.log(base, rr.Points2D([p], labels=[str(tr.sysid)], colors=[color], radii=[2.5]))
+            vec = [
+                3.0 * tr.speed_mps * math.sin(tr.course),
+                -3.0 * tr.speed_mps * math.cos(tr.course),
+            ]
+            rec.log(f"{base}/heading", rr.Arrows2D(origins=[p], vectors=[vec], colors=[color]))
+            circle = np.c_[p[0] + required * np.sin(ring), p[1] - required * np.cos(ring)]
+            rec.log(f"{base}/required_miss", rr.LineStrips2D([circle], colors=[(120, 120, 120)]))
+            if len(path) > 1 and cycle % TRACK_EVERY == 0:
+                rec.log(f"{base}/track", rr.LineStrips2D([np.array(path)], colors=[color]))
+        # predicted paths: recomputed when the advisory changes (strategy, state) or each second
+        key = (adv.state, adv.strategy, int(adv.time_s))
+        if adv.outcomes and adv.tracks and key != self._paths_key:
+            self._paths_key = key
+            ref, other = adv.tracks
+            t_eff = adv.time_s + latency
+            a, b = ref.at(t_eff), other.at(t_eff)
+            for s, o in adv.outcomes.items():
+                if o.predicted_time_s is None:
+                    rec.log(f"world/predicted/{s.value}", rr.Clear(recursive=False))
+                    continue
+                paths = strategy_paths(a, b, s, o.predicted_time_s + 2.0)
+                strips = [np.c_[e, -n] for n, e in paths.values()]
+                chosen = s is adv.strategy
+                rec.log(
+                    f"world/predicted/{s.value}",
+                    rr.LineStrips2D(
+                        strips,
+                        colors=[STRATEGY_COLORS[s]] * 2,
+                        radii=[1.2 if chosen else 0.4] * 2,
+                        labels=[s.value, ""] if chosen else None,
+                    ),
+                )
+
+    def _relative(self, adv: Advisory, now: float) -> None:
+        nd = adv.nondimensional
+        if nd is None:
+            return
+        rec = self.rec
+        rec.log(
+            "relative/pair",
+            rr.Points2D(
+                [[nd.x, -nd.y]], labels=["vehicle 2"], radii=[0.06], colors=[(255, 255, 255)]
+            ),
+        )
+        key = (nd.theta, nd.omega)
+        old = self._diagram_key
+        moved = (
+            old is None or abs(key[0] - old[0]) > DIAGRAM_DTHETA or abs(key[1] / old[1] - 1) > 0.02
+        )
+        if not moved or now - self._diagram_time < DIAGRAM_EVERY_S:
+            return
+        self._diagram_key, self._diagram_time = key, now
+        log_diagram(rec, nd.theta, nd.omega, around=(nd.x, nd.y), n=DIAGRAM_GRID)
+
+    def _advisory(self, adv: Advisory) -> None:
+        rec = self.rec
         for s, o in adv.outcomes.items():
             if o.predicted_miss_m is not None:
-                self.rec.log(f"advisory/miss/{s.value}", rr.Scalars(o.predicted_miss_m))
+                rec.log(f"advisory/miss/{s.value}", rr.Scalars(o.predicted_miss_m))
+            if o.ideal_miss_m is not None:
+                rec.log(f"advisory/ideal/{s.value}", rr.Scalars(o.ideal_miss_m))
         if adv.predicted_miss_m is not None:
-            self.rec.log("advisory/chosen", rr.Scalars(adv.predicted_miss_m))
+            rec.log("advisory/miss/chosen", rr.Scalars(adv.predicted_miss_m))
         for name, v in (
             ("range", adv.range_m),
-            ("time_to_cpa", adv.time_to_cpa_s),
-            ("last_moment", adv.last_moment_s),
+            ("time/to_cpa", adv.time_to_cpa_s),
+            ("time/last_moment", adv.last_moment_s),
         ):
             if v is not None and math.isfinite(v):
-                self.rec.log(f"advisory/{name}", rr.Scalars(v))
-        self.rec.log("advisory/state", rr.Scalars(STATE_CODE[adv.state]))
-        for e in adv.events:
-            level = "WARN" if e in ("engage", "switch") else "INFO"
-            self.rec.log("events", rr.TextLog(f"{e}: {adv.reason}", level=level))
-        if adv.stale and not self._stale_logged:
-            self.rec.log("events", rr.TextLog(f"stale: {adv.reason}", level="WARN"))
-        self._stale_logged = bool(adv.stale)
+                rec.log(f"advisory/{name}", rr.Scalars(v))
+        rec.log("advisory/state", rr.Scalars(STATE_CODE[adv.state]))
+
+    def _commands(self, adv: Advisory, states) -> None:
+        rec = self.rec
+        for st in states:
+            base = f"commands/vehicle{st.sysid}"
+            c = adv.commands.get(st.sysid)
+            if c is not None:
+                rec.log(f"{base}/commanded", rr.Scalars(math.degrees(c.value)))
+            flown = st.roll_rad if st.roll_rad is not None else st.yaw_rate_rps
+            if flown is not None:
+                rec.log(f"{base}/flown", rr.Scalars(math.degrees(flown)))
 
     def close(self) -> None:
         self.rec.flush()
         self.rec.disconnect()
+
+
+def log_diagram(
+    rec: rr.RecordingStream,
+    theta: float,
+    omega: float,
+    *,
+    around: tuple[float, float] | None = None,
+    n: int = DIAGRAM_GRID,
+    trajectories: bool = False,
+    strict: bool = False,
+) -> None:
+    """The synthesis diagram for (θ0, ω) under ``relative/`` (equal speeds, units of R1), wide
+    enough to hold the triple point and the point ``around``. Where no diagram exists (θ0 = 0,
+    an unsupported ω) an event says so, or with ``strict`` the error is raised."""
+    try:
+        extent = None
+        if around is not None:
+            extent = max(2.0, 1.3 * math.hypot(*around))
+            try:
+                tp = triple_point(theta, omega)
+                extent = min(40.0, max(extent, 1.3 * math.hypot(tp.x, tp.y)))
+            except AdvisorError:
+                pass
+        d = synthesis_diagram(theta, omega, n=n, extent=extent)
+    except AdvisorError as e:
+        if strict:
+            raise
+        rec.log("relative/regions", rr.Clear(recursive=True))
+        rec.log("events", rr.TextLog(f"no synthesis diagram here: {e}", level="INFO"))
+        return
+    X, Y = np.meshgrid(d.x, d.y)
+    codes = np.where(d.region >= 0, d.region, 4).astype(np.uint16)
+    cell = (d.x[1] - d.x[0]) * 0.5
+    rec.log(
+        "relative/regions",
+        rr.Points2D(np.c_[X.ravel(), -Y.ravel()], class_ids=codes.ravel(), radii=[cell]),
+    )
+    z = d.zero_range_rate
+    rec.log(
+        "relative/zero_range_rate", rr.LineStrips2D([np.c_[z.x, -z.y]], colors=[(255, 255, 255)])
+    )
+    box = d.extent * 1.05
+    for c, curve in d.curves.items():
+        inside = (np.abs(curve.x) <= box) & (np.abs(curve.y) <= box)  # the diagram's frame
+        rec.log(
+            f"relative/curves/{c.value}",
+            rr.LineStrips2D(
+                [np.c_[curve.x[inside], -curve.y[inside]]], colors=[(255, 215, 0)], radii=[0.02]
+            ),
+        )
+    for name in (c.value for c in Curve):
+        if Curve(name) not in d.curves:
+            rec.log(f"relative/curves/{name}", rr.Clear(recursive=False))
+    if d.triple is not None:
+        rec.log(
+            "relative/triple",
+            rr.Points2D(
+                [[d.triple.x, -d.triple.y]],
+                labels=["triple point"],
+                colors=[(255, 215, 0)],
+                radii=[0.05],
+            ),
+        )
+    else:
+        rec.log("relative/triple", rr.Clear(recursive=False))
+    if trajectories:
+        for i, tr in enumerate(d.trajectories):
+            rec.log(
+                f"relative/trajectories/{i}_{tr.strategy.value}",
+                rr.LineStrips2D(
+                    [np.c_[tr.x, -tr.y]], colors=[STRATEGY_COLORS[tr.strategy]], labels=[tr.label]
+                ),
+            )
+        for s, line in d.terminal_lines.items():
+            rec.log(
+                f"relative/terminal_zero_range_rate/{s.value}",
+                rr.LineStrips2D([np.c_[line.x, -line.y]], colors=[STRATEGY_COLORS[s]]),
+            )

@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -32,7 +33,25 @@ def _stamp() -> str:
     return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
 
 
-def recording_paths(label: str, logs: Path = LOGS) -> tuple[Path, Path]:
+@dataclass(frozen=True)
+class Viewer:
+    """rerun's usual choices: ``save`` a file elsewhere than ``logs/``, ``spawn`` a viewer,
+    ``connect`` to a running one (a URL, or "" for the default). A file is always written."""
+
+    save: str | None = None
+    spawn: bool = False
+    connect: str | None = None
+
+    def recorder(self, path: Path, name: str) -> Recorder:
+        return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
+
+
+def recording_paths(
+    label: str, logs: Path = LOGS, viewer: Viewer | None = None
+) -> tuple[Path, Path]:
+    if viewer is not None and viewer.save:
+        rrd = Path(viewer.save)
+        return rrd, rrd.with_suffix(".tlog")
     logs.mkdir(parents=True, exist_ok=True)
     stem = logs / f"{_stamp()}_{label}"
     n = 1
@@ -76,6 +95,7 @@ def simulate(
     logs: Path = LOGS,
     progress: TextIO | None = None,
     duration: float | None = None,
+    viewer: Viewer | None = None,
 ) -> dict:
     """One encounter: the simulator in its own process on loopback UDP, the advisor here."""
     from sim.scenarios import get
@@ -88,8 +108,8 @@ def simulate(
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
-        rrd, tlog_path = recording_paths(scenario.name, logs)
-        recorder = Recorder(rrd)
+        rrd, tlog_path = recording_paths(scenario.name, logs, viewer)
+        recorder = (viewer or Viewer()).recorder(rrd, f"{scenario.name}: {scenario.description}")
         tlog = tlog_path.open("wb")
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
     port = loop.link.conns[0].port.getsockname()[1]
@@ -182,12 +202,13 @@ def advise_only(
     fast: bool,
     record: bool = True,
     logs: Path = LOGS,
+    viewer: Viewer | None = None,
 ) -> dict:
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
-        rrd, tlog_path = recording_paths("run", logs)
-        recorder = Recorder(rrd)
+        rrd, tlog_path = recording_paths("run", logs, viewer)
+        recorder = (viewer or Viewer()).recorder(rrd, "pairadvisor run")
         tlog = tlog_path.open("wb")
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog)
@@ -230,13 +251,27 @@ def load_airframes(path: str) -> Config:
 
 
 def evaluate(
-    n: int, *, faults: str | None, seed: int, progress: TextIO, record: bool = False
+    n: int,
+    *,
+    faults: str | None,
+    seed: int,
+    progress: TextIO,
+    record: bool = True,
+    viewer: Viewer | None = None,
 ) -> dict:
-    """Monte-Carlo over seeded random encounters, each a lockstep run over real UDP."""
+    """Monte-Carlo over seeded random encounters, each a lockstep run over real UDP, each
+    recorded under ``logs/`` (``--save`` names no single file here; it is ignored)."""
     rows = []
     t0 = time.monotonic()
     for i in range(n):
-        r = simulate(f"random_{seed + i}", fast=True, faults=faults, seed=seed + i, record=record)
+        r = simulate(
+            f"random_{seed + i}",
+            fast=True,
+            faults=faults,
+            seed=seed + i,
+            record=record,
+            viewer=None if viewer is None or viewer.save else viewer,
+        )
         rows.append(r)
         done = i + 1
         bar = "#" * (30 * done // n) + "." * (30 - 30 * done // n)

@@ -1,0 +1,193 @@
+"""Post-flight review: rerun the advisor offline over a telemetry log, write the recording.
+
+The log is a standard tlog ([uint64 big-endian unix µs][MAVLink packet]...), as MAVProxy,
+Mission Planner, QGroundControl and this project write it. The two vehicles are the systems
+whose HEARTBEAT names a real autopilot (or the ``[vehicles]`` of ``--airframes``). Without an
+airframe file, fixed wings get the example trainer's limits and multirotors the quad's.
+
+Cycles run at telemetry time: at every lockstep tick (TIMESYNC request from a vehicle) when
+the log has them — then the advisories are those of the live run, cycle for cycle — and
+otherwise every 0.1 s of log time. What the live advisor sent (its commands and STATUSTEXT,
+system 250) is read too, and summarised next to what the replay says it would have sent.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from pathlib import Path
+from typing import TextIO
+
+from advisor.advisory import Advisor, Advisory
+from advisor.airframes import Config, parse_config
+from link.mavlink import mavlink, mavutil
+from link.pair import OWN_SYSID
+from link.telemetry import LinkVehicle, decode, vehicle_state
+
+from .recorder import LinkStats, Recorder
+from .runs import RunError
+
+CYCLE_S = 0.1
+_DEFAULT_FRAMES = """
+[airframes.fixed_wing]
+kind = "fixed_wing"
+max_bank_deg = 45.0
+roll_rate_dps = 90.0
+command = "bank"
+
+[airframes.multirotor]
+kind = "multirotor"
+max_yaw_rate_dps = 45.0
+yaw_accel_dps2 = 90.0
+command = "yaw_rate"
+
+[alerting]
+required_miss_m = 50.0
+vertical_separation_m = 30.0
+look_ahead_s = 30.0
+"""
+
+
+def _vehicles_in(path: Path, limit: int = 20000) -> dict[int, bool]:
+    """System ids whose HEARTBEAT names an autopilot, with fixed_wing flags (first pass)."""
+    conn = mavutil.mavlink_connection(str(path))
+    found: dict[int, bool] = {}
+    for _ in range(limit):
+        msg = conn.recv_match(type="HEARTBEAT")
+        if msg is None:
+            break
+        if msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.get_srcSystem() != OWN_SYSID:
+            found.setdefault(msg.get_srcSystem(), msg.type == mavlink.MAV_TYPE_FIXED_WING)
+        if len(found) >= 2:
+            break
+    conn.close()
+    return found
+
+
+def _default_config(found: dict[int, bool]) -> Config:
+    data = tomllib.loads(_DEFAULT_FRAMES)
+    data["vehicles"] = {str(k): ("fixed_wing" if fw else "multirotor") for k, fw in found.items()}
+    return parse_config(data, "default airframes (no --airframes given)")
+
+
+def replay(
+    path: str | Path, *, config: Config | None, out: str | Path, progress: TextIO | None = None
+) -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise RunError(f"{path}: no such file")
+    found = _vehicles_in(path)
+    if config is None:
+        if len(found) < 2:
+            raise RunError(f"{path}: found {len(found)} vehicle(s) in the log, need two")
+        config = _default_config(found)
+    sysids = sorted(config.vehicles)
+    if len(sysids) != 2:
+        raise RunError(f"the airframe file must map exactly two system ids, has {sysids}")
+    vehicles = {s: LinkVehicle(s) for s in sysids}
+    advisor = Advisor(config)
+    recorder = Recorder(out, recording_name=f"replay of {path.name}")
+    conn = mavutil.mavlink_connection(str(path))
+    size = max(os.path.getsize(path), 1)
+    al = config.alerting
+    advisories: list[Advisory] = []
+    live = {"commands": 0, "statustext": [], "first_command_s": None}
+    ticked = False
+    last_ts1 = None
+    updated = False
+    next_cycle = None
+    cycle = 0
+    n = 0
+    now = math.nan
+    foreign = 0
+
+    def run_cycle(t: float) -> None:
+        nonlocal cycle, updated
+        states = [vehicle_state(vehicles[s]) for s in sysids]
+        if any(s is None for s in states):
+            return
+        adv = advisor.update(states, t)
+        updated = True
+        advisories.append(adv)
+        stats = LinkStats({k: v.rate_hz(t) for k, v in vehicles.items()}, 0, foreign)
+        recorder.cycle(t, cycle, adv, states, al.required_miss_m, al.latency_s, stats)
+        cycle += 1
+
+    try:
+        while True:
+            msg = conn.recv_match()
+            if msg is None:
+                break
+            n += 1
+            if progress is not None and n % 20000 == 0:
+                done = conn.f.tell() / size if hasattr(conn, "f") else 0.0
+                progress.write(f"\rreplay [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
+                progress.flush()
+            kind = msg.get_type()
+            if kind == "BAD_DATA":
+                continue
+            src = msg.get_srcSystem()
+            stamp = float(msg._timestamp)
+            if src == OWN_SYSID:  # what the live advisor sent
+                if kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
+                    live["commands"] += 1
+                    if live["first_command_s"] is None:
+                        live["first_command_s"] = stamp
+                elif kind == "STATUSTEXT":
+                    live["statustext"].append(msg.text)
+                continue
+            v = vehicles.get(src)
+            if v is None:
+                foreign += 1
+                continue
+            if kind == "TIMESYNC" and msg.tc1 == 0:
+                ticked = True
+                t = msg.ts1 * 1e-9
+                if not updated or msg.ts1 != last_ts1:
+                    now = t
+                    run_cycle(t)
+                last_ts1 = msg.ts1
+                continue
+            clock = now if ticked else stamp
+            if not math.isfinite(clock):
+                clock = stamp
+            decode(v, msg, clock)
+            if not ticked:
+                if next_cycle is None:
+                    next_cycle = stamp
+                while stamp >= next_cycle:
+                    run_cycle(next_cycle)
+                    next_cycle += CYCLE_S
+    finally:
+        recorder.close()
+        conn.close()
+        if progress is not None:
+            progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
+    engaged = [a for a in advisories if "engage" in a.events]
+    first = engaged[0] if engaged else None
+    sent = sum(len(a.commands) for a in advisories)
+    return {
+        "log": str(path),
+        "vehicles": sysids,
+        "clock": "lockstep ticks" if ticked else f"every {CYCLE_S:g} s of log time",
+        "cycles": cycle,
+        "messages": n,
+        "states": _state_sequence(advisories),
+        "strategy": None if first is None else first.strategy.value,
+        "tie_break": None if first is None else first.tie_break,
+        "engage_time_s": None if first is None else first.time_s,
+        "predicted_miss_m": None if first is None else first.predicted_miss_m,
+        "ideal_miss_m": None if first is None else first.ideal_miss_m,
+        "commands": sent,
+        "live": live,
+        "recording": str(out),
+    }
+
+
+def _state_sequence(advisories: list[Advisory]) -> list[str]:
+    out: list[str] = []
+    for a in advisories:
+        if not out or out[-1] != a.state.value:
+            out.append(a.state.value)
+    return out
