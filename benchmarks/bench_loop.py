@@ -24,12 +24,12 @@ def main() -> None:
     rows = []
     for record in (False, True):
         p50, p99, per_state = [], [], {}
-        with tempfile.TemporaryDirectory() as tmp:
-            for _ in range(3):
-                r = runs.simulate("head_on", fast=True, record=record, logs=Path(tmp))
-                p50.append(r["cycle_ms_p50"])
-                p99.append(r["cycle_ms_p99"])
-                per_state = r
+        tmp = tempfile.mkdtemp()
+        for _ in range(3):
+            r = runs.simulate("head_on", fast=True, record=record, logs=Path(tmp))
+            p50.append(r["cycle_ms_p50"])
+            p99.append(r["cycle_ms_p99"])
+            per_state = r
         rows.append((record, statistics.median(p50), statistics.median(p99), per_state))
     print(f"{'advisory loop, head_on, 50 Hz telemetry x 2, 10 Hz cycle':<58} {'p50':>8} {'p99':>8}")
     for record, a, b, _ in rows:
@@ -37,6 +37,18 @@ def main() -> None:
         print(f"  {label:<56} {a:>6.2f} ms {b:>6.2f} ms")
     base = rows[0]
     print(f"  recording overhead per cycle (p50): {rows[1][1] - base[1]:.2f} ms")
+    rec = rows[1][3]
+    size = (
+        Path(rec["recording"]).stat().st_size
+        if rec["recording"] and Path(rec["recording"]).exists()
+        else None
+    )
+    minutes = rec["sim"]["duration_s"] / 60.0
+    if size:
+        print(
+            f"  recording size: {size / 1e6:.2f} MB for {minutes:.1f} min of flight "
+            f"({size / 1e6 / minutes:.2f} MB per minute)"
+        )
     r = base[3]
     msgs = sum(v["messages"] for v in r["link"]["vehicles"].values())
     print(

@@ -1,0 +1,376 @@
+"""rerun recordings read back with rerun's own reader, tlog replay against a live run routed by
+MAVProxy, the diagram command, and the real viewer rendering a recording under Xvfb."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun.chunk as rc
+
+from advisor import solve_batch, triple_point
+from pairadvisor.loop import AdvisoryLoop
+from pairadvisor.recorder import Recorder
+from sim.scenarios import get
+
+ROOT = Path(__file__).resolve().parents[1]
+EXE = Path(sys.executable).with_name("pairadvisor")
+
+
+def read_rrd(path) -> dict[str, list[dict]]:
+    """Every row of every chunk, by entity path: {"cycle", "telemetry", component: value}."""
+    import pyarrow as pa
+
+    rows: dict[str, list[dict]] = defaultdict(list)
+    for ch in rc.RrdReader(path).stream().to_chunks():
+        rb = ch.to_record_batch()
+        cols = [c.cast(pa.int64()) if pa.types.is_timestamp(c.type) else c for c in rb.columns]
+        batch = {name: col.to_pylist() for name, col in zip(rb.schema.names, cols, strict=True)}
+        n = len(next(iter(batch.values()))) if batch else 0
+        for i in range(n):
+            rows[str(ch.entity_path)].append({k: v[i] for k, v in batch.items()})
+    for v in rows.values():
+        v.sort(key=lambda r: (r.get("cycle") is None, r.get("cycle") or 0))
+    return rows
+
+
+def _col(row: dict, suffix: str):
+    for k, v in row.items():
+        if k.endswith(suffix):
+            return v
+    raise KeyError(suffix)
+
+
+def _free_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    p = s.getsockname()[1]
+    s.close()
+    return p
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    """The tie-break scenario in lockstep with a recorder, keeping every advisory."""
+    tmp = tmp_path_factory.mktemp("rec")
+    scenario = get("tie_break")
+    rrd = tmp / "live.rrd"
+    rec = Recorder(rrd)
+    loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True, recorder=rec)
+    loop.keep_advisories = True
+    port = loop.link.conns[0].port.getsockname()[1]
+    sim = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sim",
+            "--scenario",
+            "tie_break",
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            "--fast",
+            "--json",
+            "--duration",
+            "20",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        loop.run(idle_timeout_s=30.0, stop=lambda: sim.poll() is not None)
+    finally:
+        rec.close()
+        sim.wait(timeout=30)
+    return loop.advisories, read_rrd(rrd)
+
+
+EXPECTED = [
+    "/world/vehicle1",
+    "/world/vehicle2",
+    "/world/vehicle1/heading",
+    "/world/vehicle1/track",
+    "/world/vehicle1/required_miss",
+    "/world/predicted/RR",
+    "/world/predicted/LL",
+    "/world/predicted/RL",
+    "/world/predicted/LR",
+    "/relative/regions",
+    "/relative/pair",
+    "/relative/zero_range_rate",
+    "/relative/curves/rr-ll",
+    "/relative/curves/rl-ll",
+    "/relative/curves/rl-rr",
+    "/relative/triple",
+    "/advisory/miss/RR",
+    "/advisory/miss/LL",
+    "/advisory/miss/RL",
+    "/advisory/miss/LR",
+    "/advisory/miss/chosen",
+    "/advisory/ideal/RR",
+    "/advisory/range",
+    "/advisory/time/to_cpa",
+    "/advisory/state",
+    "/commands/vehicle1/commanded",
+    "/commands/vehicle1/flown",
+    "/commands/vehicle2/commanded",
+    "/link/vehicle1/rate_hz",
+    "/link/vehicle1/state_age_s",
+    "/link/malformed",
+    "/events",
+]
+
+
+def test_recording_holds_the_entities(live):
+    _, rows = live
+    missing = [e for e in EXPECTED if e not in rows]
+    assert not missing, missing
+    assert {"cycle", "telemetry"} <= set(rows["/advisory/range"][0])
+
+
+def test_recorded_values_are_the_advisors(live):
+    advisories, rows = live
+    chosen = [_col(r, "Scalars:scalars")[0] for r in rows["/advisory/miss/chosen"]]
+    want = [a.predicted_miss_m for a in advisories if a.predicted_miss_m is not None]
+    assert chosen == want and chosen  # bit for bit, cycle for cycle
+    for s in ("RR", "LL", "RL", "LR"):
+        got = [_col(r, "Scalars:scalars")[0] for r in rows[f"/advisory/miss/{s}"]]
+        exp = [
+            a.outcomes[s].predicted_miss_m
+            for a in advisories
+            if a.outcomes and a.outcomes[s].predicted_miss_m is not None
+        ]
+        assert got == exp
+    states = [_col(r, "Scalars:scalars")[0] for r in rows["/advisory/state"]]
+    code = {"clear": 0, "traffic": 1, "resolution": 2, "clear_of_conflict": 3}
+    assert states == [code[a.state.value] for a in advisories]
+    # positions: (east, -north) of the tracks the advisor used, at the same telemetry time
+    pos = rows["/world/vehicle1"]
+    for a, r in zip(advisories, pos, strict=True):
+        tr = next(t for t in a.tracks if t.sysid == 1)
+        x, y = _col(r, "Points2D:positions")[0]
+        assert x == pytest.approx(tr.east_m, abs=1e-3) and -y == pytest.approx(tr.north_m, abs=1e-3)
+        assert _col(r, "telemetry") == pytest.approx(a.time_s * 1e9, abs=2)  # ns
+    pair = rows["/relative/pair"]
+    with_nd = [a for a in advisories if a.nondimensional is not None]
+    for a, r in zip(with_nd, pair, strict=True):
+        x, y = _col(r, "Points2D:positions")[0]
+        assert x == pytest.approx(a.nondimensional.x, abs=1e-5)
+        assert -y == pytest.approx(a.nondimensional.y, abs=1e-5)
+    cmd = [_col(r, "Scalars:scalars")[0] for r in rows["/commands/vehicle1/commanded"]]
+    exp = [math.degrees(a.commands[1].value) for a in advisories if 1 in a.commands]
+    assert cmd == pytest.approx(exp)
+    texts = " ".join(" ".join(_col(r, "TextLog:text")) for r in rows["/events"])
+    assert "engage" in texts and "tie-break" in texts and "release" in texts
+
+
+def test_diagram_command_records_the_synthesis(tmp_path):
+    out = tmp_path / "d.rrd"
+    p = subprocess.run(
+        [str(EXE), "diagram", "--theta", "5pi/6", "--omega", "4", "--n", "41", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    rows = read_rrd(out)
+    reg = rows["/relative/regions"][0]
+    xy = np.array(_col(reg, "Points2D:positions"))
+    ids = np.array(_col(reg, "Points2D:class_ids"))
+    sol = solve_batch(xy[:, 0], -xy[:, 1], 5 * math.pi / 6, 4.0)
+    assert np.array_equal(np.where(sol.code >= 0, sol.code, 4), ids)
+    tp = triple_point(5 * math.pi / 6, 4.0)
+    x, y = _col(rows["/relative/triple"][0], "Points2D:positions")[0]
+    assert (x, -y) == pytest.approx((tp.x, tp.y), abs=1e-5)
+    assert any(k.startswith("/relative/trajectories/") for k in rows)
+    assert any(k.startswith("/relative/terminal_zero_range_rate/") for k in rows)
+    bad = subprocess.run(
+        [str(EXE), "diagram", "--theta", "0", "--omega", "1"], capture_output=True, text=True
+    )
+    assert bad.returncode != 0 and "equal headings" in bad.stderr
+
+
+@pytest.mark.skipif(
+    shutil.which("mavproxy.py", path=str(EXE.parent)) is None, reason="MAVProxy is a test extra"
+)
+def test_replay_of_a_mavproxy_tlog_reproduces_the_live_run(tmp_path):
+    a, b = _free_port(), _free_port()
+    scenario = get("crossing_120")
+    af = tmp_path / "airframes.toml"
+    af.write_text(scenario.airframe_toml())
+    mp = subprocess.Popen(
+        [
+            str(EXE.parent / "mavproxy.py"),
+            f"--master=udpin:127.0.0.1:{a}",
+            f"--out=udpout:127.0.0.1:{b}",
+            "--daemon",
+            f"--state-basedir={tmp_path}",
+            f"--logfile={tmp_path / 'flight.tlog'}",
+            "--streamrate=-1",
+            "--default-modules=",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        cwd=tmp_path,
+    )
+    try:
+        time.sleep(2.0)
+        sim = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "sim",
+                "--scenario",
+                "crossing_120",
+                "--out",
+                f"udpout:127.0.0.1:{a}",
+                "--fast",
+                "--json",
+                "--duration",
+                "50",
+            ],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        run = subprocess.run(
+            [
+                str(EXE),
+                "run",
+                "--airframes",
+                str(af),
+                "--connect",
+                f"udpin:127.0.0.1:{b}",
+                "--fast",
+                "--json",
+                "--save",
+                str(tmp_path / "live.rrd"),
+            ],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        sim.communicate(timeout=60)
+    finally:
+        mp.terminate()
+        mp.wait(timeout=10)
+    assert run.returncode == 0, run.stderr
+    live = json.loads(run.stdout)
+    rp = subprocess.run(
+        [
+            str(EXE),
+            "replay",
+            str(tmp_path / "flight.tlog"),
+            "--airframes",
+            str(af),
+            "--out",
+            str(tmp_path / "replay.rrd"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert rp.returncode == 0, rp.stderr
+    r = json.loads(rp.stdout)
+    assert r["clock"] == "lockstep ticks"
+    for k in ("strategy", "tie_break", "engage_time_s", "predicted_miss_m", "ideal_miss_m"):
+        assert r[k] == live[k], k
+    assert r["commands"] == live["commands_sent"] == r["live"]["commands"]
+    assert r["states"] == live["states"]
+    # the two recordings agree on what the advisor said
+    lv = [
+        _col(x, "Scalars:scalars")[0]
+        for x in read_rrd(tmp_path / "live.rrd")["/advisory/miss/chosen"]
+    ]
+    rv = [
+        _col(x, "Scalars:scalars")[0]
+        for x in read_rrd(tmp_path / "replay.rrd")["/advisory/miss/chosen"]
+    ]
+    assert lv == rv and lv
+
+
+def test_replay_without_airframes_and_without_ticks(tmp_path):
+    """A real-time tlog (the demo's own, no lockstep ticks), generic airframes from HEARTBEAT."""
+    from pairadvisor import runs
+
+    res = runs.simulate("head_on", fast=False, duration=12.0, logs=tmp_path)
+    p = subprocess.run(
+        [str(EXE), "replay", res["tlog"], "--out", str(tmp_path / "r.rrd"), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["clock"].startswith("every") and d["vehicles"] == [1, 2] and d["cycles"] > 50
+    assert "traffic" in d["states"] or "clear" in d["states"]
+    assert "replay [" in p.stderr
+    bad = subprocess.run(
+        [str(EXE), "replay", str(tmp_path / "nope.tlog")], capture_output=True, text=True
+    )
+    assert bad.returncode != 0 and "no such file" in bad.stderr
+
+
+def _viewer_available() -> bool:
+    return shutil.which("xvfb-run") is not None
+
+
+@pytest.mark.skipif(
+    not _viewer_available() and not os.environ.get("PAIRADVISOR_REQUIRE_VIEWER"),
+    reason="needs Debian's xvfb and mesa-vulkan-drivers (.ci/run installs them)",
+)
+def test_the_real_viewer_renders_a_recording(live, tmp_path):
+    from PIL import Image
+
+    rrd = tmp_path / "shot.rrd"
+    p = subprocess.run(
+        [str(EXE), "diagram", "--theta", "2pi/3", "--omega", "0.5", "--n", "81", "--out", str(rrd)],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 0, p.stderr
+    shot = tmp_path / "shot.png"
+    env = dict(os.environ, XDG_RUNTIME_DIR=tempfile.mkdtemp(), HOME=str(tmp_path))
+    subprocess.run(
+        [
+            "xvfb-run",
+            "-a",
+            "-s",
+            "-screen 0 1280x800x24",
+            str(EXE.parent / "rerun"),
+            str(rrd),
+            "--bind",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--screenshot-to",
+            str(shot),
+            "--window-size",
+            "1280x800",
+        ],
+        env=env,
+        capture_output=True,
+        timeout=240,
+        check=True,
+    )
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(float)
+    assert img.shape[0] >= 600 and img.shape[1] >= 1000
+    assert img.std() > 20.0  # not blank
+    # the strategies' colours are on screen (RR red, LL blue, RL green regions)
+    flat = img.reshape(-1, 3)
+    red = np.mean((flat[:, 0] > 150) & (flat[:, 1] < 90) & (flat[:, 2] < 90))
+    blue = np.mean((flat[:, 2] > 120) & (flat[:, 0] < 90))
+    assert red > 0.01 and blue > 0.01, (red, blue)
