@@ -239,24 +239,9 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
 
 
 @njit(cache=True)
-def _solve_row(
-    i,
-    x,
-    y,
-    theta,
-    omega,
-    nu,
-    t_max,
-    tie_tol,
-    valid,
-    miss,
-    time,
-    status,
-    winner,
-    tie,
-    deficit,
-    advantage,
-):
+def _solve_row(i, t_max, inputs, outputs):
+    x, y, theta, omega, nu, tie_tol, valid = inputs
+    miss, time, status, winner, tie, deficit, advantage = outputs
     if not valid[i]:
         winner[i] = -1
         return
@@ -269,87 +254,23 @@ def _solve_row(
 
 
 @njit(cache=True)
-def solve_many(
-    x,
-    y,
-    theta,
-    omega,
-    nu,
-    t_max,
-    tie_tol,
-    valid,
-    miss,
-    time,
-    status,
-    winner,
-    tie,
-    deficit,
-    advantage,
-):
-    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False are skipped.
+def solve_many(t_max, inputs, outputs):
+    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False skipped.
 
-    ``solve_many_threaded`` is the same with the rows split across threads; both run the same
-    per-row code (``_solve_row``), so their results are bitwise identical.
+    ``inputs`` = (x, y, theta, omega, nu, tie_tol, valid), ``outputs`` = (miss, time, status,
+    winner, tie, deficit, advantage), filled in place. ``solve_many_threaded`` is the same with
+    the rows split across threads; both run the same per-row code (``_solve_row``), so their
+    results are bitwise identical.
     """
-    for i in range(x.shape[0]):
-        _solve_row(
-            i,
-            x,
-            y,
-            theta,
-            omega,
-            nu,
-            t_max,
-            tie_tol,
-            valid,
-            miss,
-            time,
-            status,
-            winner,
-            tie,
-            deficit,
-            advantage,
-        )
+    for i in range(inputs[0].shape[0]):
+        _solve_row(i, t_max, inputs, outputs)
 
 
 @njit(cache=True, parallel=True)
-def solve_many_threaded(
-    x,
-    y,
-    theta,
-    omega,
-    nu,
-    t_max,
-    tie_tol,
-    valid,
-    miss,
-    time,
-    status,
-    winner,
-    tie,
-    deficit,
-    advantage,
-):
+def solve_many_threaded(t_max, inputs, outputs):
     """:func:`solve_many` with the rows split across numba's threads."""
-    for i in prange(x.shape[0]):
-        _solve_row(
-            i,
-            x,
-            y,
-            theta,
-            omega,
-            nu,
-            t_max,
-            tie_tol,
-            valid,
-            miss,
-            time,
-            status,
-            winner,
-            tie,
-            deficit,
-            advantage,
-        )
+    for i in prange(inputs[0].shape[0]):
+        _solve_row(i, t_max, inputs, outputs)
 
 
 @njit(cache=True)

@@ -322,7 +322,9 @@ def solve_batch(
     threaded = n >= THREADED_MIN if threads is None else threads
     kernel = _ca.solve_many_threaded if threaded else _ca.solve_many
     kernel(
-        xf, yf, thf, wf, nf, T_MAX, tf, valid, miss, time, status, winner, tie, deficit, advantage
+        T_MAX,
+        (xf, yf, thf, wf, nf, tf, valid),
+        (miss, time, status, winner, tie, deficit, advantage),
     )
     diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
