@@ -96,10 +96,10 @@ class SimVehicle:
         kind = msg.get_type()
         if kind == "COMMAND_LONG":
             return self._command(msg, now_s)
-        if kind == "SET_MODE":
+        if kind == "SET_MODE":  # ArduPilot acknowledges it as "command" SET_MODE (11)
             self.mode = int(msg.custom_mode)
             self._target = None
-            return []
+            return [self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, mavlink.MAV_RESULT_ACCEPTED, msg)]
         if kind == "SET_ATTITUDE_TARGET" and self.fixed_wing and self.in_guided:
             if not msg.type_mask & 0b1000_0000:  # attitude not ignored
                 w, x, y, z = msg.q

@@ -1,0 +1,143 @@
+"""The simulated vehicle's MAVLink behaviour, message by message, without sockets (packed and
+decoded through MAVLink(None), as pymavlink's own tests do)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from link.mavlink import mavlink
+from sim.scenarios import get
+
+GCS = mavlink.MAVLink(None, srcSystem=250, srcComponent=191)
+
+
+def _decode(datagrams):
+    p = mavlink.MAVLink(None)
+    out = []
+    for d in datagrams:
+        out += p.parse_buffer(d) or []
+    return out
+
+
+def _packed(msg):
+    msg.pack(GCS)
+    return msg
+
+
+@pytest.fixture
+def plane():
+    return get("head_on").vehicles()[0]  # a trainer, sysid 1, in AUTO
+
+
+@pytest.fixture
+def copter():
+    return get("fixed_wing_quad").vehicles()[1]  # the quad, sysid 2
+
+
+def test_heartbeat_says_ardupilot_plane_in_auto(plane):
+    (hb,) = _decode([dict(plane.due(0.0))["HEARTBEAT"]])
+    assert hb.type == mavlink.MAV_TYPE_FIXED_WING
+    assert hb.autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.custom_mode == 10
+    assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+
+
+def test_modes_are_set_and_acknowledged(plane, copter):
+    cmd = _packed(
+        mavlink.MAVLink_command_long_message(
+            1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 15, 0, 0, 0, 0, 0
+        )
+    )
+    (ack,) = _decode(plane.handle(cmd, 0.0))
+    assert ack.get_type() == "COMMAND_ACK" and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert ack.command == mavlink.MAV_CMD_DO_SET_MODE and plane.in_guided
+    (ack,) = _decode(copter.handle(_packed(mavlink.MAVLink_set_mode_message(2, 1, 4)), 0.0))
+    assert ack.command == mavlink.MAVLINK_MSG_ID_SET_MODE and copter.in_guided
+
+
+def test_stream_intervals_and_requested_messages(plane):
+    gpi = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    plane.handle(
+        _packed(
+            mavlink.MAVLink_command_long_message(
+                1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, gpi, 20_000, 0, 0, 0, 0, 0
+            )
+        ),
+        0.0,
+    )
+    sent = [name for t in [i * 0.01 for i in range(101)] for name, _ in plane.due(t)]
+    assert 49 <= sent.count("GLOBAL_POSITION_INT") <= 52  # 50 Hz over one second
+    for mid, kind in (
+        (mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, "AUTOPILOT_VERSION"),
+        (mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION"),
+    ):
+        msgs = _decode(
+            plane.handle(
+                _packed(
+                    mavlink.MAVLink_command_long_message(
+                        1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, mid, 0, 0, 0, 0, 0, 0
+                    )
+                ),
+                0.0,
+            )
+        )
+        assert [m.get_type() for m in msgs] == ["COMMAND_ACK", kind]
+    (nack,) = _decode(
+        plane.handle(
+            _packed(
+                mavlink.MAVLink_command_long_message(
+                    1, 1, mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0
+                )
+            ),
+            0.0,
+        )
+    )
+    assert nack.result == mavlink.MAV_RESULT_UNSUPPORTED
+
+
+def test_messages_for_another_system_are_ignored(plane):
+    before = plane.mode
+    out = plane.handle(_packed(mavlink.MAVLink_set_mode_message(2, 1, 15)), 0.0)
+    assert out == [] and plane.mode == before and plane.counts["foreign"] == 1
+
+
+def _roll_target(roll):
+    q = [math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0]
+    return _packed(mavlink.MAVLink_set_attitude_target_message(0, 1, 1, 0b0100_0111, q, 0, 0, 0, 0))
+
+
+def test_attitude_targets_only_in_guided_and_they_lapse_after_3_s(plane):
+    plane.handle(_roll_target(math.radians(30)), 0.0)  # in AUTO: ignored
+    plane.mode = 15
+    plane.control(0.0)
+    assert plane.model.target != pytest.approx(math.radians(30))
+    plane.handle(_roll_target(math.radians(60)), 1.0)  # beyond the 45° limit: clamped
+    plane.control(1.5)
+    assert plane.model.target == pytest.approx(math.radians(45))
+    plane.control(3.9)
+    assert plane.model.target == pytest.approx(math.radians(45))
+    plane.control(4.1)  # 3.1 s after the last target: lapsed, wings level
+    assert plane.model.target == 0.0
+
+
+def test_copter_follows_velocity_and_yaw_rate(copter):
+    copter.mode = 4
+    rate = math.radians(30)
+    m = copter.model
+    vn, ve = m.speed_mps * math.cos(m.course), m.speed_mps * math.sin(m.course)
+    copter.handle(
+        _packed(
+            mavlink.MAVLink_set_position_target_local_ned_message(
+                0, 2, 1, 1, 0b0000_0101_1100_0111, 0, 0, 0, vn, ve, 0, 0, 0, 0, 0, rate
+            )
+        ),
+        0.0,
+    )
+    copter.control(0.0)
+    assert m.target == pytest.approx(rate, abs=1e-6)
+
+
+def test_timesync_is_answered(plane):
+    (r,) = _decode(plane.handle(_packed(mavlink.MAVLink_timesync_message(0, 123)), 2.0))
+    assert r.ts1 == 123 and r.tc1 > 0
