@@ -229,7 +229,7 @@ def _print_run(r: dict, out: TextIO) -> None:
     w(f"cycle      p50 {r['cycle_ms_p50']:.2f} ms, p99 {r['cycle_ms_p99']:.2f} ms ")
     w(f"over {r['cycles']} cycles\n")
     if r.get("recording"):
-        w(f"recording  {r['recording']}  (rerun {r['recording']})\n")
+        w(f"recording  {r['recording']}   (open it with: rerun {r['recording']})\n")
     for e in r.get("errors", []):
         w(f"note       {e}\n")
 
@@ -318,7 +318,12 @@ def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     if args.synthesis:
         return demo_synthesis.run(out, as_json=args.json)
     r = runs.simulate(
-        args.scenario, fast=args.fast, faults=args.faults, seed=args.seed, viewer=_viewer(args)
+        args.scenario,
+        progress=None if args.json else sys.stderr,
+        fast=args.fast,
+        faults=args.faults,
+        seed=args.seed,
+        viewer=_viewer(args),
     )
     if args.json:
         keep = (

@@ -105,6 +105,7 @@ class AdvisoryLoop:
         self._last_state: AlertState | None = None
         self._seen_both = False
         self.keep_advisories = False
+        self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.advisories: list[Advisory] = []
         self._start_wall = time.monotonic()
 
@@ -141,6 +142,8 @@ class AdvisoryLoop:
             )
         if self.keep_advisories:
             self.advisories.append(adv)
+        if self.on_event is not None and (adv.events or adv.state is not self._last_state):
+            self.on_event(now, adv)
         if adv.range_m is not None:
             self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
         if adv.state is not self._last_state:

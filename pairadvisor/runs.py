@@ -113,6 +113,15 @@ def simulate(
         tlog = tlog_path.open("wb")
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
     port = loop.link.conns[0].port.getsockname()[1]
+    if progress is not None:
+        t0: list[float] = []
+
+        def show(now: float, adv) -> None:
+            t0.append(now) if not t0 else None
+            progress.write(f"  t = {now - t0[0]:6.1f} s  {adv.state.value:<17} {adv.reason}\n")
+            progress.flush()
+
+        loop.on_event = show
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         _sim_command(scenario.name, port, fast, faults, seed, duration),
@@ -131,7 +140,10 @@ def simulate(
         if fast:
             summary = loop.run(idle_timeout_s=30.0, stop=sim_ended)
         else:
-            summary = loop.run(sim_duration + 5.0, stop=sim_ended)
+            # real time: stop a few seconds after the release instead of waiting for the end
+            summary = loop.run(sim_duration + 5.0, stop=sim_ended, stop_after_clear_s=5.0)
+            if proc.poll() is None:
+                proc.terminate()  # the simulator ends its run and still prints the truth
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

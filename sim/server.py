@@ -18,6 +18,7 @@ import argparse
 import json
 import math
 import select
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -98,6 +99,7 @@ class SimServer:
         self.truth = Truth()
         self.keep_track = keep_track
         self.t = 0.0
+        self.stopped = False  # set from a signal handler to end the run early
         self.counts = {"received": 0, "bad_data": 0, "ticks": 0}
 
     # --- I/O ---------------------------------------------------------------------------
@@ -183,7 +185,8 @@ class SimServer:
         self._emit()
         steps_per_tick = round(TICK_S / PHYSICS_DT)
         start = time.monotonic()
-        while self.t < duration_s - 1e-9:
+        self.stopped = False
+        while self.t < duration_s - 1e-9 and not self.stopped:
             if self.fast:
                 self._tick()
                 for _ in range(steps_per_tick):
@@ -255,6 +258,12 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
         server = SimServer(scenario, args.out, fast=args.fast, faults=args.faults, seed=args.seed)
     except (EndpointError, FaultSpecError) as e:
         raise SimError(str(e)) from None
+
+    def stop(signum, frame):  # SIGTERM / SIGINT: end the run and still report the truth
+        server.stopped = True
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
     summary = server.run(duration)
     if args.json:
         out.write(json.dumps(summary) + "\n")
