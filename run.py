@@ -5,6 +5,7 @@
     python3 run.py test [--slow] [PYTEST ARGS...]
                                       ruff, then the test suite (--slow adds the long checks)
     python3 run.py bench              the benchmarks in benchmarks/
+    python3 run.py study              the numerical studies in studies/ (printed tables)
     python3 run.py pairadvisor ARGS   any pairadvisor command inside the project environment
 
 The first call creates ``.venv`` beside this file and installs the project into it (editable,
@@ -75,9 +76,10 @@ def main(argv: list[str]) -> int:
                 _say(f"'{' '.join(check)}' failed")
                 return rc
         return _exec([str(PY), "-m", "pytest", *marker, *rest])
-    if task == "bench":
+    if task in ("bench", "study"):
         rc = 0
-        for script in sorted((ROOT / "benchmarks").glob("bench_*.py")):
+        folder, pattern = ("benchmarks", "bench_*.py") if task == "bench" else ("studies", "*.py")
+        for script in sorted((ROOT / folder).glob(pattern)):
             _say(f"running {script.relative_to(ROOT)}")
             rc |= _exec([str(PY), str(script), *rest])
         return rc

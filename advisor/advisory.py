@@ -59,7 +59,8 @@ FUTURE_TOL_S = 0.25
 
 EQUAL_SPEED_NOTE = (
     "the paper's dispersal curves assume equal speeds; with speed ratio {nu:.3g} the strategies "
-    "are evaluated directly"
+    "are evaluated directly (their predicted miss is exact, but nearly parallel, slowly closing "
+    "pairs can do better with gentler turns)"
 )
 
 
@@ -178,8 +179,8 @@ def _pair_order(a: Track, b: Track, reference: int | None) -> tuple[Track, Track
 def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
     """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
 
-    Times are from that instant. Raises ``InvalidInputError`` outside the verified speed
-    ratios."""
+    Times are from that instant. Raises ``InvalidInputError`` outside the supported speed
+    ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``)."""
     nd = nondimensional(ref, other)
     if not SPEED_RATIO_MIN <= nd.speed_ratio <= SPEED_RATIO_MAX:
         raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nd.speed_ratio))

@@ -50,18 +50,21 @@ E_NO_ROOT = 6
 E_TIE_TOL = 7
 E_SPEED_RATIO = 8
 
-#: Speed ratios ν = V2/V1 supported by the physical advisory. The paper proves constant max-rate
-#: turns optimal for equal speeds only. A brute-force search over piecewise-constant controls
-#: (tests/test_speed_ratio.py) found none better on conflict geometries (straight-line miss
-#: below one turn radius) at ν = 0.9 and 1/0.9, but found switching controls 8.6 % better on
-#: such a geometry at ν = 0.8 (a slow, agile vehicle 2). Outside this range ``solve`` refuses
-#: rather than guesses; the range is symmetric because relabeling maps ν to 1/ν.
+#: Speed ratios ν = V2/V1 for which the physical advisory is given. The paper proves constant
+#: max-rate turns optimal for equal speeds only; at ν ≠ 1 each strategy's miss is still exact
+#: for what is commanded, but a better control may exist. Measured by brute force
+#: (studies/speed_ratio_shortfall.py, tests/test_speed_ratio.py) on conflict geometries: inside
+#: this range the shortfall is confined to crossing angles below 90° — up to 44 % for nearly
+#: parallel, slowly closing (overtaking) starts, where a gentler turn reaches the closest approach
+#: farther apart, up to 15 % at 5-45° (ν = 0.9); at 90° and beyond none was found. At ν = 0.8 a
+#: switching control wins by 8.6 % at θ = 98°, so beyond this range ``solve`` refuses. The range
+#: is symmetric because relabeling maps ν to 1/ν.
 SPEED_RATIO_MIN = 0.9
 SPEED_RATIO_MAX = 1.0 / 0.9
 SPEED_RATIO_MESSAGE = (
-    "speed ratio {nu:.4g} is outside [0.9, 1.111]: constant max-rate turns are verified optimal "
-    "(brute-force search) only for vehicle speeds within about 10 % of each other; beyond, "
-    "turns with switches do better, so no advisory is given"
+    "speed ratio {nu:.4g} is outside [0.9, 1.111]: constant max-rate turns are the paper's "
+    "optimum for equal speeds only, and beyond about 10 % speed difference better turns exist "
+    "even in ordinary crossing geometries (brute-force search), so no advisory is given"
 )
 
 ERROR_MESSAGES: dict[int, str] = {
@@ -72,7 +75,7 @@ ERROR_MESSAGES: dict[int, str] = {
     E_DIVERGING: "diverging start: the range rate at t = 0 is >= 0, no maneuver is needed",
     E_NO_ROOT: "no closest approach found within the search horizon",
     E_TIE_TOL: "tie tolerance must be finite and >= 0",
-    E_SPEED_RATIO: "speed ratio outside the verified range [0.9, 1.111]",
+    E_SPEED_RATIO: "speed ratio outside the supported range [0.9, 1.111]",
 }
 
 

@@ -68,3 +68,20 @@ def random_converging_states(rng: np.random.Generator, n: int, r_max: float = 5.
         if math.cos(th - phi) - math.cos(phi) < -1e-3:
             out.append((r * math.sin(phi), r * math.cos(phi), th, w))
     return out
+
+
+def conflict_states(rng: np.random.Generator, n: int, nu: float, omega_range=(0.25, 4.0)):
+    """Converging starts (x, y, θ, ω) 1-6 turn radii R1 apart whose straight-line miss at speed
+    ratio ν is below one R1; ω log-uniform in ``omega_range``."""
+    out = []
+    while len(out) < n:
+        r = rng.uniform(1.0, 6.0)
+        ph = rng.uniform(-math.pi, math.pi)
+        th = rng.uniform(0, 2 * math.pi)
+        w = math.exp(rng.uniform(*np.log(omega_range)))
+        q = complex(r * math.cos(ph), r * math.sin(ph))
+        v = nu * complex(math.cos(th), math.sin(th)) - 1
+        t = -(q * v.conjugate()).real / abs(v) ** 2
+        if t > 0 and abs(q + v * t) < 1.0:
+            out.append((q.imag, q.real, th, w))
+    return out

@@ -254,7 +254,7 @@ def test_bad_input_gives_an_error_and_no_command(bad, fragment):
     assert adv.error and fragment in adv.error and not adv.commands
 
 
-def test_speed_ratio_outside_the_verified_range_is_refused():
+def test_speed_ratio_outside_the_supported_range_is_refused():
     cfg = scene.config()
     v1 = scene.vehicle(cfg, 1, 0.0, 0.0, 0.0, 10.0)
     v2 = scene.vehicle(cfg, 2, 400.0, 10.0, 180.0, 10.0 * SPEED_RATIO_MAX * 1.2)

@@ -1,5 +1,6 @@
-"""Unequal speeds: where constant max-rate turns stay optimal (brute force), and the refusal
-beyond. The paper proves optimality for equal speeds only."""
+"""Unequal speeds: what constant max-rate turns are worth there (brute force), and the refusal
+beyond. The paper proves them optimal for equal speeds only; ``studies/speed_ratio_shortfall.py``
+prints the measured shortfall by speed ratio and crossing angle."""
 
 from __future__ import annotations
 
@@ -11,27 +12,15 @@ import pytest
 from advisor import InvalidInputError, solve
 from advisor.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MIN
 
+from helpers import conflict_states
 from reference_ocp import best_piecewise_control
 
 NOISE = 1e-9
 
 
-def conflict_states(rng, n, nu, omega_range):
-    """Converging starts 1-6 turn radii away whose straight-line miss is below one radius."""
-    out = []
-    while len(out) < n:
-        r, ph, th = (
-            rng.uniform(1.0, 6.0),
-            rng.uniform(-math.pi, math.pi),
-            rng.uniform(0, 2 * math.pi),
-        )
-        w = math.exp(rng.uniform(*np.log(omega_range)))
-        q = complex(r * math.cos(ph), r * math.sin(ph))
-        v = nu * complex(math.cos(th), math.sin(th)) - 1
-        t = -(q * v.conjugate()).real / abs(v) ** 2
-        if t > 0 and abs(q + v * t) < 1.0:
-            out.append((q.imag, q.real, th, w))
-    return out
+def _crossing(states, min_deg=90.0):
+    """The states whose heading difference |θ| is at least ``min_deg``."""
+    return [s for s in states if abs(math.remainder(s[2], 2 * math.pi)) >= math.radians(min_deg)]
 
 
 def _never_beaten(states, nu, starts):
@@ -40,6 +29,26 @@ def _never_beaten(states, nu, starts):
         bf = best_piecewise_control(x, y, th, w, segments=3, starts=starts, seed=i, nu=nu)
         assert bf.miss <= s.miss + NOISE, (nu, x, y, th, w, bf.miss, s.miss)
         assert bf.miss >= s.miss - 1e-6  # the search found the optimum itself
+
+
+def test_near_parallel_starts_lose_to_partial_turns():
+    """Within the supported range, constant max-rate turns are *not* optimal everywhere: when the
+    pair is nearly co-directional (|θ| < 5°) and closes slowly (overtaking), a gentler turn
+    reaches the closest approach farther apart. Golden values from the brute-force search."""
+    # ν = 0.95: vehicle 1 overtakes the slower vehicle 2 (θ = -0.9°); max-rate LR misses by 1.853,
+    # vehicle 2 turning at 11 % of its rate first gives 2.660 (+44 %).
+    x, y, th, w, nu = 0.0849, 2.6674, 6.2681, 3.3333, 0.95
+    s = solve(x, y, th, w, speed_ratio=nu)
+    bf = best_piecewise_control(x, y, th, w, segments=3, starts=10, seed=0, nu=nu)
+    assert s.strategy.value == "LR" and abs(s.miss - 1.8531) < 1e-4
+    assert bf.miss > 1.4 * s.miss
+    # ν = 1/0.9, θ = 1.7°: vehicle 1 at a constant third of its rate beats LR by 3.3e-4 R1 —
+    # small, but not zero (found by the slow test of an earlier version of this file).
+    x, y, th, w, nu = 0.028855, -1.988134, 0.029109, 2.306736, SPEED_RATIO_MAX
+    s = solve(x, y, th, w, speed_ratio=nu)
+    bf = best_piecewise_control(x, y, th, w, segments=1, starts=8, seed=0, nu=nu)
+    assert s.strategy.value == "LR"
+    assert bf.miss - s.miss > 3e-4 and abs(bf.controls[0][1]) > 0.999 > abs(bf.controls[0][0])
 
 
 def test_beyond_the_range_switching_turns_do_better():
@@ -57,17 +66,21 @@ def test_beyond_the_range_switching_turns_do_better():
 
 
 @pytest.mark.parametrize("nu", [SPEED_RATIO_MIN, SPEED_RATIO_MAX])
-def test_range_ends_fast_subset(nu):
+def test_range_ends_crossing_fast_subset(nu):
     omega = (1.5, 4.0) if nu < 1 else (0.25, 0.67)  # the slower vehicle is the agile one
-    _never_beaten(conflict_states(np.random.default_rng(3), 2, nu, omega), nu, starts=8)
+    states = _crossing(conflict_states(np.random.default_rng(3), 8, nu, omega))[:2]
+    _never_beaten(states, nu, starts=8)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("nu", [SPEED_RATIO_MIN, SPEED_RATIO_MAX])
 @pytest.mark.parametrize("agile", [True, False])
-def test_range_ends(nu, agile):
+def test_range_ends_crossing(nu, agile):
+    """Crossing at 90° or more, no better control is found at either end of the range (at
+    ν = 0.8 one is, at θ = 98°: the test above)."""
     omega = ((1.5, 4.0) if nu < 1 else (0.25, 0.67)) if agile else (0.25, 4.0)
-    _never_beaten(conflict_states(np.random.default_rng(int(agile) + 10), 20, nu, omega), nu, 10)
+    states = _crossing(conflict_states(np.random.default_rng(int(agile) + 10), 60, nu, omega))
+    _never_beaten(states[:20], nu, 10)
 
 
 def test_ratio_checks():
