@@ -13,7 +13,7 @@ from advisor import InvalidInputError, solve
 from advisor.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MIN
 
 from helpers import conflict_states
-from reference_ocp import best_piecewise_control
+from reference_ocp import best_piecewise_control, miss_of_controls
 
 NOISE = 1e-9
 
@@ -21,6 +21,11 @@ NOISE = 1e-9
 def _crossing(states, min_deg=90.0):
     """The states whose heading difference |θ| is at least ``min_deg``."""
     return [s for s in states if abs(math.remainder(s[2], 2 * math.pi)) >= math.radians(min_deg)]
+
+
+def _best_max_rate(x, y, th, w, nu):
+    """The best of RR, LL, RL, LR by the independent reference evaluation."""
+    return max(miss_of_controls(x, y, th, w, [(a, b)], [], nu) for a in (-1, 1) for b in (-1, 1))
 
 
 def _never_beaten(states, nu, starts):
@@ -40,14 +45,15 @@ def test_near_parallel_starts_lose_to_partial_turns():
     x, y, th, w, nu = 0.0849, 2.6674, 6.2681, 3.3333, 0.95
     s = solve(x, y, th, w, speed_ratio=nu)
     bf = best_piecewise_control(x, y, th, w, segments=3, starts=10, seed=0, nu=nu)
-    assert s.strategy.value == "LR" and abs(s.miss - 1.8531) < 1e-4
+    assert abs(s.miss - _best_max_rate(x, y, th, w, nu)) < 1e-9
+    assert abs(s.miss - 1.8531) < 1e-4
     assert bf.miss > 1.4 * s.miss
     # ν = 1/0.9, θ = 1.7°: vehicle 1 at a constant third of its rate beats LR by 3.3e-4 R1 —
     # small, but not zero (found by the slow test of an earlier version of this file).
     x, y, th, w, nu = 0.028855, -1.988134, 0.029109, 2.306736, SPEED_RATIO_MAX
     s = solve(x, y, th, w, speed_ratio=nu)
     bf = best_piecewise_control(x, y, th, w, segments=1, starts=8, seed=0, nu=nu)
-    assert s.strategy.value == "LR"
+    assert abs(s.miss - _best_max_rate(x, y, th, w, nu)) < 1e-9
     assert bf.miss - s.miss > 3e-4 and abs(bf.controls[0][1]) > 0.999 > abs(bf.controls[0][0])
 
 
