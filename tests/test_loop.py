@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import socket
 import subprocess
 import sys
@@ -16,22 +15,12 @@ import time
 from pathlib import Path
 
 import pytest
+from rig import EXE, ROOT, free_udp_port, needs_mavproxy, run_through_mavproxy
 
 from link.mavlink import mavutil
 from pairadvisor import runs
 from pairadvisor.loop import AdvisoryLoop
 from sim.scenarios import SCENARIOS, get
-
-ROOT = Path(__file__).resolve().parents[1]
-EXE = Path(sys.executable).with_name("pairadvisor")
-
-
-def _free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 @pytest.fixture(scope="module")
@@ -168,68 +157,13 @@ def test_malformed_and_foreign_datagrams_never_stop_the_loop(tmp_path):
     assert truth["min_separation_m"] >= 50.0
 
 
-@pytest.mark.skipif(
-    shutil.which("mavproxy.py", path=str(EXE.parent)) is None, reason="MAVProxy is a test extra"
-)
+@needs_mavproxy
 def test_through_mavproxy_as_the_router(tmp_path):
     """sim → MAVProxy (headless, from PyPI) → pairadvisor run, in lockstep: the same decision
     as without the router, and MAVProxy's own tlog holds the encounter."""
-    a, b = _free_udp_port(), _free_udp_port()
     af = tmp_path / "airframes.toml"
     af.write_text(get("tie_break").airframe_toml())
-    mp = subprocess.Popen(
-        [
-            str(EXE.parent / "mavproxy.py"),
-            f"--master=udpin:127.0.0.1:{a}",
-            f"--out=udpout:127.0.0.1:{b}",
-            "--daemon",
-            f"--state-basedir={tmp_path}",
-            f"--logfile={tmp_path / 'mavproxy.tlog'}",
-            "--streamrate=-1",
-            "--default-modules=",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        cwd=tmp_path,
-    )
-    try:
-        time.sleep(2.0)
-        sim = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "sim",
-                "--scenario",
-                "tie_break",
-                "--out",
-                f"udpout:127.0.0.1:{a}",
-                "--fast",
-                "--json",
-            ],
-            cwd=ROOT,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        run = subprocess.run(
-            [
-                str(EXE),
-                "run",
-                "--airframes",
-                str(af),
-                "--connect",
-                f"udpin:127.0.0.1:{b}",
-                "--fast",
-                "--json",
-            ],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=180,
-        )
-        sim_out, _ = sim.communicate(timeout=60)
-    finally:
-        mp.terminate()
-        mp.wait(timeout=10)
+    run, sim_out = run_through_mavproxy(tmp_path, "tie_break", af, tmp_path / "mavproxy.tlog")
     assert run.returncode == 0, run.stderr
     d = json.loads(run.stdout)
     truth = json.loads(sim_out.strip().splitlines()[-1])
@@ -246,7 +180,7 @@ def test_mavsdk_sees_both_simulated_vehicles():
     from mavsdk.mavsdk import ComponentType, Configuration
     from mavsdk.plugins.telemetry import Telemetry
 
-    port = _free_udp_port()
+    port = free_udp_port()
     sim = subprocess.Popen(
         [
             str(EXE),

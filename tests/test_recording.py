@@ -7,25 +7,20 @@ import json
 import math
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
-import time
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 import pytest
 import rerun.chunk as rc
+from rig import EXE, ROOT, needs_mavproxy, run_through_mavproxy
 
 from advisor import solve_batch, triple_point
 from pairadvisor.loop import AdvisoryLoop
 from pairadvisor.recorder import Recorder
 from sim.scenarios import get
-
-ROOT = Path(__file__).resolve().parents[1]
-EXE = Path(sys.executable).with_name("pairadvisor")
 
 
 def read_rrd(path) -> dict[str, list[dict]]:
@@ -50,14 +45,6 @@ def _col(row: dict, suffix: str):
         if k.endswith(suffix):
             return v
     raise KeyError(suffix)
-
-
-def _free_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
 
 
 @pytest.fixture(scope="module")
@@ -201,71 +188,20 @@ def test_diagram_command_records_the_synthesis(tmp_path):
     assert bad.returncode != 0 and "equal headings" in bad.stderr
 
 
-@pytest.mark.skipif(
-    shutil.which("mavproxy.py", path=str(EXE.parent)) is None, reason="MAVProxy is a test extra"
-)
+@needs_mavproxy
 def test_replay_of_a_mavproxy_tlog_reproduces_the_live_run(tmp_path):
-    a, b = _free_port(), _free_port()
     scenario = get("crossing_120")
     af = tmp_path / "airframes.toml"
     af.write_text(scenario.airframe_toml())
-    mp = subprocess.Popen(
-        [
-            str(EXE.parent / "mavproxy.py"),
-            f"--master=udpin:127.0.0.1:{a}",
-            f"--out=udpout:127.0.0.1:{b}",
-            "--daemon",
-            f"--state-basedir={tmp_path}",
-            f"--logfile={tmp_path / 'flight.tlog'}",
-            "--streamrate=-1",
-            "--default-modules=",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        cwd=tmp_path,
+    run, _ = run_through_mavproxy(
+        tmp_path,
+        "crossing_120",
+        af,
+        tmp_path / "flight.tlog",
+        sim_args=("--duration", "50"),
+        run_args=("--save", str(tmp_path / "live.rrd")),
+        timeout_s=300,
     )
-    try:
-        time.sleep(2.0)
-        sim = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "sim",
-                "--scenario",
-                "crossing_120",
-                "--out",
-                f"udpout:127.0.0.1:{a}",
-                "--fast",
-                "--json",
-                "--duration",
-                "50",
-            ],
-            cwd=ROOT,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        run = subprocess.run(
-            [
-                str(EXE),
-                "run",
-                "--airframes",
-                str(af),
-                "--connect",
-                f"udpin:127.0.0.1:{b}",
-                "--fast",
-                "--json",
-                "--save",
-                str(tmp_path / "live.rrd"),
-            ],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
-        sim.communicate(timeout=60)
-    finally:
-        mp.terminate()
-        mp.wait(timeout=10)
     assert run.returncode == 0, run.stderr
     live = json.loads(run.stdout)
     rp = subprocess.run(
