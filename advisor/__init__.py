@@ -1,14 +1,25 @@
-"""pairadvisor's pure mathematics: the optimal-turn synthesis of Tarnopolskaya & Fulton.
+"""pairadvisor's advisor: the paper's mathematics and the physical advisory built on it.
 
-No sockets, no logging, no MAVLink here: states in, strategies and arrays out.
+Two layers, each a subpackage: ``advisor.synthesis`` (the optimal-turn synthesis of
+Tarnopolskaya & Fulton in the paper's non-dimensional units) and ``advisor.physical`` (airframes,
+geodesy, roll-in and the alerting state machine, in SI units). The synthesis imports nothing of
+the physical layer; neither touches sockets, files, MAVLink or a logger. This package re-exports
+the synthesis's public surface:
 
     >>> from advisor import solve
     >>> solve(-0.5, 1.2, 2.0, 1.5).strategy
     <Strategy.LL: 'LL'>
 """
 
-from .diagram import SynthesisDiagram, synthesis_diagram
-from .dispersal import (
+from .errors import (
+    AdvisorError,
+    ContinuationError,
+    DivergingStartError,
+    InvalidInputError,
+    NoClosestApproachError,
+)
+from .synthesis.diagram import SynthesisDiagram, synthesis_diagram
+from .synthesis.dispersal import (
     Curve,
     DispersalCurve,
     DispersalPoint,
@@ -17,15 +28,15 @@ from .dispersal import (
     dispersal_point,
     triple_point,
 )
-from .errors import (
-    AdvisorError,
-    ContinuationError,
-    DivergingStartError,
-    InvalidInputError,
-    NoClosestApproachError,
+from .synthesis.optimal import (
+    DEFAULT_TIE_TOL,
+    BatchSolution,
+    Candidate,
+    Solution,
+    solve,
+    solve_batch,
 )
-from .optimal import DEFAULT_TIE_TOL, BatchSolution, Candidate, Solution, solve, solve_batch
-from .strategies import STRATEGIES, Strategy
+from .synthesis.strategies import STRATEGIES, Strategy
 
 __all__ = [
     "DEFAULT_TIE_TOL",

@@ -26,8 +26,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import BinaryIO
 
-from advisor.advisory import Command
-from advisor.encounter import VehicleState
+from advisor.physical.advisory import Command
+from advisor.physical.encounter import VehicleState
 
 from .mavlink import Identity, mavlink, open_endpoint, receive
 from .telemetry import LinkVehicle, decode, vehicle_state

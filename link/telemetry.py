@@ -12,7 +12,7 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
-from advisor.encounter import VehicleState
+from advisor.physical.encounter import VehicleState
 
 from .mavlink import mavlink
 

@@ -166,8 +166,8 @@ def _cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
-    from advisor.advisory import Advisor
-    from advisor.airframes import load_config
+    from advisor.physical.advisory import Advisor
+    from advisor.physical.airframes import load_config
 
     config = load_config(args.airframes)
     now, states = snapshot.load(args.snapshot)
@@ -257,7 +257,7 @@ def _viewer(args: argparse.Namespace):
 
 
 def _cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
-    from advisor.airframes import load_config
+    from advisor.physical.airframes import load_config
 
     from . import runs
     from .replay import replay

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from advisor.advisory import Advisor, Advisory, AlertState
-from advisor.airframes import Config, Recovery
+from advisor.physical.advisory import Advisor, Advisory, AlertState
+from advisor.physical.airframes import Config, Recovery
 from link.mavlink import auto_mode, guided_mode, mavlink
 from link.pair import PairLink
 

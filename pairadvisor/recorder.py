@@ -30,10 +30,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from advisor import Curve, synthesis_diagram, triple_point
-from advisor.advisory import Advisory, AlertState
 from advisor.errors import AdvisorError
-from advisor.paths import strategy_paths
-from advisor.strategies import STRATEGIES, Strategy
+from advisor.physical.advisory import Advisory, AlertState
+from advisor.physical.paths import strategy_paths
+from advisor.synthesis.strategies import STRATEGIES, Strategy
 
 STATE_CODE = {
     AlertState.CLEAR: 0,

@@ -19,8 +19,8 @@ import tomllib
 from pathlib import Path
 from typing import TextIO
 
-from advisor.advisory import Advisor, Advisory
-from advisor.airframes import Config, parse_config
+from advisor.physical.advisory import Advisor, Advisory
+from advisor.physical.airframes import Config, parse_config
 from link.mavlink import mavlink, mavutil
 from link.pair import OWN_SYSID
 from link.telemetry import LinkVehicle, decode, vehicle_state

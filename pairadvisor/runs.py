@@ -17,7 +17,7 @@ from typing import TextIO
 import numpy as np
 
 from advisor import AdvisorError
-from advisor.airframes import Config, load_config
+from advisor.physical.airframes import Config, load_config
 
 from .loop import AdvisoryLoop
 from .recorder import Recorder

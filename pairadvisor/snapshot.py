@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from advisor import AdvisorError
-from advisor.encounter import VehicleState
+from advisor.physical.encounter import VehicleState
 
 REQUIRED = ("sysid", "lat_deg", "lon_deg", "alt_m", "vn_mps", "ve_mps", "vd_mps", "time_s")
 OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from advisor.airframes import Airframe, G
-from advisor.encounter import VehicleState
-from advisor.geodesy import TangentPlane
+from advisor.physical.airframes import Airframe, G
+from advisor.physical.encounter import VehicleState
+from advisor.physical.geodesy import TangentPlane
 
 
 @dataclass

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from advisor import Curve, dispersal_point, triple_point
-from advisor.airframes import Config, parse_config
-from advisor.geodesy import TangentPlane
+from advisor.physical.airframes import Config, parse_config
+from advisor.physical.geodesy import TangentPlane
 
 from .dynamics import VehicleModel
 from .vehicle import SimVehicle, Waypoint

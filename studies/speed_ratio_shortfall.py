@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from advisor import solve
-from advisor.closest_approach import first_cpa
+from advisor.synthesis.closest_approach import first_cpa
 from sim.scenarios import SCENARIOS
 
 from helpers import conflict_states

@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from advisor.advisory import Advisor, AlertState
-from advisor.airframes import Config, parse_config
-from advisor.geodesy import TangentPlane
+from advisor.physical.advisory import Advisor, AlertState
+from advisor.physical.airframes import Config, parse_config
+from advisor.physical.geodesy import TangentPlane
 from sim.dynamics import VehicleModel
 
 CONFIG_TEXT = """

@@ -11,9 +11,9 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from advisor import Curve, dispersal_point
-from advisor.advisory import Advisor, AlertState
-from advisor.encounter import VehicleState
-from advisor.optimal import SPEED_RATIO_MAX
+from advisor.physical.advisory import Advisor, AlertState
+from advisor.physical.encounter import VehicleState
+from advisor.synthesis.optimal import SPEED_RATIO_MAX
 
 import scene
 

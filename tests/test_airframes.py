@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from advisor.airframes import ConfigError, G, Recovery, load_config, parse_config
+from advisor.physical.airframes import ConfigError, G, Recovery, load_config, parse_config
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airframes.toml"
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from advisor.closest_approach import NO_ROOT, NOT_CONVERGING, OK, first_cpa
-from advisor.kinematics import relative_position_inertial, relative_state
-from advisor.strategies import STRATEGIES
+from advisor.synthesis.closest_approach import NO_ROOT, NOT_CONVERGING, OK, first_cpa
+from advisor.synthesis.kinematics import relative_position_inertial, relative_state
+from advisor.synthesis.strategies import STRATEGIES
 
 from helpers import ivp_first_cpa, random_converging_states
 

@@ -19,7 +19,7 @@ from advisor import (
     solve_batch,
     triple_point,
 )
-from advisor import dispersal as disp
+from advisor.synthesis import dispersal as disp
 
 THETAS = [k * math.pi / 12 for k in range(1, 12)]
 OMEGAS = [0.25, 0.4, 0.6, 0.8, 0.95, 1.0, 1.05, 1.25, 1.6, 2.5, 4.0]

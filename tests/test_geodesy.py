@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from geographiclib.geodesic import Geodesic
 
-from advisor.geodesy import (
+from advisor.physical.geodesy import (
     E2,
     A,
     TangentPlane,

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from advisor.kinematics import range_rate, relative_state, start_from_terminal
-from advisor.strategies import STRATEGIES
+from advisor.synthesis.kinematics import range_rate, relative_state, start_from_terminal
+from advisor.synthesis.strategies import STRATEGIES
 
 from helpers import integrate_polar, random_converging_states
 

@@ -18,7 +18,7 @@ from advisor import (
     solve,
     solve_batch,
 )
-from advisor.optimal import E_DIVERGING, E_NONFINITE, E_OK, E_OMEGA, E_ZERO_RANGE
+from advisor.synthesis.optimal import E_DIVERGING, E_NONFINITE, E_OK, E_OMEGA, E_ZERO_RANGE
 
 from helpers import random_converging_states
 

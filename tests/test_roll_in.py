@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from advisor import closest_approach as ca
-from advisor.airframes import G
-from advisor.roll_in import merge, profile
+from advisor.physical.airframes import G
+from advisor.physical.roll_in import merge, profile
+from advisor.synthesis import closest_approach as ca
 
 import scene
 

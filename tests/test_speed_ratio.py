@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from advisor import InvalidInputError, solve
-from advisor.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MIN
+from advisor.synthesis.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MIN
 
 from helpers import conflict_states
 from reference_ocp import best_piecewise_control, miss_of_controls
@@ -61,7 +61,7 @@ def test_beyond_the_range_switching_turns_do_better():
     """Why the refusal: at ν = 0.8 (vehicle 2 slower and 3.7 times as agile) a conflict
     geometry where a turn-straight-turn control beats every constant strategy by 8 %."""
     x, y, th, w, nu = -0.1228, 1.8196, 1.7149, 3.7309, 0.8
-    from advisor.closest_approach import first_cpa
+    from advisor.synthesis.closest_approach import first_cpa
 
     best = max(first_cpa(x, y, th, a, w * b, nu, 1e7)[1] for a, b in
                ((1, 1), (-1, -1), (1, -1), (-1, 1)))  # fmt: skip

@@ -40,7 +40,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from .errors import AdvisorError
+from ..errors import AdvisorError
 
 G = 9.80665  # standard gravity, m/s²
 

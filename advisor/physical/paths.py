@@ -10,9 +10,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from ..synthesis.strategies import Strategy
 from .encounter import Track
 from .roll_in import RateProfile, profile
-from .strategies import Strategy
 
 
 def fly(track: Track, prof: RateProfile, t: NDArray[np.float64]) -> tuple[np.ndarray, np.ndarray]:

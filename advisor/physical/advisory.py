@@ -36,7 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from . import closest_approach as _ca
+from ..errors import AdvisorError, InvalidInputError
+from ..synthesis import closest_approach as _ca
+from ..synthesis.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN, T_MAX
+from ..synthesis.strategies import STRATEGIES, Strategy
 from .airframes import Config, Recovery
 from .encounter import (
     Nondimensional,
@@ -47,11 +50,8 @@ from .encounter import (
     to_track,
     vertically_separated,
 )
-from .errors import AdvisorError, InvalidInputError
 from .geodesy import TangentPlane
-from .optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN, T_MAX
 from .roll_in import merge, profile
-from .strategies import STRATEGIES, Strategy
 
 #: A state stamped further than this ahead of the advisor's clock is treated as stale (a clock
 #: mismatch), like one that is too old.

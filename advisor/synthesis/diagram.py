@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InvalidInputError
 from .dispersal import (
     Curve,
     DispersalCurve,
@@ -27,7 +28,6 @@ from .dispersal import (
     dispersal_curve,
     dispersal_point,
 )
-from .errors import InvalidInputError
 from .kinematics import relative_state
 from .optimal import solve_batch
 from .strategies import Strategy

@@ -60,7 +60,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ContinuationError, InvalidInputError
+from ..errors import ContinuationError, InvalidInputError
 from .optimal import OMEGA_MAX, OMEGA_MIN, RANGE_MAX, solve_batch
 from .strategies import Strategy
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from .airframes import Airframe
-from .errors import InvalidInputError
 from .geodesy import TangentPlane
 
 #: Below this ground speed a vehicle cannot be modelled as flying a path.

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import DivergingStartError, InvalidInputError, NoClosestApproachError
 from . import closest_approach as _ca
-from .errors import DivergingStartError, InvalidInputError, NoClosestApproachError
 from .strategies import STRATEGIES, Strategy
 
 #: Default tie tolerance on the miss distance: numerical noise (the kernel resolves r_T to

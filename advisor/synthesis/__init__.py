@@ -1,0 +1,12 @@
+"""The paper's mathematics: the optimal-turn synthesis of Tarnopolskaya & Fulton.
+
+States in the paper's non-dimensional units in, strategies, curves and arrays out. Nothing here
+imports the physical layer (``advisor.physical``), the link, the simulator or a logger.
+
+- ``strategies``: the four constant max-rate turn pairs RR, LL, RL, LR;
+- ``kinematics``: the closed-form constant-rate arc, the one numpy propagator of the project;
+- ``closest_approach``: the compiled, certified first-closest-approach kernel and the tie-break;
+- ``optimal``: ``solve`` and ``solve_batch`` (Section VI's rule);
+- ``dispersal``: dispersal curves and the triple point (Section V);
+- ``diagram``: the synthesis diagram (Figures 2-7) as arrays.
+"""
