@@ -21,3 +21,7 @@ class NoClosestApproachError(AdvisorError):
 
 class ContinuationError(AdvisorError):
     """The dispersal-curve or triple-point continuation could not reach the requested point."""
+
+
+class ConfigError(AdvisorError):
+    """The airframe file is missing, unreadable or holds an invalid value."""

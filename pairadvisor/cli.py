@@ -166,8 +166,8 @@ def _cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
+    from advisor.formats.airframe_file import load_config
     from advisor.physical.advisory import Advisor
-    from advisor.physical.airframes import load_config
 
     config = load_config(args.airframes)
     now, states = snapshot.load(args.snapshot)
@@ -257,7 +257,7 @@ def _viewer(args: argparse.Namespace):
 
 
 def _cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
-    from advisor.physical.airframes import load_config
+    from advisor.formats.airframe_file import load_config
 
     from . import runs
     from .replay import replay
@@ -308,12 +308,12 @@ def _cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
-    from sim.scenarios import SCENARIOS
+    from sim.options import NAMES
 
     from . import runs
 
     if args.list:
-        out.write("\n".join(SCENARIOS) + "\n")
+        out.write("\n".join(NAMES) + "\n")
         return 0
     if args.synthesis:
         return demo_synthesis.run(out, as_json=args.json)
@@ -423,7 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     _rerun_args(d)
     d.set_defaults(func=_cmd_demo)
 
-    from sim.server import add_arguments as sim_arguments
+    from sim.options import add_arguments as sim_arguments
 
     sm = sub.add_parser("sim", help="only the simulated pair (real time), for other tools")
     sim_arguments(sm)

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from pathlib import Path
 from typing import TextIO
 
+from advisor.formats.airframe_file import default_config
 from advisor.physical.advisory import Advisor, Advisory
-from advisor.physical.airframes import Config, parse_config
+from advisor.physical.airframes import Config
 from link.mavlink import mavlink, mavutil
 from link.pair import OWN_SYSID
 from link.telemetry import LinkVehicle, decode, vehicle_state
@@ -29,24 +29,6 @@ from .recorder import LinkStats, Recorder
 from .runs import RunError
 
 CYCLE_S = 0.1
-_DEFAULT_FRAMES = """
-[airframes.fixed_wing]
-kind = "fixed_wing"
-max_bank_deg = 45.0
-roll_rate_dps = 90.0
-command = "bank"
-
-[airframes.multirotor]
-kind = "multirotor"
-max_yaw_rate_dps = 45.0
-yaw_accel_dps2 = 90.0
-command = "yaw_rate"
-
-[alerting]
-required_miss_m = 50.0
-vertical_separation_m = 30.0
-look_ahead_s = 30.0
-"""
 
 
 def _vehicles_in(path: Path, limit: int = 20000) -> dict[int, bool]:
@@ -66,9 +48,9 @@ def _vehicles_in(path: Path, limit: int = 20000) -> dict[int, bool]:
 
 
 def _default_config(found: dict[int, bool]) -> Config:
-    data = tomllib.loads(_DEFAULT_FRAMES)
-    data["vehicles"] = {str(k): ("fixed_wing" if fw else "multirotor") for k, fw in found.items()}
-    return parse_config(data, "default airframes (no --airframes given)")
+    """The packaged default airframes: fixed wings fly as "trainer", multirotors as "quad"."""
+    vehicles = {k: ("trainer" if fw else "quad") for k, fw in found.items()}
+    return default_config(vehicles, "default airframes (no --airframes given)")
 
 
 def replay(

@@ -17,7 +17,8 @@ from typing import TextIO
 import numpy as np
 
 from advisor import AdvisorError
-from advisor.physical.airframes import Config, load_config
+from advisor.formats.airframe_file import load_config
+from advisor.physical.airframes import Config
 
 from .loop import AdvisoryLoop
 from .recorder import Recorder

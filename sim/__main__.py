@@ -3,7 +3,8 @@
 import argparse
 import sys
 
-from .server import SimError, add_arguments, main
+from .options import add_arguments
+from .server import SimError, main
 
 parser = argparse.ArgumentParser(prog="python -m sim", description=__doc__)
 add_arguments(parser)

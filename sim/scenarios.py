@@ -14,62 +14,25 @@ is at t = 0 in the lockstep mode, where the simulator waits for the advisor befo
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 
-from advisor import Curve, dispersal_point, triple_point
-from advisor.physical.airframes import Config, parse_config
+from advisor.formats.airframe_file import default_config, default_file_text, parse_config
+from advisor.physical.airframes import Config
 from advisor.physical.geodesy import TangentPlane
 
 from .dynamics import VehicleModel
+from .options import NAMES
 from .vehicle import SimVehicle, Waypoint
 
 #: ArduPilot SITL's default home (CMAC, Canberra).
 HOME_LAT_DEG = -35.363261
 HOME_LON_DEG = 149.165230
 ALT_M = 584.0 + 100.0
-
-AIRFRAMES = """\
-[airframes.trainer]
-kind = "fixed_wing"
-max_bank_deg = 45.0
-roll_rate_dps = 90.0
-command = "bank"
-cruise_speed_mps = 18.0
-
-[airframes.surveyor]
-kind = "fixed_wing"
-max_bank_deg = 30.0
-roll_time_constant_s = 0.5
-command = "bank"
-cruise_speed_mps = 18.0
-
-[airframes.quad]
-kind = "multirotor"
-max_yaw_rate_dps = 45.0
-yaw_accel_dps2 = 90.0
-command = "yaw_rate"
-cruise_speed_mps = 15.5
-"""
-
-ALERTING = """
-[alerting]
-required_miss_m = 50.0
-vertical_separation_m = 30.0
-look_ahead_s = 30.0
-alert_range_m = 150.0
-tie_tol_m = 1.0
-switch_margin_m = 10.0
-engage_margin_m = 10.0
-engage_lead_s = 2.0
-latency_s = 0.3
-max_state_age_s = 1.0
-release_hold_s = 3.0
-recovery = "previous_mode"
-"""
 
 
 @dataclass(frozen=True)
@@ -92,8 +55,8 @@ class Scenario:
     expect_strategy: str | None = None  # the paper's rule, where the scenario is built on it
 
     def airframe_toml(self) -> str:
-        vehicles = "\n".join(f'{s.sysid} = "{s.airframe}"' for s in self.starts)
-        return f"{AIRFRAMES}\n[vehicles]\n{vehicles}\n{ALERTING}"
+        """The advisor's airframe file for this scenario: the packaged defaults and its pair."""
+        return default_file_text({s.sysid: s.airframe for s in self.starts})
 
     def config(self) -> Config:
         return parse_config(tomllib.loads(self.airframe_toml()), f"scenario {self.name}")
@@ -133,13 +96,15 @@ def _meeting(name, desc, a, b, crossing_deg, va, vb, t_meet=40.0, miss_m=12.0, *
 
 
 def _rates(a: str, b: str, speed: float) -> tuple[float, float]:
-    cfg = parse_config(tomllib.loads(f'{AIRFRAMES}\n[vehicles]\n1 = "{a}"\n2 = "{b}"\n{ALERTING}'))
+    cfg = default_config({1: a, 2: b})
     return cfg.airframe_of(1).max_turn_rate(speed), cfg.airframe_of(2).max_turn_rate(speed)
 
 
 def _on_synthesis_point(name, desc, theta_deg, miss_m=None, triple=False, **kw):
     """Trainer (1) and surveyor (2) at 18 m/s placed on the RR-LL curve (or the triple point)
     at the moment a command sent at t = 0 takes effect."""
+    from advisor import Curve, dispersal_point, triple_point
+
     V = 18.0
     w1, w2 = _rates("trainer", "surveyor", V)
     R1, omega = V / w1, w2 / w1
@@ -150,7 +115,7 @@ def _on_synthesis_point(name, desc, theta_deg, miss_m=None, triple=False, **kw):
     else:
         p = dispersal_point(Curve.RR_LL, theta, omega, miss_m / R1)
         x, y = p.x, p.y
-    lat = tomllib.loads(ALERTING)["alerting"]["latency_s"]
+    lat = default_config({1: "trainer"}).alerting.latency_s
     back = V * lat
     n2 = y * R1 - back * math.cos(theta)
     e2 = x * R1 - back * math.sin(theta)
@@ -229,7 +194,13 @@ def _build() -> dict[str, Scenario]:
     return {s.name: s for s in sc}
 
 
-SCENARIOS = _build()
+@functools.cache
+def scenarios() -> dict[str, Scenario]:
+    """The named scenarios, built on first use (two of them run the dispersal continuation)."""
+    built = _build()
+    if tuple(built) != NAMES:
+        raise RuntimeError(f"sim.options.NAMES {NAMES} does not list {tuple(built)}")
+    return built
 
 
 def random_scenario(seed: int) -> Scenario:
@@ -255,16 +226,15 @@ def random_scenario(seed: int) -> Scenario:
 
 
 def get(name: str) -> Scenario:
-    if name in SCENARIOS:
-        return SCENARIOS[name]
+    """The named scenario ``name`` (see ``NAMES``) or ``random_SEED``; KeyError otherwise."""
+    if name in NAMES:
+        return scenarios()[name]
     if name.startswith("random_"):
         try:
             return random_scenario(int(name.split("_", 1)[1]))
         except ValueError:
             pass
-    raise KeyError(
-        f"unknown scenario {name!r}: choose one of {', '.join(SCENARIOS)} or random_SEED"
-    )
+    raise KeyError(f"unknown scenario {name!r}: choose one of {', '.join(NAMES)} or random_SEED")
 
 
-__all__ = ["SCENARIOS", "Scenario", "Start", "get", "random_scenario"]
+__all__ = ["NAMES", "Scenario", "Start", "get", "random_scenario", "scenarios"]

@@ -27,7 +27,8 @@ from pathlib import Path
 from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 
 from .faults import FaultSpecError, FaultyDownlink, parse_faults
-from .scenarios import SCENARIOS, Scenario, get
+from .options import NAMES
+from .scenarios import Scenario, get
 from .vehicle import SimVehicle
 
 PHYSICS_DT = 0.01
@@ -222,26 +223,9 @@ class SimServer:
         }
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="head_on", help="a scenario name (--list) or random_SEED")
-    p.add_argument(
-        "--out",
-        action="append",
-        metavar="ENDPOINT",
-        help="where the vehicles talk, e.g. udpout:127.0.0.1:14550 (twice: one each)",
-    )
-    p.add_argument("--airframes-out", metavar="FILE", help="write the scenario's airframe file")
-    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
-    p.add_argument("--fast", action="store_true", help="lockstep with the advisor, deterministic")
-    p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2"')
-    p.add_argument("--seed", type=int, default=0, help="seed of the faults")
-    p.add_argument("--list", action="store_true", help="print the scenario names")
-    p.add_argument("--json", action="store_true", help="print what really happened as JSON")
-
-
 def main(args: argparse.Namespace, out=sys.stdout) -> int:
     if args.list:
-        out.write("\n".join(SCENARIOS) + "\n")
+        out.write("\n".join(NAMES) + "\n")
         return 0
     try:
         scenario = get(args.scenario)

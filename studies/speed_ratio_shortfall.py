@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from advisor import solve
 from advisor.synthesis.closest_approach import first_cpa
-from sim.scenarios import SCENARIOS
+from sim.scenarios import get
 
 from helpers import conflict_states
 from reference_ocp import best_piecewise_control
@@ -83,7 +83,7 @@ def main() -> None:
 
 def overtaking() -> None:
     """Both vehicles flown straight from the scenario's start to the engagement time."""
-    sc = SCENARIOS["overtaking"]
+    sc = get("overtaking")
     cfg, t = sc.config(), OVERTAKING_ENGAGE_S
     (a, b) = sc.starts
     w1 = cfg.airframe_of(a.sysid).max_turn_rate(a.speed_mps)

@@ -9,41 +9,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from advisor.formats.airframe_file import default_file_text, parse_config
 from advisor.physical.advisory import Advisor, AlertState
-from advisor.physical.airframes import Config, parse_config
+from advisor.physical.airframes import Config
 from advisor.physical.geodesy import TangentPlane
 from sim.dynamics import VehicleModel
 
-CONFIG_TEXT = """
-[airframes.trainer]
-kind = "fixed_wing"
-max_bank_deg = 45.0
-roll_rate_dps = 90.0
-command = "bank"
-
-[airframes.surveyor]
-kind = "fixed_wing"
-max_bank_deg = 30.0
-roll_time_constant_s = 0.5
-command = "bank"
-
-[airframes.quad]
-kind = "multirotor"
-max_yaw_rate_dps = 45.0
-yaw_accel_dps2 = 90.0
-command = "yaw_rate"
-
-[vehicles]
-1 = "trainer"
-2 = "surveyor"
-3 = "quad"
-4 = "trainer"
-
-[alerting]
-required_miss_m = 50.0
-vertical_separation_m = 30.0
-look_ahead_s = 30.0
-"""
+#: The packaged default airframes with four vehicles (the tests' encounters).
+CONFIG_TEXT = default_file_text({1: "trainer", 2: "surveyor", 3: "quad", 4: "trainer"})
 
 PLANE = TangentPlane(math.radians(47.3), math.radians(8.5), 0.0)
 

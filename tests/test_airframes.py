@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from advisor.physical.airframes import ConfigError, G, Recovery, load_config, parse_config
+from advisor.errors import ConfigError
+from advisor.formats.airframe_file import load_config, parse_config
+from advisor.physical.airframes import G, Recovery
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airframes.toml"
 

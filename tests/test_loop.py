@@ -20,16 +20,17 @@ from rig import EXE, ROOT, free_udp_port, needs_mavproxy, run_through_mavproxy
 from link.mavlink import mavutil
 from pairadvisor import runs
 from pairadvisor.loop import AdvisoryLoop
-from sim.scenarios import SCENARIOS, get
+from sim.options import NAMES
+from sim.scenarios import get
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
-    return {name: runs.simulate(name, fast=True, logs=logs) for name in SCENARIOS}
+    return {name: runs.simulate(name, fast=True, logs=logs) for name in NAMES}
 
 
-@pytest.mark.parametrize("name", list(SCENARIOS))
+@pytest.mark.parametrize("name", list(NAMES))
 def test_every_scenario_resolves(results, name):
     r = results[name]
     assert "resolution" in r["states"] and "clear_of_conflict" in r["states"], r["states"]
@@ -245,7 +246,7 @@ def test_eval_runs_random_encounters():
 def test_demo_cli(tmp_path):
     env = dict(os.environ)
     p = subprocess.run([str(EXE), "demo", "--list"], capture_output=True, text=True)
-    assert p.stdout.split() == list(SCENARIOS)
+    assert p.stdout.split() == list(NAMES)
     p = subprocess.run(
         [str(EXE), "demo", "--scenario", "tie_break", "--fast", "--json"],
         cwd=tmp_path,

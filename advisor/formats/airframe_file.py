@@ -1,0 +1,230 @@
+"""The airframe file (TOML): airframes, the vehicle-to-airframe map and the alerting settings.
+
+A fixed wing turns at g tan(bank)/V (coordinated turn) up to its bank limit and rolls in at a
+roll-rate limit or with a first-order time constant; a multirotor flies the unicycle path at its
+ground speed, turning at its commanded yaw rate up to its limit, reached at a yaw-acceleration
+limit or with a time constant. File keys carry their units (``max_bank_deg``); the dataclasses
+hold SI units and radians.
+
+    [airframes.trainer]
+    kind = "fixed_wing"
+    max_bank_deg = 35.0
+    roll_rate_dps = 60.0            # or roll_time_constant_s
+    command = "bank"
+
+    [airframes.quad]
+    kind = "multirotor"
+    max_yaw_rate_dps = 45.0
+    yaw_accel_dps2 = 180.0          # or yaw_time_constant_s
+    command = "yaw_rate"
+
+    [vehicles]
+    1 = "trainer"
+    2 = "quad"
+
+    [alerting]
+    required_miss_m = 50.0
+    vertical_separation_m = 30.0
+    look_ahead_s = 30.0
+
+Every field is validated; an error names the file, the table and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..physical.airframes import Airframe, AlertSettings, Config, Recovery, Response
+
+#: The packaged default airframes and alerting settings (no [vehicles] table).
+DEFAULT_FILE = "default_airframes.toml"
+
+
+_FIXED_WING_KEYS = {
+    "kind",
+    "max_bank_deg",
+    "roll_rate_dps",
+    "roll_time_constant_s",
+    "command",
+    "cruise_speed_mps",
+}
+_MULTIROTOR_KEYS = {
+    "kind",
+    "max_yaw_rate_dps",
+    "yaw_accel_dps2",
+    "yaw_time_constant_s",
+    "command",
+    "cruise_speed_mps",
+}
+_ALERTING_KEYS = {
+    "required_miss_m": (1.0, 1e5, None),
+    "vertical_separation_m": (0.0, 1e5, None),
+    "look_ahead_s": (1.0, 3600.0, None),
+    "alert_range_m": (0.0, 1e5, 150.0),
+    "tie_tol_m": (0.0, 1e3, 1.0),
+    "switch_margin_m": (0.0, 1e4, 10.0),
+    "engage_margin_m": (0.0, 1e4, 10.0),
+    "engage_lead_s": (0.0, 600.0, 2.0),
+    "latency_s": (0.0, 10.0, 0.3),
+    "max_state_age_s": (0.05, 60.0, 1.0),
+    "release_hold_s": (0.0, 600.0, 3.0),
+}
+
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, msg: str) -> ConfigError:
+        return ConfigError(f"{self.source}: {where}: {msg}")
+
+    def number(
+        self,
+        table: Mapping[str, Any],
+        where: str,
+        key: str,
+        lo: float,
+        hi: float,
+        default: float | None = None,
+        required: bool = True,
+    ) -> float | None:
+        if key not in table:
+            if default is not None or not required:
+                return default
+            raise self.fail(where, f"{key} is required")
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.fail(where, f"{key} must be a number, got {v!r}")
+        v = float(v)
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise self.fail(where, f"{key} must be in [{lo:g}, {hi:g}], got {v!r}")
+        return v
+
+    def unknown(self, table: Mapping[str, Any], where: str, allowed: set[str]) -> None:
+        extra = sorted(set(table) - allowed)
+        if extra:
+            raise self.fail(
+                where, f"unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})"
+            )
+
+
+def _airframe(rd: _Reader, name: str, t: Any) -> Airframe:
+    where = f"[airframes.{name}]"
+    if not isinstance(t, dict):
+        raise rd.fail(where, "must be a table")
+    kind = t.get("kind")
+    command = t.get("command")
+    if kind == "fixed_wing":
+        rd.unknown(t, where, _FIXED_WING_KEYS)
+        if command != "bank":
+            raise rd.fail(where, f'command must be "bank" for a fixed wing, got {command!r}')
+        bank = rd.number(t, where, "max_bank_deg", 1.0, 80.0)
+        rate = rd.number(t, where, "roll_rate_dps", 1.0, 720.0, required=False)
+        tau = rd.number(t, where, "roll_time_constant_s", 0.01, 10.0, required=False)
+        if (rate is None) == (tau is None):
+            raise rd.fail(where, "give exactly one of roll_rate_dps and roll_time_constant_s")
+        response = Response(None if rate is None else math.radians(rate), tau)
+        speed = rd.number(t, where, "cruise_speed_mps", 0.5, 400.0, required=False)
+        return Airframe(
+            name, kind, command, response, max_bank=math.radians(bank), cruise_speed_mps=speed
+        )
+    if kind == "multirotor":
+        rd.unknown(t, where, _MULTIROTOR_KEYS)
+        if command != "yaw_rate":
+            raise rd.fail(where, f'command must be "yaw_rate" for a multirotor, got {command!r}')
+        yaw = rd.number(t, where, "max_yaw_rate_dps", 1.0, 720.0)
+        acc = rd.number(t, where, "yaw_accel_dps2", 1.0, 1e4, required=False)
+        tau = rd.number(t, where, "yaw_time_constant_s", 0.01, 10.0, required=False)
+        if (acc is None) == (tau is None):
+            raise rd.fail(where, "give exactly one of yaw_accel_dps2 and yaw_time_constant_s")
+        response = Response(None if acc is None else math.radians(acc), tau)
+        speed = rd.number(t, where, "cruise_speed_mps", 0.5, 400.0, required=False)
+        return Airframe(
+            name, kind, command, response, max_yaw_rate=math.radians(yaw), cruise_speed_mps=speed
+        )
+    raise rd.fail(where, f'kind must be "fixed_wing" or "multirotor", got {kind!r}')
+
+
+def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
+    """Validate an already-parsed TOML document."""
+    rd = _Reader(source)
+    rd.unknown(data, "top level", {"airframes", "vehicles", "alerting"})
+    frames = data.get("airframes")
+    if not isinstance(frames, dict) or not frames:
+        raise rd.fail("[airframes]", "at least one airframe table is required")
+    airframes = {name: _airframe(rd, name, t) for name, t in frames.items()}
+
+    vt = data.get("vehicles")
+    if not isinstance(vt, dict) or not vt:
+        raise rd.fail("[vehicles]", 'required: system id = airframe name, e.g. 1 = "trainer"')
+    vehicles: dict[int, str] = {}
+    for key, name in vt.items():
+        try:
+            sysid = int(key)
+        except ValueError:
+            raise rd.fail("[vehicles]", f"key {key!r} is not a MAVLink system id") from None
+        if not 1 <= sysid <= 255:
+            raise rd.fail("[vehicles]", f"system id {sysid} is outside 1..255")
+        if not isinstance(name, str) or name not in airframes:
+            known = ", ".join(sorted(airframes))
+            raise rd.fail("[vehicles]", f"{key} = {name!r} names no airframe (defined: {known})")
+        vehicles[sysid] = name
+
+    at = data.get("alerting")
+    if not isinstance(at, dict):
+        raise rd.fail(
+            "[alerting]", "required: required_miss_m, vertical_separation_m, look_ahead_s"
+        )
+    rd.unknown(at, "[alerting]", set(_ALERTING_KEYS) | {"recovery"})
+    values = {
+        k: rd.number(at, "[alerting]", k, lo, hi, dflt)
+        for k, (lo, hi, dflt) in _ALERTING_KEYS.items()
+    }
+    rec = at.get("recovery", Recovery.PREVIOUS_MODE.value)
+    try:
+        recovery = Recovery(rec)
+    except ValueError:
+        allowed = ", ".join(r.value for r in Recovery)
+        raise rd.fail("[alerting]", f"recovery must be one of {allowed}, got {rec!r}") from None
+    return Config(airframes, vehicles, AlertSettings(**values, recovery=recovery), source)
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate an airframe file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ConfigError(f"{p}: cannot read: {e.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+    return parse_config(data, str(p))
+
+
+def default_airframes_text() -> str:
+    """The packaged default airframe file's text (airframes and [alerting], no [vehicles])."""
+    return resources.files(__package__).joinpath(DEFAULT_FILE).read_text(encoding="utf-8")
+
+
+def vehicles_table(vehicles: Mapping[int, str]) -> str:
+    """A ``[vehicles]`` table mapping MAVLink system ids to airframe names, as TOML text."""
+    lines = "\n".join(f'{sysid} = "{name}"' for sysid, name in sorted(vehicles.items()))
+    return f"[vehicles]\n{lines}\n"
+
+
+def default_file_text(vehicles: Mapping[int, str]) -> str:
+    """A complete airframe file: the packaged defaults with ``vehicles`` (system id → name)."""
+    return f"{default_airframes_text()}\n{vehicles_table(vehicles)}"
+
+
+def default_config(vehicles: Mapping[int, str], source: str = "default airframes") -> Config:
+    """The packaged defaults with ``vehicles`` (system id → airframe name), validated."""
+    return parse_config(tomllib.loads(default_file_text(vehicles)), source)

@@ -1,0 +1,36 @@
+"""The simulator's command-line options and scenario names: light, so that a parser can be
+built (``pairadvisor --help``, ``demo --list``) without importing pymavlink or numba."""
+
+from __future__ import annotations
+
+import argparse
+
+#: The named scenarios in ``--list`` order (``sim.scenarios`` builds them on first use), besides
+#: the seeded ``random_SEED`` ones.
+NAMES: tuple[str, ...] = (
+    "head_on",
+    "crossing_90",
+    "crossing_120",
+    "overtaking",
+    "fixed_wing_quad",
+    "tie_break",
+    "near_triple",
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``pairadvisor sim`` / ``python -m sim`` on ``p``."""
+    p.add_argument("--scenario", default="head_on", help="a scenario name (--list) or random_SEED")
+    p.add_argument(
+        "--out",
+        action="append",
+        metavar="ENDPOINT",
+        help="where the vehicles talk, e.g. udpout:127.0.0.1:14550 (twice: one each)",
+    )
+    p.add_argument("--airframes-out", metavar="FILE", help="write the scenario's airframe file")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--fast", action="store_true", help="lockstep with the advisor, deterministic")
+    p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2"')
+    p.add_argument("--seed", type=int, default=0, help="seed of the faults")
+    p.add_argument("--list", action="store_true", help="print the scenario names")
+    p.add_argument("--json", action="store_true", help="print what really happened as JSON")
