@@ -207,7 +207,7 @@ def _decide(values: Mapping[Strategy, tuple[float | None, float | None]], tie_to
     miss = np.array([v[0] if v[0] is not None else -1.0 for v in values.values()])
     time = np.array([v[1] if v[1] is not None else 0.0 for v in values.values()])
     status = np.array([_ca.OK if v[0] is not None else _ca.NO_ROOT for v in values.values()])
-    winner, tie, _, _ = _ca.decide(miss, time, status, tie_tol)
+    winner, tie, _, _ = _ca.paper_rule(miss, time, status, tie_tol)
     return (None if winner < 0 else STRATEGIES[winner]), bool(tie)
 
 

@@ -165,7 +165,7 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
 
 
 @njit(cache=True)
-def decide(miss, time, status, tie_tol):
+def paper_rule(miss, time, status, tie_tol):
     """The paper's rule: largest miss; among misses within ``tie_tol`` of it, shortest time.
 
     Times within ``TIME_TIE_TOL`` count as equal and keep the array order RR, LL, RL, LR: this
@@ -228,7 +228,7 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
     time = out[4:8]
     status = np.empty(4, dtype=np.int64)
     evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status)
-    winner, tie, deficit, adv = decide(miss, time, status, tie_tol)
+    winner, tie, deficit, adv = paper_rule(miss, time, status, tie_tol)
     for k in range(4):
         out[8 + k] = status[k]
     out[12] = winner
@@ -246,7 +246,7 @@ def _solve_row(i, t_max, inputs, outputs):
         winner[i] = -1
         return
     evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, miss[i], time[i], status[i])
-    w, tb, de, ad = decide(miss[i], time[i], status[i], tie_tol[i])
+    w, tb, de, ad = paper_rule(miss[i], time[i], status[i], tie_tol[i])
     winner[i] = w
     tie[i] = tb
     deficit[i] = de
