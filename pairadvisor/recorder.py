@@ -29,7 +29,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from advisor import Curve, synthesis_diagram, triple_point
+from advisor import Curve, SynthesisDiagram, synthesis_diagram, triple_point
 from advisor.errors import AdvisorError
 from advisor.physical.advisory import Advisory, AlertState
 from advisor.physical.paths import strategy_paths
@@ -154,6 +154,10 @@ class Recorder:
         latency_s: float,
         link: LinkStats | None = None,
     ) -> None:
+        """Log one advisory cycle at ``now`` (the advisor's clock, unix s) as cycle number
+        ``cycle``: the advisory ``adv``, the vehicles' ``states`` as the advisor saw them, the
+        ``required_miss_m`` circle, the paths predicted from ``latency_s`` on, and the ``link``
+        statistics."""
         rec = self.rec
         rec.set_time("telemetry", timestamp=now)
         rec.set_time("cycle", sequence=cycle)
@@ -272,8 +276,22 @@ class Recorder:
                 rec.log(f"{base}/flown", rr.Scalars(math.degrees(flown)))
 
     def close(self) -> None:
+        """Flush everything to the file (and viewer) and end the recording."""
         self.rec.flush()
         self.rec.disconnect()
+
+
+def _diagram_extent(theta: float, omega: float, around: tuple[float, float] | None):
+    """Half-width (R1) of a diagram holding the triple point and the point ``around``
+    (None: the diagram's own default)."""
+    if around is None:
+        return None
+    extent = max(2.0, 1.3 * math.hypot(*around))
+    try:
+        tp = triple_point(theta, omega)
+    except AdvisorError:
+        return extent
+    return min(40.0, max(extent, 1.3 * math.hypot(tp.x, tp.y)))
 
 
 def log_diagram(
@@ -286,25 +304,27 @@ def log_diagram(
     trajectories: bool = False,
     strict: bool = False,
 ) -> None:
-    """The synthesis diagram for (θ0, ω) under ``relative/`` (equal speeds, units of R1), wide
-    enough to hold the triple point and the point ``around``. Where no diagram exists (θ0 = 0,
+    """The synthesis diagram for ``theta`` (θ0, rad) and ``omega`` (ω) on the recording ``rec``
+    under ``relative/`` (equal speeds, units of R1),
+    wide enough to hold the triple point and the point ``around`` (x, y in R1), on an ``n`` x
+    ``n`` grid, with the optimal ``trajectories`` if asked. Where no diagram exists (θ0 = 0,
     an unsupported ω) an event says so, or with ``strict`` the error is raised."""
     try:
-        extent = None
-        if around is not None:
-            extent = max(2.0, 1.3 * math.hypot(*around))
-            try:
-                tp = triple_point(theta, omega)
-                extent = min(40.0, max(extent, 1.3 * math.hypot(tp.x, tp.y)))
-            except AdvisorError:
-                pass
-        d = synthesis_diagram(theta, omega, n=n, extent=extent)
+        d = synthesis_diagram(theta, omega, n=n, extent=_diagram_extent(theta, omega, around))
     except AdvisorError as e:
         if strict:
             raise
         rec.log("relative/regions", rr.Clear(recursive=True))
         rec.log("events", rr.TextLog(f"no synthesis diagram here: {e}", level="INFO"))
         return
+    _log_regions(rec, d)
+    _log_curves(rec, d)
+    if trajectories:
+        _log_trajectories(rec, d)
+
+
+def _log_regions(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
+    """Each grid start coloured by its optimal strategy, and the zero range-rate line."""
     X, Y = np.meshgrid(d.x, d.y)
     codes = np.where(d.region >= 0, d.region, 4).astype(np.uint16)
     cell = (d.x[1] - d.x[0]) * 0.5
@@ -316,6 +336,11 @@ def log_diagram(
     rec.log(
         "relative/zero_range_rate", rr.LineStrips2D([np.c_[z.x, -z.y]], colors=[(255, 255, 255)])
     )
+
+
+def _log_curves(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
+    """The dispersal curves clipped to the diagram's frame, and the triple point; curves and
+    a triple point that do not exist for this (θ0, ω) are cleared."""
     box = d.extent * 1.05
     for c, curve in d.curves.items():
         inside = (np.abs(curve.x) <= box) & (np.abs(curve.y) <= box)  # the diagram's frame
@@ -328,28 +353,32 @@ def log_diagram(
     for name in (c.value for c in Curve):
         if Curve(name) not in d.curves:
             rec.log(f"relative/curves/{name}", rr.Clear(recursive=False))
-    if d.triple is not None:
+    if d.triple is None:
+        rec.log("relative/triple", rr.Clear(recursive=False))
+        return
+    rec.log(
+        "relative/triple",
+        rr.Points2D(
+            [[d.triple.x, -d.triple.y]],
+            labels=["triple point"],
+            colors=[(255, 215, 0)],
+            radii=[0.05],
+        ),
+    )
+
+
+def _log_trajectories(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
+    """The optimal trajectories from the reference dispersal point and the triple point, and
+    the terminal zero range-rate lines (16) on which they end."""
+    for i, tr in enumerate(d.trajectories):
         rec.log(
-            "relative/triple",
-            rr.Points2D(
-                [[d.triple.x, -d.triple.y]],
-                labels=["triple point"],
-                colors=[(255, 215, 0)],
-                radii=[0.05],
+            f"relative/trajectories/{i}_{tr.strategy.value}",
+            rr.LineStrips2D(
+                [np.c_[tr.x, -tr.y]], colors=[STRATEGY_COLORS[tr.strategy]], labels=[tr.label]
             ),
         )
-    else:
-        rec.log("relative/triple", rr.Clear(recursive=False))
-    if trajectories:
-        for i, tr in enumerate(d.trajectories):
-            rec.log(
-                f"relative/trajectories/{i}_{tr.strategy.value}",
-                rr.LineStrips2D(
-                    [np.c_[tr.x, -tr.y]], colors=[STRATEGY_COLORS[tr.strategy]], labels=[tr.label]
-                ),
-            )
-        for s, line in d.terminal_lines.items():
-            rec.log(
-                f"relative/terminal_zero_range_rate/{s.value}",
-                rr.LineStrips2D([np.c_[line.x, -line.y]], colors=[STRATEGY_COLORS[s]]),
-            )
+    for s, line in d.terminal_lines.items():
+        rec.log(
+            f"relative/terminal_zero_range_rate/{s.value}",
+            rr.LineStrips2D([np.c_[line.x, -line.y]], colors=[STRATEGY_COLORS[s]]),
+        )

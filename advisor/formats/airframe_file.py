@@ -152,7 +152,9 @@ def _airframe(rd: _Reader, name: str, t: Any) -> Airframe:
 
 
 def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
-    """Validate an already-parsed TOML document."""
+    """Validate an already-parsed TOML document ``data`` (a dict from ``tomllib``) into a
+    ``Config``; ``source`` (a file name) starts every error message. Raises ``ConfigError``
+    naming the table and the key."""
     rd = _Reader(source)
     rd.unknown(data, "top level", {"airframes", "vehicles", "alerting"})
     frames = data.get("airframes")
@@ -196,7 +198,8 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
 
 
 def load_config(path: str | Path) -> Config:
-    """Read and validate an airframe file."""
+    """Read and validate the airframe file at ``path`` (UTF-8 TOML); ``ConfigError`` if it is
+    missing, unreadable, not TOML or invalid."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -226,5 +229,6 @@ def default_file_text(vehicles: Mapping[int, str]) -> str:
 
 
 def default_config(vehicles: Mapping[int, str], source: str = "default airframes") -> Config:
-    """The packaged defaults with ``vehicles`` (system id → airframe name), validated."""
+    """The packaged defaults with ``vehicles`` (system id → airframe name), validated;
+    ``source`` names it in error messages."""
     return parse_config(tomllib.loads(default_file_text(vehicles)), source)
