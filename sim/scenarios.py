@@ -28,6 +28,7 @@ from advisor.physical.geodesy import TangentPlane
 from .dynamics import VehicleModel
 from .options import NAMES
 from .vehicle import SimVehicle, Waypoint
+from .vehicle_spec import read_specs
 
 #: ArduPilot SITL's default home (CMAC, Canberra).
 HOME_LAT_DEG = -35.363261
@@ -65,12 +66,16 @@ class Scenario:
         return TangentPlane(math.radians(HOME_LAT_DEG), math.radians(HOME_LON_DEG), 0.0)
 
     def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=(37.0, 123.0)) -> list[SimVehicle]:
-        cfg, plane = self.config(), self.plane()
+        """The pair as simulated vehicles in AUTO on their mission legs, their dynamics from
+        the simulator's own reading of the scenario's airframe file (``sim.vehicle_spec``).
+        ``epoch_s`` is the unix time at simulator time 0, ``boot_offsets_s`` how long (s)
+        each vehicle has been up at simulator time 0."""
+        specs, plane = read_specs(self.airframe_toml()), self.plane()
         out = []
         for s, boot in zip(self.starts, boot_offsets_s, strict=True):
             m = VehicleModel(
                 s.sysid,
-                cfg.airframe_of(s.sysid),
+                specs[s.airframe],
                 plane,
                 s.north_m,
                 s.east_m,

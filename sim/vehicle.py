@@ -16,7 +16,7 @@ Behaviour copied from ArduPilot (field notes):
 - AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
 - TIMESYNC requests are answered; messages addressed to another system are ignored.
 
-Simplifications, stated: constant speed (the airframe model of ``sim.dynamics``), no altitude
+Simplifications, stated: constant speed (the vehicle model of ``sim.dynamics``), no altitude
 control (altitude held), a multirotor keeps its speed after a lapse instead of stopping.
 """
 
@@ -71,7 +71,7 @@ class SimVehicle:
 
     def __post_init__(self) -> None:
         self.sysid = self.model.sysid
-        self.fixed_wing = self.model.airframe.is_fixed_wing
+        self.fixed_wing = self.model.spec.is_fixed_wing
         if self.mode < 0:
             self.mode = auto_mode(self.fixed_wing)
         self.identity = Identity(self.sysid, 1)
@@ -191,11 +191,9 @@ class SimVehicle:
                 self._wp += 1
                 return self.control(now_s)
             err = (math.atan2(de, dn) - m.course + math.pi) % (2 * math.pi) - math.pi
-            rate = max(
-                -m.airframe.max_turn_rate(m.speed_mps),
-                min(m.airframe.max_turn_rate(m.speed_mps), STEER_GAIN * err),
-            )
-            m.command(m.airframe.control_of(rate, m.speed_mps))
+            max_rate = m.spec.max_turn_rate(m.speed_mps)
+            rate = max(-max_rate, min(max_rate, STEER_GAIN * err))
+            m.command(m.spec.control_of(rate, m.speed_mps))
             return
         m.command(0.0)
 

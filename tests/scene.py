@@ -14,9 +14,13 @@ from advisor.physical.advisory import Advisor, AlertState
 from advisor.physical.airframes import Config
 from advisor.physical.geodesy import TangentPlane
 from sim.dynamics import VehicleModel
+from sim.vehicle_spec import read_specs
 
 #: The packaged default airframes with four vehicles (the tests' encounters).
 CONFIG_TEXT = default_file_text({1: "trainer", 2: "surveyor", 3: "quad", 4: "trainer"})
+
+#: The simulator's own reading of the same airframes (its truth does not use the advisor's).
+SPECS = read_specs(CONFIG_TEXT)
 
 PLANE = TangentPlane(math.radians(47.3), math.radians(8.5), 0.0)
 
@@ -28,9 +32,12 @@ def config(**alerting) -> Config:
 
 
 def vehicle(cfg: Config, sysid, north, east, course_deg, speed, alt=500.0, control=0.0):
+    """Simulated vehicle ``sysid`` flying airframe ``cfg.vehicles[sysid]`` (the simulator's
+    own spec of it), at (north, east, alt) m, course in degrees, speed m/s, initial control
+    (bank rad or yaw rate rad/s)."""
     return VehicleModel(
         sysid,
-        cfg.airframe_of(sysid),
+        SPECS[cfg.vehicles[sysid]],
         PLANE,
         north,
         east,
