@@ -1,4 +1,19 @@
-"""Simulated MAVLink vehicles that behave like ArduPilot in GUIDED.
+"""Simulated MAVLink vehicles that behave like ArduPilot (Plane, Copter), in pairs.
 
-Empty until issue 4.
+The simulator is the advisor's test bench: its truth is computed independently of the
+advisor's model (own vehicle description, own equations of motion, integrated numerically).
+It never imports ``pairadvisor``.
+
+Modules:
+
+- ``vehicle_spec``: the simulated airframe (``VehicleSpec``, SI units) and the simulator's own
+  reader of airframe-table TOML text;
+- ``dynamics``: ``VehicleModel``, one vehicle's equations of motion integrated by RK4;
+- ``vehicle``: ``SimVehicle``, a ``VehicleModel`` as a MAVLink 2 system (modes, GUIDED
+  targets, AUTO missions, telemetry streams), without sockets;
+- ``scenarios``: the named encounters and seeded random ones;
+- ``faults``: seeded downlink faults (loss, latency, reordering, dropout, GPS noise, garbage);
+- ``server``: the pair as a process on UDP/TCP endpoints, real time or lockstep;
+- ``options``: the command-line options and scenario names (light: no pymavlink, no numba);
+- ``__main__``: ``python -m sim``.
 """

@@ -18,21 +18,21 @@ import numpy as np
 
 
 class FaultSpecError(ValueError):
-    pass
+    """A ``--faults`` string that cannot be parsed (names the item)."""
 
 
 @dataclass(frozen=True)
 class FaultSpec:
+    """The faults on one vehicle's downlink: probabilities per datagram (``loss``,
+    ``reorder``, ``garbage``), added latency (s), a dropout span (start s, duration s) of
+    simulator time, GPS noise (m, standard deviation per horizontal axis)."""
+
     loss: float = 0.0
     latency_s: float = 0.0
     reorder: float = 0.0
     dropout: tuple[float, float] | None = None
     gps_sigma_m: float = 0.0
     garbage: float = 0.0
-
-    @property
-    def any(self) -> bool:
-        return self != FaultSpec()
 
 
 _KEYS = {
@@ -87,7 +87,8 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
 
 
 class FaultyDownlink:
-    """Datagrams from one vehicle pass through here on their way out."""
+    """Datagrams from one vehicle pass through here on their way out (faults seeded by
+    ``seed``); ``counts`` tallies what happened to them."""
 
     def __init__(self, spec: FaultSpec, seed: int):
         self.spec = spec
@@ -96,15 +97,18 @@ class FaultyDownlink:
         self._n = 0
         self.counts = {"sent": 0, "lost": 0, "silenced": 0, "garbage": 0, "reordered": 0}
 
-    def gps_noise(self):
+    def gps_noise(self) -> tuple[float, float]:
+        """One draw of the GPS position error (north m, east m)."""
         s = self.spec.gps_sigma_m
         return (0.0, 0.0) if s <= 0 else (self.rng.normal(0, s), self.rng.normal(0, s))
 
     def silent(self, now_s: float) -> bool:
+        """True while the dropout silences the vehicle at simulator time ``now_s`` (s)."""
         d = self.spec.dropout
         return d is not None and d[0] <= now_s < d[0] + d[1]
 
     def submit(self, now_s: float, data: bytes) -> None:
+        """Queue datagram ``data`` sent at ``now_s`` (s), or drop it (dropout, loss)."""
         sp = self.spec
         if self.silent(now_s):
             self.counts["silenced"] += 1
@@ -125,6 +129,7 @@ class FaultyDownlink:
             self.counts["garbage"] += 1
 
     def release(self, now_s: float) -> list[bytes]:
+        """The queued datagrams due by ``now_s`` (s), in order of their due time."""
         out = []
         while self._queue and self._queue[0][0] <= now_s + 1e-9:
             out.append(heapq.heappop(self._queue)[2])

@@ -38,6 +38,9 @@ ALT_M = 584.0 + 100.0
 
 @dataclass(frozen=True)
 class Start:
+    """One vehicle's start: system id, airframe name, position (m from the home point, north
+    and east), course (degrees clockwise from north), ground speed (m/s), altitude (m)."""
+
     sysid: int
     airframe: str
     north_m: float
@@ -49,6 +52,9 @@ class Start:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A named encounter: the pair's starts, how long to fly (s) and, where the scenario is
+    built on the paper's tie-break rule, the strategy it expects."""
+
     name: str
     description: str
     starts: tuple[Start, Start]
@@ -60,9 +66,12 @@ class Scenario:
         return default_file_text({s.sysid: s.airframe for s in self.starts})
 
     def config(self) -> Config:
+        """The advisor's configuration for this scenario (its airframe file, parsed by the
+        advisor; the simulator's vehicles read the same text with ``sim.vehicle_spec``)."""
         return parse_config(tomllib.loads(self.airframe_toml()), f"scenario {self.name}")
 
     def plane(self) -> TangentPlane:
+        """The tangent plane at the home point (ArduPilot SITL's default), sea level."""
         return TangentPlane(math.radians(HOME_LAT_DEG), math.radians(HOME_LON_DEG), 0.0)
 
     def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=(37.0, 123.0)) -> list[SimVehicle]:

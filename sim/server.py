@@ -38,7 +38,7 @@ ACK_TIMEOUT_S = 30.0  # wall seconds to wait for the advisor in lockstep before 
 
 
 class SimError(RuntimeError):
-    pass
+    """The simulator cannot run as asked (bad options, endpoints, no advisor in lockstep)."""
 
 
 @dataclass
@@ -49,9 +49,9 @@ class Truth:
     min_separation_m: float = math.inf
     time_of_min_s: float = 0.0
     bins: list[float] = field(default_factory=list)
-    track: list[tuple[float, float, float, float, float]] = field(default_factory=list)
 
-    def update(self, t: float, a: SimVehicle, b: SimVehicle, keep_track: bool) -> None:
+    def update(self, t: float, a: SimVehicle, b: SimVehicle) -> None:
+        """Record the pair's horizontal separation (m) at simulator time ``t`` (s)."""
         ma, mb = a.model, b.model
         d = math.hypot(ma.north_m - mb.north_m, ma.east_m - mb.east_m)
         if d < self.min_separation_m:
@@ -60,11 +60,13 @@ class Truth:
         while len(self.bins) <= k:
             self.bins.append(math.inf)
         self.bins[k] = min(self.bins[k], d)
-        if keep_track:
-            self.track.append((t, ma.north_m, ma.east_m, mb.north_m, mb.east_m))
 
 
 class SimServer:
+    """The pair of ``scenario`` on one endpoint (both vehicles) or two (one each), with
+    seeded ``faults`` (``sim.faults`` syntax); ``fast`` runs in lockstep with the advisor,
+    ``epoch_s`` is the unix time at simulator time 0 (default: fixed in lockstep, else now)."""
+
     def __init__(
         self,
         scenario: Scenario,
@@ -74,7 +76,6 @@ class SimServer:
         faults: str | None = None,
         seed: int = 0,
         epoch_s: float | None = None,
-        keep_track: bool = False,
     ):
         if not 1 <= len(outs) <= 2:
             raise SimError("give one endpoint (both vehicles) or two (one each)")
@@ -98,7 +99,6 @@ class SimServer:
             v.sysid: self.conns[min(i, len(self.conns) - 1)] for i, v in enumerate(self.vehicles)
         }
         self.truth = Truth()
-        self.keep_track = keep_track
         self.t = 0.0
         self.stopped = False  # set from a signal handler to end the run early
         self.counts = {"received": 0, "bad_data": 0, "ticks": 0}
@@ -176,13 +176,14 @@ class SimServer:
         for v in self.vehicles:
             v.model.step(PHYSICS_DT)
         self.t = round(self.t + PHYSICS_DT, 9)
-        self.truth.update(self.t, self.vehicles[0], self.vehicles[1], self.keep_track)
+        self.truth.update(self.t, self.vehicles[0], self.vehicles[1])
         self._emit()
 
     # --- the run -----------------------------------------------------------------------
 
     def run(self, duration_s: float) -> dict:
-        self.truth.update(0.0, self.vehicles[0], self.vehicles[1], self.keep_track)
+        """Fly for ``duration_s`` simulator seconds (or until ``stopped``); the summary."""
+        self.truth.update(0.0, self.vehicles[0], self.vehicles[1])
         self._emit()
         steps_per_tick = round(TICK_S / PHYSICS_DT)
         start = time.monotonic()
@@ -202,6 +203,7 @@ class SimServer:
         return self.summary()
 
     def summary(self) -> dict:
+        """What really happened: the truth's separations (m), counts, final modes (JSON-able)."""
         return {
             "scenario": self.scenario.name,
             "min_separation_m": self.truth.min_separation_m,
@@ -224,6 +226,8 @@ class SimServer:
 
 
 def main(args: argparse.Namespace, out=sys.stdout) -> int:
+    """Run the simulator with the parsed ``sim.options`` ``args``, reporting on ``out``;
+    the exit status (0). Raises ``SimError`` for bad options or endpoints."""
     if args.list:
         out.write("\n".join(NAMES) + "\n")
         return 0

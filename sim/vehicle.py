@@ -53,6 +53,8 @@ _NAMES = {v: k for k, v in _MSG_IDS.items()}
 
 @dataclass
 class Waypoint:
+    """A mission waypoint in the tangent plane (m north and east of the origin)."""
+
     north_m: float
     east_m: float
 
@@ -84,6 +86,7 @@ class SimVehicle:
     # --- incoming ------------------------------------------------------------------------
 
     def addressed(self, msg) -> bool:
+        """True if ``msg`` is for this vehicle (no target system, broadcast 0, or its id)."""
         target = getattr(msg, "target_system", None)
         return target is None or target in (0, self.sysid)
 
@@ -158,10 +161,12 @@ class SimVehicle:
 
     @property
     def in_guided(self) -> bool:
+        """True in the GUIDED mode of the vehicle's kind."""
         return self.mode == guided_mode(self.fixed_wing)
 
     @property
     def in_auto(self) -> bool:
+        """True in the AUTO mode of the vehicle's kind."""
         return self.mode == auto_mode(self.fixed_wing)
 
     def control(self, now_s: float) -> None:
@@ -200,6 +205,7 @@ class SimVehicle:
     # --- outgoing ------------------------------------------------------------------------
 
     def boot_ms(self, now_s: float) -> int:
+        """Time since boot (ms, wrapping at 2^32) at simulator time ``now_s`` (s)."""
         return round((now_s - self.boot_time_s) * 1000.0) & 0xFFFFFFFF
 
     def due(self, now_s: float) -> Iterable[tuple[str, bytes]]:
