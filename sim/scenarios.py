@@ -28,6 +28,7 @@ from advisor.physical.geodesy import TangentPlane
 from .dynamics import VehicleModel
 from .options import NAMES
 from .vehicle import SimVehicle, Waypoint
+from .vehicle_spec import read_specs
 
 #: ArduPilot SITL's default home (CMAC, Canberra).
 HOME_LAT_DEG = -35.363261
@@ -37,6 +38,9 @@ ALT_M = 584.0 + 100.0
 
 @dataclass(frozen=True)
 class Start:
+    """One vehicle's start: system id, airframe name, position (m from the home point, north
+    and east), course (degrees clockwise from north), ground speed (m/s), altitude (m)."""
+
     sysid: int
     airframe: str
     north_m: float
@@ -48,6 +52,9 @@ class Start:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A named encounter: the pair's starts, how long to fly (s) and, where the scenario is
+    built on the paper's tie-break rule, the strategy it expects."""
+
     name: str
     description: str
     starts: tuple[Start, Start]
@@ -59,18 +66,25 @@ class Scenario:
         return default_file_text({s.sysid: s.airframe for s in self.starts})
 
     def config(self) -> Config:
+        """The advisor's configuration for this scenario (its airframe file, parsed by the
+        advisor; the simulator's vehicles read the same text with ``sim.vehicle_spec``)."""
         return parse_config(tomllib.loads(self.airframe_toml()), f"scenario {self.name}")
 
     def plane(self) -> TangentPlane:
+        """The tangent plane at the home point (ArduPilot SITL's default), sea level."""
         return TangentPlane(math.radians(HOME_LAT_DEG), math.radians(HOME_LON_DEG), 0.0)
 
     def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=(37.0, 123.0)) -> list[SimVehicle]:
-        cfg, plane = self.config(), self.plane()
+        """The pair as simulated vehicles in AUTO on their mission legs, their dynamics from
+        the simulator's own reading of the scenario's airframe file (``sim.vehicle_spec``).
+        ``epoch_s`` is the unix time at simulator time 0, ``boot_offsets_s`` how long (s)
+        each vehicle has been up at simulator time 0."""
+        specs, plane = read_specs(self.airframe_toml()), self.plane()
         out = []
         for s, boot in zip(self.starts, boot_offsets_s, strict=True):
             m = VehicleModel(
                 s.sysid,
-                cfg.airframe_of(s.sysid),
+                specs[s.airframe],
                 plane,
                 s.north_m,
                 s.east_m,

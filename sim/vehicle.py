@@ -16,7 +16,7 @@ Behaviour copied from ArduPilot (field notes):
 - AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
 - TIMESYNC requests are answered; messages addressed to another system are ignored.
 
-Simplifications, stated: constant speed (the airframe model of ``sim.dynamics``), no altitude
+Simplifications, stated: constant speed (the vehicle model of ``sim.dynamics``), no altitude
 control (altitude held), a multirotor keeps its speed after a lapse instead of stopping.
 """
 
@@ -53,6 +53,8 @@ _NAMES = {v: k for k, v in _MSG_IDS.items()}
 
 @dataclass
 class Waypoint:
+    """A mission waypoint in the tangent plane (m north and east of the origin)."""
+
     north_m: float
     east_m: float
 
@@ -71,7 +73,7 @@ class SimVehicle:
 
     def __post_init__(self) -> None:
         self.sysid = self.model.sysid
-        self.fixed_wing = self.model.airframe.is_fixed_wing
+        self.fixed_wing = self.model.spec.is_fixed_wing
         if self.mode < 0:
             self.mode = auto_mode(self.fixed_wing)
         self.identity = Identity(self.sysid, 1)
@@ -84,6 +86,7 @@ class SimVehicle:
     # --- incoming ------------------------------------------------------------------------
 
     def addressed(self, msg) -> bool:
+        """True if ``msg`` is for this vehicle (no target system, broadcast 0, or its id)."""
         target = getattr(msg, "target_system", None)
         return target is None or target in (0, self.sysid)
 
@@ -158,10 +161,12 @@ class SimVehicle:
 
     @property
     def in_guided(self) -> bool:
+        """True in the GUIDED mode of the vehicle's kind."""
         return self.mode == guided_mode(self.fixed_wing)
 
     @property
     def in_auto(self) -> bool:
+        """True in the AUTO mode of the vehicle's kind."""
         return self.mode == auto_mode(self.fixed_wing)
 
     def control(self, now_s: float) -> None:
@@ -191,17 +196,16 @@ class SimVehicle:
                 self._wp += 1
                 return self.control(now_s)
             err = (math.atan2(de, dn) - m.course + math.pi) % (2 * math.pi) - math.pi
-            rate = max(
-                -m.airframe.max_turn_rate(m.speed_mps),
-                min(m.airframe.max_turn_rate(m.speed_mps), STEER_GAIN * err),
-            )
-            m.command(m.airframe.control_of(rate, m.speed_mps))
+            max_rate = m.spec.max_turn_rate(m.speed_mps)
+            rate = max(-max_rate, min(max_rate, STEER_GAIN * err))
+            m.command(m.spec.control_of(rate, m.speed_mps))
             return
         m.command(0.0)
 
     # --- outgoing ------------------------------------------------------------------------
 
     def boot_ms(self, now_s: float) -> int:
+        """Time since boot (ms, wrapping at 2^32) at simulator time ``now_s`` (s)."""
         return round((now_s - self.boot_time_s) * 1000.0) & 0xFFFFFFFF
 
     def due(self, now_s: float) -> Iterable[tuple[str, bytes]]:
