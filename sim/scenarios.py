@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,80 +142,64 @@ def _on_synthesis_point(name, desc, theta_deg, miss_m=None, triple=False, **kw):
     )
 
 
-def _build() -> dict[str, Scenario]:
-    sc = [
-        _meeting(
-            "head_on",
-            "trainer and surveyor head-on, 12 m apart",
-            "trainer",
-            "surveyor",
-            180.0,
-            18.0,
-            18.0,
-        ),
-        _meeting(
-            "crossing_90",
-            "trainer and surveyor crossing at 90°",
-            "trainer",
-            "surveyor",
-            90.0,
-            18.0,
-            18.0,
-        ),
-        _meeting(
-            "crossing_120",
-            "crossing at 120°, the surveyor from the right",
-            "trainer",
-            "surveyor",
-            240.0,
-            18.0,
-            18.0,
-        ),
-        Scenario(
-            "overtaking",
-            "the surveyor (19.8 m/s) overtakes the trainer (18 m/s) 8 m to its side",
-            (
-                Start(1, "trainer", 0.0, 0.0, 0.0, 18.0),
-                Start(2, "surveyor", -150.0, 8.0, 0.0, 19.8),
-            ),
-            duration_s=150.0,
-        ),
-        _meeting(
-            "fixed_wing_quad",
-            "surveyor (16 m/s, 20°/s) and a quadcopter (15.5 m/s, 45°/s: ω ≈ 2.2) crossing at 100°",
-            "surveyor",
-            "quad",
-            100.0,
-            16.0,
-            15.5,
-        ),
-        _on_synthesis_point(
-            "tie_break",
-            "on an RR-LL dispersal point (θ0 = 150°, ω = 0.58): "
-            "RR and LL tie, the shorter maneuver (LL) wins",
-            150.0,
-            miss_m=78.0,
-            expect_strategy="LL",
-            duration_s=60.0,
-        ),
-        _on_synthesis_point(
-            "near_triple",
-            "at the triple point (θ0 = 145°, ω = 0.58): RR, LL and RL within a metre",
-            145.0,
-            triple=True,
-            duration_s=60.0,
-        ),
-    ]
-    return {s.name: s for s in sc}
+_TS, _FQ = "trainer", "surveyor"
+
+#: How each named scenario is built (two of them run the dispersal continuation, so building
+#: waits until a scenario is asked for).
+_BUILDERS: dict[str, Callable[[], Scenario]] = {
+    "head_on": lambda: _meeting(
+        "head_on", "trainer and surveyor head-on, 12 m apart", _TS, _FQ, 180.0, 18.0, 18.0
+    ),
+    "crossing_90": lambda: _meeting(
+        "crossing_90", "trainer and surveyor crossing at 90°", _TS, _FQ, 90.0, 18.0, 18.0
+    ),
+    "crossing_120": lambda: _meeting(
+        "crossing_120", "crossing at 120°, the surveyor from the right", _TS, _FQ, 240.0, 18.0, 18.0
+    ),
+    "overtaking": lambda: Scenario(
+        "overtaking",
+        "the surveyor (19.8 m/s) overtakes the trainer (18 m/s) 8 m to its side",
+        (Start(1, _TS, 0.0, 0.0, 0.0, 18.0), Start(2, _FQ, -150.0, 8.0, 0.0, 19.8)),
+        duration_s=150.0,
+    ),
+    "fixed_wing_quad": lambda: _meeting(
+        "fixed_wing_quad",
+        "surveyor (16 m/s, 20°/s) and a quadcopter (15.5 m/s, 45°/s: ω ≈ 2.2) crossing at 100°",
+        _FQ,
+        "quad",
+        100.0,
+        16.0,
+        15.5,
+    ),
+    "tie_break": lambda: _on_synthesis_point(
+        "tie_break",
+        "on an RR-LL dispersal point (θ0 = 150°, ω = 0.58): "
+        "RR and LL tie, the shorter maneuver (LL) wins",
+        150.0,
+        miss_m=78.0,
+        expect_strategy="LL",
+        duration_s=60.0,
+    ),
+    "near_triple": lambda: _on_synthesis_point(
+        "near_triple",
+        "at the triple point (θ0 = 145°, ω = 0.58): RR, LL and RL within a metre",
+        145.0,
+        triple=True,
+        duration_s=60.0,
+    ),
+}
 
 
 @functools.cache
+def _named(name: str) -> Scenario:
+    return _BUILDERS[name]()
+
+
 def scenarios() -> dict[str, Scenario]:
-    """The named scenarios, built on first use (two of them run the dispersal continuation)."""
-    built = _build()
-    if tuple(built) != NAMES:
-        raise RuntimeError(f"sim.options.NAMES {NAMES} does not list {tuple(built)}")
-    return built
+    """Every named scenario, in ``NAMES`` order, built on first use."""
+    if tuple(_BUILDERS) != NAMES:
+        raise RuntimeError(f"sim.options.NAMES {NAMES} does not list {tuple(_BUILDERS)}")
+    return {name: _named(name) for name in NAMES}
 
 
 def random_scenario(seed: int) -> Scenario:
@@ -241,8 +226,8 @@ def random_scenario(seed: int) -> Scenario:
 
 def get(name: str) -> Scenario:
     """The named scenario ``name`` (see ``NAMES``) or ``random_SEED``; KeyError otherwise."""
-    if name in NAMES:
-        return scenarios()[name]
+    if name in _BUILDERS:
+        return _named(name)
     if name.startswith("random_"):
         try:
             return random_scenario(int(name.split("_", 1)[1]))

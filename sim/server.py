@@ -103,6 +103,16 @@ class SimServer:
         self.stopped = False  # set from a signal handler to end the run early
         self.counts = {"received": 0, "bad_data": 0, "ticks": 0}
 
+    def listening(self) -> list[str]:
+        """The UDP endpoints this simulator listens on (``udpin:HOST:PORT``), with the port the
+        OS chose where it was given as 0."""
+        out = []
+        for conn in self.conns:
+            if getattr(conn, "udp_server", False):
+                host, port = conn.port.getsockname()[:2]
+                out.append(f"udpin:{host}:{port}")
+        return out
+
     # --- I/O ---------------------------------------------------------------------------
 
     def _emit(self) -> None:
@@ -252,6 +262,10 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
+    for text in server.listening():
+        # a port chosen by the OS (udpin:HOST:0) is told, so that a peer can be pointed at it
+        sys.stderr.write(f"sim: listening on {text}\n")
+        sys.stderr.flush()
     summary = server.run(duration)
     if args.json:
         out.write(json.dumps(summary) + "\n")

@@ -3,6 +3,7 @@ decoded through MAVLink(None), as pymavlink's own tests do)."""
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import pytest
@@ -141,3 +142,22 @@ def test_copter_follows_velocity_and_yaw_rate(copter):
 def test_timesync_is_answered(plane):
     (r,) = _decode(plane.handle(_packed(mavlink.MAVLink_timesync_message(0, 123)), 2.0))
     assert r.ts1 == 123 and r.tc1 > 0
+
+
+def test_every_listed_scenario_builds_and_no_other():
+    """``sim.options.NAMES`` (what ``--list`` prints without building anything) is exactly the
+    set of scenarios that build, each a converging pair on a real collision course."""
+    from sim.options import NAMES
+    from sim.scenarios import scenarios
+
+    built = scenarios()
+    assert tuple(built) == NAMES
+    for sc in built.values():
+        a, b = sc.starts
+        pa, pb = complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)
+        va = a.speed_mps * cmath.exp(1j * math.radians(a.course_deg))
+        vb = b.speed_mps * cmath.exp(1j * math.radians(b.course_deg))
+        d, v = pb - pa, vb - va
+        t = -(d * v.conjugate()).real / abs(v) ** 2  # straight-line closest approach
+        assert t > 0, sc.name
+        assert abs(d + v * t) < sc.config().alerting.required_miss_m, sc.name
