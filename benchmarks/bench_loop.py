@@ -27,8 +27,8 @@ def main() -> None:
         tmp = tempfile.mkdtemp()
         for _ in range(3):
             r = runs.simulate("head_on", fast=True, record=record, logs=Path(tmp))
-            p50.append(r["cycle_ms_p50"])
-            p99.append(r["cycle_ms_p99"])
+            p50.append(r.cycle_ms_p50)
+            p99.append(r.cycle_ms_p99)
             per_state = r
         rows.append((record, statistics.median(p50), statistics.median(p99), per_state))
     print(f"{'advisory loop, head_on, 50 Hz telemetry x 2, 10 Hz cycle':<58} {'p50':>8} {'p99':>8}")
@@ -39,21 +39,21 @@ def main() -> None:
     print(f"  recording overhead per cycle (p50): {rows[1][1] - base[1]:.2f} ms")
     rec = rows[1][3]
     size = (
-        Path(rec["recording"]).stat().st_size
-        if rec["recording"] and Path(rec["recording"]).exists()
+        Path(rec.recording).stat().st_size
+        if rec.recording and Path(rec.recording).exists()
         else None
     )
-    minutes = rec["sim"]["duration_s"] / 60.0
+    minutes = rec.sim["duration_s"] / 60.0
     if size:
         print(
             f"  recording size: {size / 1e6:.2f} MB for {minutes:.1f} min of flight "
             f"({size / 1e6 / minutes:.2f} MB per minute)"
         )
     r = base[3]
-    msgs = sum(v["messages"] for v in r["link"]["vehicles"].values())
+    msgs = sum(v["messages"] for v in r.link["vehicles"].values())
     print(
-        f"  telemetry handled: {msgs} messages over {r['cycles']} cycles "
-        f"({msgs / max(r['cycles'], 1):.0f} per cycle)"
+        f"  telemetry handled: {msgs} messages over {r.cycles} cycles "
+        f"({msgs / max(r.cycles, 1):.0f} per cycle)"
     )
     _ = np
 

@@ -1,9 +1,8 @@
-"""``pairadvisor demo`` for now: the synthesis against the paper's own figures.
+"""``pairadvisor demo --synthesis``: the synthesis against the paper's own figures.
 
 Figure 4's printed values (θ0 = 2π/3, ω = 1) next to the computed ones, the RR-LL maneuver times
 of Figures 6 and 7 (θ0 = 5π/6, r_T = 0.6) with the strategy the tie-break picks, and a text
-synthesis diagram. (The simulated MAVLink encounter replaces this once ``sim`` and ``link``
-exist.)
+synthesis diagram. Non-dimensional units, as in the paper.
 """
 
 from __future__ import annotations
@@ -21,6 +20,9 @@ FIGURE4 = {"triple_miss": 0.683, "triple_T_same": 0.771, "triple_T_RL": 1.047, "
 
 
 def compute() -> dict:
+    """The computed values: ``figure4`` (triple point and RR-LL point at θ0 = 2π/3, ω = 1, with
+    the paper's printed ones) and ``figures6_7`` (the RR-LL point with r_T = 0.6 at θ0 = 5π/6
+    for ω = 4 and 0.5, and the strategy ``solve`` picks there)."""
     th4 = 2.0 * math.pi / 3.0
     tp = triple_point(th4, 1.0)
     p = dispersal_point(Curve.RR_LL, th4, 1.0, 0.3)
@@ -57,6 +59,8 @@ def compute() -> dict:
 
 
 def run(out: TextIO, *, as_json: bool = False) -> int:
+    """Print the comparison on ``out``: a table and a text diagram, or one JSON line with
+    ``as_json``. Returns the exit status, 0."""
     data = compute()
     if as_json:
         out.write(json.dumps(data) + "\n")

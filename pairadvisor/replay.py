@@ -26,6 +26,7 @@ from link.pair import OWN_SYSID
 from link.telemetry import LinkVehicle, decode, vehicle_state
 
 from .recorder import LinkStats, Recorder
+from .results import ReplayResult
 from .runs import RunError
 
 CYCLE_S = 0.1
@@ -55,7 +56,7 @@ def _default_config(found: dict[int, bool]) -> Config:
 
 def replay(
     path: str | Path, *, config: Config | None, out: str | Path, progress: TextIO | None = None
-) -> dict:
+) -> ReplayResult:
     path = Path(path)
     if not path.exists():
         raise RunError(f"{path}: no such file")
@@ -149,22 +150,22 @@ def replay(
     engaged = [a for a in advisories if "engage" in a.events]
     first = engaged[0] if engaged else None
     sent = sum(len(a.commands) for a in advisories)
-    return {
-        "log": str(path),
-        "vehicles": sysids,
-        "clock": "lockstep ticks" if ticked else f"every {CYCLE_S:g} s of log time",
-        "cycles": cycle,
-        "messages": n,
-        "states": _state_sequence(advisories),
-        "strategy": None if first is None else first.strategy.value,
-        "tie_break": None if first is None else first.tie_break,
-        "engage_time_s": None if first is None else first.time_s,
-        "predicted_miss_m": None if first is None else first.predicted_miss_m,
-        "ideal_miss_m": None if first is None else first.ideal_miss_m,
-        "commands": sent,
-        "live": live,
-        "recording": str(out),
-    }
+    return ReplayResult(
+        log=str(path),
+        vehicles=sysids,
+        clock="lockstep ticks" if ticked else f"every {CYCLE_S:g} s of log time",
+        cycles=cycle,
+        messages=n,
+        states=_state_sequence(advisories),
+        strategy=None if first is None else first.strategy.value,
+        tie_break=None if first is None else first.tie_break,
+        engage_time_s=None if first is None else first.time_s,
+        predicted_miss_m=None if first is None else first.predicted_miss_m,
+        ideal_miss_m=None if first is None else first.ideal_miss_m,
+        commands=sent,
+        live=live,
+        recording=str(out),
+    )
 
 
 def _state_sequence(advisories: list[Advisory]) -> list[str]:

@@ -1,5 +1,5 @@
-"""``demo``, ``run`` and ``eval``: the advisory loop wired to endpoints, a simulator process,
-recordings under ``logs/`` and a summary."""
+"""``demo``, ``run`` and ``eval``: the advisory loop wired to endpoints, a simulator process
+and recordings under ``logs/``; each returns a typed result (``pairadvisor.results``)."""
 
 from __future__ import annotations
 
@@ -10,24 +10,28 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
 from advisor import AdvisorError
-from advisor.formats.airframe_file import load_config
 from advisor.physical.airframes import Config
 
-from .loop import AdvisoryLoop
+from .loop import AdvisoryLoop, LoopSummary
 from .recorder import Recorder
+from .results import EncounterResult, EvalResult, RatioQuantiles
+
+if TYPE_CHECKING:
+    from sim.scenarios import Scenario
 
 LOGS = Path("logs")
 
 
 class RunError(AdvisorError):
-    pass
+    """A run could not be made: unknown scenario, failed simulator, unreadable log."""
 
 
 def _stamp() -> str:
@@ -44,12 +48,16 @@ class Viewer:
     connect: str | None = None
 
     def recorder(self, path: Path, name: str) -> Recorder:
+        """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
+        chosen."""
         return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
 
 
 def recording_paths(
     label: str, logs: Path = LOGS, viewer: Viewer | None = None
 ) -> tuple[Path, Path]:
+    """The recording's and the tlog's paths: ``viewer.save`` (and its .tlog) when given, else
+    new ``logs/DATE_label.rrd`` and ``.tlog`` (``logs`` is created)."""
     if viewer is not None and viewer.save:
         rrd = Path(viewer.save)
         return rrd, rrd.with_suffix(".tlog")
@@ -97,8 +105,16 @@ def simulate(
     progress: TextIO | None = None,
     duration: float | None = None,
     viewer: Viewer | None = None,
-) -> dict:
-    """One encounter: the simulator in its own process on loopback UDP, the advisor here."""
+) -> EncounterResult:
+    """``pairadvisor demo``: one encounter, the simulator in its own process on loopback UDP,
+    the advisor here.
+
+    ``scenario_name`` is a named scenario or ``random_SEED``; ``fast`` runs lockstep, faster
+    than real time; ``faults`` and ``seed`` are the simulator's; the run is recorded under
+    ``logs`` (or where ``viewer`` says) unless ``record`` is False; events are printed on
+    ``progress``; ``duration`` (s) overrides the scenario's. Returns the advisor's account and
+    the simulator's truth. Raises ``RunError`` for an unknown scenario or a failed simulator.
+    """
     from sim.scenarios import get
 
     try:
@@ -115,14 +131,7 @@ def simulate(
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
     port = loop.link.conns[0].port.getsockname()[1]
     if progress is not None:
-        t0: list[float] = []
-
-        def show(now: float, adv) -> None:
-            t0.append(now) if not t0 else None
-            progress.write(f"  t = {now - t0[0]:6.1f} s  {adv.state.value:<17} {adv.reason}\n")
-            progress.flush()
-
-        loop.on_event = show
+        loop.on_event = _event_printer(progress)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         _sim_command(scenario.name, port, fast, faults, seed, duration),
@@ -133,6 +142,34 @@ def simulate(
         cwd=str(Path(__file__).resolve().parents[1]),
     )
     sim_duration = scenario.duration_s if duration is None else duration
+    try:
+        summary, out = _run_beside(loop, proc, fast, sim_duration)
+    finally:
+        if recorder is not None:
+            recorder.close()
+        if tlog is not None:
+            tlog.close()
+    truth = json.loads(out.strip().splitlines()[-1])
+    return _encounter(scenario, config, summary.to_dict(), truth, (rrd, tlog_path))
+
+
+def _event_printer(progress: TextIO) -> Callable[[float, Any], None]:
+    """The loop's ``on_event``: one line per alerting event, timed from the first."""
+    t0: list[float] = []
+
+    def show(now: float, adv) -> None:
+        t0.append(now) if not t0 else None
+        progress.write(f"  t = {now - t0[0]:6.1f} s  {adv.state.value:<17} {adv.reason}\n")
+        progress.flush()
+
+    return show
+
+
+def _run_beside(
+    loop: AdvisoryLoop, proc: subprocess.Popen, fast: bool, sim_duration: float
+) -> tuple[LoopSummary, str]:
+    """Run ``loop`` while the simulator ``proc`` runs (``sim_duration`` s of it); return the
+    loop's summary and the simulator's output. Raises ``RunError`` when the simulator fails."""
     try:
 
         def sim_ended() -> bool:
@@ -149,48 +186,62 @@ def simulate(
     finally:
         if proc.poll() is None:
             proc.kill()
-        if recorder is not None:
-            recorder.close()
-        if tlog is not None:
-            tlog.close()
     if proc.returncode != 0:
         raise RunError(
             f"simulator failed: {err.strip().splitlines()[-1] if err.strip() else proc.returncode}"
         )
-    truth = json.loads(out.strip().splitlines()[-1])
-    d = summary.to_dict()
+    return summary, out
+
+
+def _encounter(
+    scenario: Scenario,
+    config: Config,
+    d: dict,
+    truth: dict,
+    paths: tuple[Path | None, Path | None],
+) -> EncounterResult:
+    """The encounter from the loop's summary ``d`` and the simulator's ``truth``, its times
+    taken from the simulator's epoch; ``paths`` are the recording's and the tlog's."""
     epoch = truth["epoch_s"]
-    achieved = _window_min(truth, d, epoch, config.alerting.release_hold_s)
-    result = {
-        "scenario": scenario.name,
-        "strategy": d["strategy"],
-        "tie_break": d["tie_break"],
-        "unresolved_miss_m": d["unresolved_miss_m"],
-        "predicted_miss_m": d["predicted_miss_m"],
-        "ideal_miss_m": d["ideal_miss_m"],
-        "achieved_miss_m": achieved,
-        "min_separation_m": truth["min_separation_m"],
-        "maneuver_time_s": d["maneuver_time_s"],
-        "engage_time_s": None if d["engage_time_s"] is None else d["engage_time_s"] - epoch,
-        "release_time_s": None if d["release_time_s"] is None else d["release_time_s"] - epoch,
-        "time_of_min_s": truth["time_of_min_s"],
-        "switches": d["switches"],
-        "engagements": d["engagements"],
-        "stale_commands": d["stale_commands"],
-        "commands_sent": d["commands_sent"],
-        "cycle_ms_p50": d["cycle_ms_p50"],
-        "cycle_ms_p99": d["cycle_ms_p99"],
-        "cycles": d["cycles"],
-        "states": d["states"],
-        "expected_strategy": scenario.expect_strategy,
-        "required_miss_m": config.alerting.required_miss_m,
-        "recording": None if rrd is None else str(rrd),
-        "tlog": None if tlog_path is None else str(tlog_path),
-        "link": d["link"],
-        "sim": {k: truth[k] for k in ("faults", "counts", "vehicles", "duration_s")},
-        "errors": d["errors"],
-    }
-    return result
+    rrd, tlog_path = paths
+    since = lambda t: None if t is None else t - epoch  # noqa: E731
+    return EncounterResult(
+        **_loop_fields(d),
+        engage_time_s=since(d["engage_time_s"]),
+        release_time_s=since(d["release_time_s"]),
+        recording=None if rrd is None else str(rrd),
+        tlog=None if tlog_path is None else str(tlog_path),
+        scenario=scenario.name,
+        achieved_miss_m=_window_min(truth, d, epoch, config.alerting.release_hold_s),
+        min_separation_m=truth["min_separation_m"],
+        time_of_min_s=truth["time_of_min_s"],
+        expected_strategy=scenario.expect_strategy,
+        required_miss_m=config.alerting.required_miss_m,
+        sim={k: truth[k] for k in ("faults", "counts", "vehicles", "duration_s")},
+    )
+
+
+def _loop_fields(d: dict) -> dict:
+    """The fields of ``EncounterResult`` the loop's summary ``d`` gives as they are."""
+    keys = (
+        "strategy",
+        "tie_break",
+        "unresolved_miss_m",
+        "predicted_miss_m",
+        "ideal_miss_m",
+        "maneuver_time_s",
+        "switches",
+        "engagements",
+        "stale_commands",
+        "commands_sent",
+        "cycle_ms_p50",
+        "cycle_ms_p99",
+        "cycles",
+        "states",
+        "link",
+        "errors",
+    )
+    return {k: d[k] for k in keys}
 
 
 def _window_min(truth: dict, d: dict, epoch: float, hold_s: float) -> float:
@@ -207,7 +258,7 @@ def _window_min(truth: dict, d: dict, epoch: float, hold_s: float) -> float:
     return min(window) if window else truth["min_separation_m"]
 
 
-def advise_only(
+def run_advisor(
     config: Config,
     endpoints: list[str],
     *,
@@ -216,7 +267,11 @@ def advise_only(
     record: bool = True,
     logs: Path = LOGS,
     viewer: Viewer | None = None,
-) -> dict:
+) -> EncounterResult:
+    """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
+    ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
+    interrupted or, with ``fast``, until the lockstep clock stops for 5 s), recorded under
+    ``logs`` unless ``record`` is False. Returns what the advisor did (times of its clock)."""
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -232,35 +287,16 @@ def advise_only(
         if tlog is not None:
             tlog.close()
     d = s.to_dict()
-    keep = (
-        "strategy",
-        "tie_break",
-        "unresolved_miss_m",
-        "predicted_miss_m",
-        "ideal_miss_m",
-        "maneuver_time_s",
-        "switches",
-        "stale_commands",
-        "commands_sent",
-        "cycle_ms_p50",
-        "cycle_ms_p99",
-        "cycles",
-        "states",
-        "link",
-        "errors",
+    return EncounterResult(
+        **_loop_fields(d),
+        engage_time_s=d["engage_time_s"],
+        release_time_s=d["release_time_s"],
+        recording=None if rrd is None else str(rrd),
+        tlog=None if tlog_path is None else str(tlog_path),
+        min_believed_range_m=(
+            s.min_believed_range_m if math.isfinite(s.min_believed_range_m) else None
+        ),
     )
-    out = {k: d[k] for k in keep}
-    out["engage_time_s"] = d["engage_time_s"]
-    out["min_believed_range_m"] = (
-        s.min_believed_range_m if math.isfinite(s.min_believed_range_m) else None
-    )
-    out["recording"] = None if rrd is None else str(rrd)
-    out["tlog"] = None if tlog_path is None else str(tlog_path)
-    return out
-
-
-def load_airframes(path: str) -> Config:
-    return load_config(path)
 
 
 def evaluate(
@@ -271,10 +307,12 @@ def evaluate(
     progress: TextIO,
     record: bool = True,
     viewer: Viewer | None = None,
-) -> dict:
-    """Monte-Carlo over seeded random encounters, each a lockstep run over real UDP, each
-    recorded under ``logs/`` (``--save`` names no single file here; it is ignored)."""
-    rows = []
+) -> EvalResult:
+    """Monte-Carlo over ``n`` seeded random encounters (``random_SEED`` from ``seed`` on, with
+    the simulated ``faults``), each a lockstep run over real UDP, each recorded under ``logs/``
+    unless ``record`` is False (``--save`` names no single file here; it is ignored). A progress
+    bar goes to ``progress``. Returns the totals and every encounter."""
+    rows: list[EncounterResult] = []
     t0 = time.monotonic()
     for i in range(n):
         r = simulate(
@@ -292,42 +330,21 @@ def evaluate(
         progress.write(f"\reval [{bar}] {done}/{n}  eta {eta:4.0f} s")
         progress.flush()
     progress.write("\n")
-    engaged = [r for r in rows if r["ideal_miss_m"]]
+    engaged = [r for r in rows if r.ideal_miss_m]
     ratio = (
-        np.array([r["achieved_miss_m"] / r["ideal_miss_m"] for r in engaged])
-        if engaged
-        else np.array([])
+        np.array([r.achieved_miss_m / r.ideal_miss_m for r in engaged]) if engaged else np.array([])
     )
-    req = rows[0]["required_miss_m"] if rows else math.nan
-    below = sum(1 for r in rows if r["achieved_miss_m"] < req)
+    req = rows[0].required_miss_m if rows else math.nan
+    below = sum(1 for r in rows if r.achieved_miss_m < req)
     pct = (lambda q: float(np.percentile(ratio, q))) if ratio.size else (lambda q: None)
-    return {
-        "n": n,
-        "faults": faults,
-        "engaged": len(engaged),
-        "below_required": below,
-        "required_miss_m": req,
-        "achieved_over_optimal": {
-            "min": pct(0),
-            "p5": pct(5),
-            "p50": pct(50),
-            "p95": pct(95),
-            "max": pct(100),
-        },
-        "stale_commands": sum(r["stale_commands"] for r in rows),
-        "switches": sum(r["switches"] for r in rows),
-        "runs": [
-            {
-                k: r[k]
-                for k in (
-                    "scenario",
-                    "strategy",
-                    "achieved_miss_m",
-                    "ideal_miss_m",
-                    "predicted_miss_m",
-                    "switches",
-                )
-            }
-            for r in rows
-        ],
-    }
+    return EvalResult(
+        n=n,
+        faults=faults,
+        engaged=len(engaged),
+        below_required=below,
+        required_miss_m=req,
+        achieved_over_optimal=RatioQuantiles(pct(0), pct(5), pct(50), pct(95), pct(100)),
+        stale_commands=sum(r.stale_commands for r in rows),
+        switches=sum(r.switches for r in rows),
+        runs=rows,
+    )

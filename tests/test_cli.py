@@ -209,3 +209,30 @@ def test_demo_prints_the_papers_figures():
     d = json.loads(run("demo", "--synthesis", "--json").stdout)
     rows = d["figures6_7"]["rows"]
     assert [r["chosen"] for r in rows] == [r["paper_rule"] for r in rows]
+
+
+HEAVY = ("numpy", "numba", "scipy", "pymavlink", "rerun")
+
+
+def test_building_the_parser_imports_nothing_heavy():
+    """``pairadvisor --help`` starts fast: the parser and every subcommand's help are built
+    from light modules; the advisor, the link and rerun are imported when a command runs."""
+    code = (
+        "import sys, pairadvisor.cli as cli\n"
+        "p = cli.build_parser()\n"
+        "p.format_help()\n"
+        "sub = next(a for a in p._actions if a.choices and 'solve' in a.choices)\n"
+        "for sp in sub.choices.values():\n"
+        "    sp.format_help()\n"
+        f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "", f"imported while building the parser: {p.stdout.strip()}"
+
+
+def test_help_shows_the_tie_tolerance_solve_uses():
+    from advisor import DEFAULT_TIE_TOL
+
+    p = run("solve", "--help")
+    assert p.returncode == 0 and f"(default {DEFAULT_TIE_TOL:g})" in " ".join(p.stdout.split())

@@ -18,7 +18,7 @@ EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airframes.toml"
 
 
 def _snapshot(cfg, gap_m=150.0):
-    from pairadvisor.snapshot import vehicle_to_dict
+    from advisor.formats.snapshot_json import vehicle_to_dict
 
     v1 = scene.vehicle(cfg, 1, 0.0, 0.0, 0.0, 17.0)
     v2 = scene.vehicle(cfg, 2, gap_m, 15.0, 180.0, 16.0)

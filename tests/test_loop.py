@@ -33,22 +33,22 @@ def results(tmp_path_factory):
 @pytest.mark.parametrize("name", list(NAMES))
 def test_every_scenario_resolves(results, name):
     r = results[name]
-    assert "resolution" in r["states"] and "clear_of_conflict" in r["states"], r["states"]
-    assert r["unresolved_miss_m"] < r["required_miss_m"]  # the encounter was real
-    assert r["achieved_miss_m"] >= r["required_miss_m"]
-    assert r["achieved_miss_m"] >= 0.9 * r["predicted_miss_m"]
-    assert r["stale_commands"] == 0 and r["commands_sent"] > 0
-    if r["expected_strategy"] is not None:
-        assert r["strategy"] == r["expected_strategy"] and r["tie_break"], r
+    assert "resolution" in r.states and "clear_of_conflict" in r.states, r.states
+    assert r.unresolved_miss_m < r.required_miss_m  # the encounter was real
+    assert r.achieved_miss_m >= r.required_miss_m
+    assert r.achieved_miss_m >= 0.9 * r.predicted_miss_m
+    assert r.stale_commands == 0 and r.commands_sent > 0
+    if r.expected_strategy is not None:
+        assert r.strategy == r.expected_strategy and r.tie_break, r
     # the recording and the raw MAVLink traffic exist
-    assert Path(r["recording"]).stat().st_size > 1000
-    assert Path(r["tlog"]).stat().st_size > 1000
+    assert Path(r.recording).stat().st_size > 1000
+    assert Path(r.tlog).stat().st_size > 1000
 
 
 def test_the_tie_break_scenario_follows_the_papers_rule(results):
     r = results["tie_break"]
-    assert r["engage_time_s"] == pytest.approx(0.0, abs=1e-6)
-    assert r["strategy"] == "LL" and r["tie_break"] is True
+    assert r.engage_time_s == pytest.approx(0.0, abs=1e-6)
+    assert r.strategy == "LL" and r.tie_break is True
 
 
 def test_lockstep_runs_are_deterministic():
@@ -63,7 +63,7 @@ def test_lockstep_runs_are_deterministic():
         "switches",
         "states",
     ):
-        assert a[k] == b[k], k
+        assert getattr(a, k) == getattr(b, k), k
 
 
 def _commands_never_from_stale_data(tlog: str, limit_s: float) -> int:
@@ -91,15 +91,15 @@ def test_faults_loss_latency_and_a_dropout_mid_maneuver(tmp_path):
     """30 % loss, 300 ms latency on both vehicles, vehicle 1 silent for 5 s during the
     maneuver: the loop keeps running, sends nothing stale, and recovers."""
     clean = runs.simulate("head_on", fast=True, record=False)
-    t_engage = clean["engage_time_s"]
+    t_engage = clean.engage_time_s
     faults = f"loss=0.3,latency=0.3,1.dropout={t_engage + 0.5}:5"
     r = runs.simulate("head_on", fast=True, faults=faults, seed=1, logs=tmp_path)
-    assert r["stale_commands"] == 0
-    assert r["sim"]["faults"]["1"]["silenced"] > 0 and r["sim"]["faults"]["1"]["lost"] > 0
-    assert "clear_of_conflict" in r["states"] and r["states"][-1] == "clear"  # it recovered
-    assert r["achieved_miss_m"] >= r["required_miss_m"]
-    n = _commands_never_from_stale_data(r["tlog"], limit_s=1.0 + 0.3 + 0.05)
-    assert n == r["commands_sent"] > 0
+    assert r.stale_commands == 0
+    assert r.sim["faults"]["1"]["silenced"] > 0 and r.sim["faults"]["1"]["lost"] > 0
+    assert "clear_of_conflict" in r.states and r.states[-1] == "clear"  # it recovered
+    assert r.achieved_miss_m >= r.required_miss_m
+    n = _commands_never_from_stale_data(r.tlog, limit_s=1.0 + 0.3 + 0.05)
+    assert n == r.commands_sent > 0
 
 
 def test_malformed_and_foreign_datagrams_never_stop_the_loop(tmp_path):

@@ -244,7 +244,7 @@ def test_replay_without_airframes_and_without_ticks(tmp_path):
 
     res = runs.simulate("head_on", fast=False, duration=12.0, logs=tmp_path)
     p = subprocess.run(
-        [str(EXE), "replay", res["tlog"], "--out", str(tmp_path / "r.rrd"), "--json"],
+        [str(EXE), "replay", res.tlog, "--out", str(tmp_path / "r.rrd"), "--json"],
         capture_output=True,
         text=True,
         timeout=300,

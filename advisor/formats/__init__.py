@@ -3,5 +3,8 @@ writes is parsed or produced here, so the mathematics and the physical advisory 
 typed values.
 
 - ``airframe_file``: the airframe TOML (airframes, ``[vehicles]``, ``[alerting]``) and the
-  packaged defaults ``default_airframes.toml``.
+  packaged defaults ``default_airframes.toml``;
+- ``snapshot_json``: the two-vehicle snapshot JSON of ``pairadvisor advise`` (degrees to
+  radians at the edge);
+- ``batch_csv``: the x,y,theta,omega CSV of ``pairadvisor solve --batch``, read in chunks.
 """

@@ -15,8 +15,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from advisor import AdvisorError
-from advisor.physical.encounter import VehicleState
+from ..errors import AdvisorError
+from ..physical.encounter import VehicleState
 
 REQUIRED = ("sysid", "lat_deg", "lon_deg", "alt_m", "vn_mps", "ve_mps", "vd_mps", "time_s")
 OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")
@@ -31,6 +31,9 @@ def _num(where: str, key: str, v: Any) -> float:
 
 
 def vehicle_from_dict(d: Any, where: str) -> VehicleState:
+    """One vehicle's state from its JSON object ``d`` (degrees, metres, m/s, seconds), in
+    radians. ``where`` names it in errors. Raises ``AdvisorError`` (one line) on a missing,
+    unknown or non-numeric key."""
     if not isinstance(d, dict):
         raise AdvisorError(f"{where}: must be an object")
     missing = [k for k in REQUIRED if k not in d]
@@ -59,6 +62,8 @@ def vehicle_from_dict(d: Any, where: str) -> VehicleState:
 
 
 def vehicle_to_dict(v: VehicleState) -> dict[str, Any]:
+    """The JSON object of one vehicle's state ``v`` (radians back to degrees); the optional
+    keys only when ``v`` has them."""
     d: dict[str, Any] = {
         "sysid": v.sysid,
         "lat_deg": math.degrees(v.lat_rad),
@@ -79,6 +84,9 @@ def vehicle_to_dict(v: VehicleState) -> dict[str, Any]:
 
 
 def parse(data: Any, source: str = "<snapshot>") -> tuple[float, list[VehicleState]]:
+    """A decoded snapshot ``data`` (``source`` names it in errors). Returns the snapshot's time
+    (s) and its two vehicles' states. Raises ``AdvisorError`` unless it holds exactly two
+    vehicles with different system ids."""
     if not isinstance(data, dict) or "vehicles" not in data or "time_s" not in data:
         raise AdvisorError(f'{source}: expected {{"time_s": t, "vehicles": [...]}}')
     now = _num(source, "time_s", data["time_s"])
@@ -92,6 +100,8 @@ def parse(data: Any, source: str = "<snapshot>") -> tuple[float, list[VehicleSta
 
 
 def load(path: str | Path) -> tuple[float, list[VehicleState]]:
+    """The snapshot file at ``path``: its time (s) and two vehicles' states. Raises
+    ``AdvisorError`` (one line) when it cannot be read or is not a valid snapshot."""
     p = Path(path)
     try:
         data = json.loads(p.read_text(encoding="utf-8"))

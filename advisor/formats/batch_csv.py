@@ -1,0 +1,94 @@
+"""The CSV of ``pairadvisor solve --batch``: a header naming the columns x, y, theta, omega (in
+any order, among others), then one non-dimensional state per row.
+
+Rows are read in chunks of ``CHUNK``, so memory stays bounded however long the file is. A field
+that is not a number becomes NaN and its row carries a one-line reason; blank lines are skipped.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TextIO
+
+from ..errors import AdvisorError
+
+CHUNK = 4096
+COLUMNS = ("x", "y", "theta", "omega")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Consecutive rows of the file: ``rows`` of ``[x, y, theta, omega]`` (non-dimensional,
+    radians; NaN where unreadable) and, row for row, ``errors`` (the reason, or None)."""
+
+    rows: list[list[float]]
+    errors: list[str | None]
+
+
+def _open(path: str) -> TextIO:
+    if path == "-":
+        return io.TextIOWrapper(sys.stdin.buffer, encoding="utf-8", newline="")
+    try:
+        return open(path, encoding="utf-8", newline="")
+    except OSError as e:
+        raise AdvisorError(f"cannot read {path}: {e.strerror}") from None
+
+
+def _column_index(reader: Iterator[list[str]], path: str) -> list[int]:
+    """The positions of x, y, theta, omega in the header (the first record)."""
+    try:
+        header = [h.strip().lower() for h in next(reader)]
+    except StopIteration:
+        raise AdvisorError(f"{path}: empty file, expected a header x,y,theta,omega") from None
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise AdvisorError(
+            f"{path}: header must name the columns x,y,theta,omega; missing {','.join(missing)}"
+        )
+    return [header.index(c) for c in COLUMNS]
+
+
+def _chunks(reader: Iterator[list[str]], index: list[int], path: str, size: int) -> Iterator[Chunk]:
+    rows: list[list[float]] = []
+    errors: list[str | None] = []
+    line = 1
+    for record in reader:
+        line += 1
+        if not record or all(not f.strip() for f in record):
+            continue
+        vals: list[float] = []
+        err = None
+        for name, k in zip(COLUMNS, index, strict=True):
+            try:
+                vals.append(float(record[k]))
+            except (ValueError, IndexError):
+                text = record[k] if k < len(record) else ""
+                err = err or f"{path} line {line}: column {name}: cannot read {text!r} as a number"
+                vals.append(math.nan)
+        rows.append(vals)
+        errors.append(err)
+        if len(rows) == size:
+            yield Chunk(rows, errors)
+            rows, errors = [], []
+    if rows:
+        yield Chunk(rows, errors)
+
+
+def read_chunks(path: str, size: int = CHUNK) -> Iterator[Chunk]:
+    """The rows of the CSV file ``path`` (``-`` for stdin), ``size`` rows at a time.
+
+    Raises ``AdvisorError`` (one line, on the first ``next``) when the file cannot be read, is
+    empty or its header lacks a column. The file is closed when the iteration ends.
+    """
+    f = _open(path)
+    try:
+        reader = csv.reader(f)
+        index = _column_index(reader, path)
+        yield from _chunks(reader, index, path, size)
+    finally:
+        f.close()

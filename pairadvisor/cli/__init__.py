@@ -1,0 +1,72 @@
+"""The ``pairadvisor`` command line. Wiring only: parse, call ``advisor``, print.
+
+Units: the synthesis commands (``solve``, ``dispersal``, ``triple``, ``diagram``) take and give
+the paper's non-dimensional units (lengths in vehicle 1's minimum turn radius, times in
+1/ω1max, angles in radians); the flight commands (``demo``, ``sim``, ``run``, ``eval``,
+``replay``, ``advise``) are SI (metres, seconds; their JSON names the unit in every key).
+``--json`` output is a contract that later tools read; without it a short table is printed.
+Errors print one line on stderr and exit with status 2.
+
+Building the parser imports nothing heavy (no numpy, numba, scipy, pymavlink or rerun): each
+command imports what it needs when it runs.
+
+- ``synthesis``: ``solve`` (and ``--batch``), ``dispersal``, ``triple``, ``diagram``;
+- ``flight``: ``demo``, ``sim``, ``run``, ``eval``, ``replay``, ``advise``;
+- ``output``: JSON (NaN → null) and the text tables;
+- ``numbers``: ``parse_number`` (floats and multiples of pi).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import NoReturn, TextIO
+
+from . import flight, synthesis
+
+EXIT_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message (the usage stays available with --help)."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``prog: error: message`` on one line and exit with status 2."""
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``pairadvisor`` parser with every subcommand; each sets ``func(args, out) -> int``."""
+    p = _Parser(
+        prog="pairadvisor",
+        description="Cooperative two-vehicle collision avoidance from the optimal-turn synthesis.",
+    )
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    flight.add_demo(sub)
+    flight.add_sim(sub)
+    flight.add_run(sub)
+    flight.add_eval(sub)
+    flight.add_replay(sub)
+    synthesis.add_diagram(sub)
+    synthesis.add_solve(sub)
+    synthesis.add_dispersal(sub)
+    flight.add_advise(sub)
+    synthesis.add_triple(sub)
+    return p
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None) -> int:
+    """Run ``pairadvisor`` with ``argv`` (default: the process's), printing on ``out`` (default
+    stdout). Returns the exit status: 0, or 2 after a one-line error on stderr."""
+    out = sys.stdout if out is None else out
+    args = build_parser().parse_args(argv)
+    from advisor import AdvisorError
+
+    try:
+        return int(args.func(args, out))
+    except AdvisorError as e:
+        sys.stderr.write(f"pairadvisor: error: {e}\n")
+        return EXIT_ERROR
+    except BrokenPipeError:
+        return 0

@@ -1,0 +1,232 @@
+"""The flight commands, in SI units (metres, seconds; degrees only in the text output):
+``demo`` (a simulated encounter), ``sim``, ``run`` (the advisor against MAVLink endpoints),
+``eval`` (Monte-Carlo), ``replay`` (a telemetry log) and ``advise`` (one snapshot).
+
+Each ``add_*`` registers its subcommand from light modules only (``sim.options``); the loop,
+the link, the simulator and rerun are imported when a command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+from sim.options import NAMES
+from sim.options import add_arguments as sim_arguments
+
+from .output import dump_json, print_advisory, print_encounter, print_eval, print_replay
+from .synthesis import demo_figures
+
+if TYPE_CHECKING:
+    from ..runs import Viewer
+
+
+def _rerun_args(p: argparse.ArgumentParser, connect_flag: str = "--connect") -> None:
+    """rerun's usual choices (the examples' script_add_args): a file is always written."""
+    g = p.add_argument_group("rerun")
+    g.add_argument("--save", metavar="FILE.rrd", help="write the recording here, not in logs/")
+    g.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
+    g.add_argument(
+        connect_flag,
+        dest="rerun_connect",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="URL",
+        help="stream to a running viewer (default URL if omitted)",
+    )
+
+
+def _viewer(args: argparse.Namespace) -> Viewer:
+    from ..runs import Viewer
+
+    return Viewer(save=args.save, spawn=args.spawn, connect=args.rerun_connect)
+
+
+def add_demo(sub: argparse._SubParsersAction) -> None:
+    """Register ``demo`` on the subparsers ``sub``."""
+    d = sub.add_parser("demo", help="a simulated encounter resolved over real MAVLink/UDP")
+    d.add_argument("--scenario", default="head_on", help="scenario name (see --list)")
+    d.add_argument("--fast", action="store_true", help="lockstep, faster than real time")
+    d.add_argument("--list", action="store_true", help="print the scenario names")
+    d.add_argument("--faults", help='simulated faults, e.g. "loss=0.3,latency=0.3"')
+    d.add_argument("--seed", type=int, default=0, help="seed of the faults")
+    d.add_argument("--synthesis", action="store_true", help="the paper's figures instead")
+    d.add_argument("--json", action="store_true")
+    _rerun_args(d)
+    d.set_defaults(func=cmd_demo)
+
+
+def add_sim(sub: argparse._SubParsersAction) -> None:
+    """Register ``sim`` (the options of ``python -m sim``) on the subparsers ``sub``."""
+    sm = sub.add_parser("sim", help="only the simulated pair (real time), for other tools")
+    sim_arguments(sm)
+    sm.set_defaults(func=cmd_sim)
+
+
+def add_run(sub: argparse._SubParsersAction) -> None:
+    """Register ``run`` on the subparsers ``sub``."""
+    r = sub.add_parser("run", help="only the advisor, against anything that speaks MAVLink")
+    r.add_argument("--airframes", required=True, metavar="FILE.toml")
+    r.add_argument(
+        "--connect",
+        action="append",
+        required=True,
+        metavar="ENDPOINT",
+        help="e.g. udpin:127.0.0.1:14550 (twice: one endpoint per vehicle)",
+    )
+    r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
+    r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
+    r.add_argument("--json", action="store_true")
+    _rerun_args(r, connect_flag="--rerun-connect")
+    r.set_defaults(func=cmd_run)
+
+
+def add_eval(sub: argparse._SubParsersAction) -> None:
+    """Register ``eval`` on the subparsers ``sub``."""
+    e = sub.add_parser("eval", help="Monte-Carlo over random simulated encounters")
+    e.add_argument("--n", type=int, default=20, help="number of encounters")
+    e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--json", action="store_true")
+    _rerun_args(e)
+    e.set_defaults(func=cmd_eval)
+
+
+def add_replay(sub: argparse._SubParsersAction) -> None:
+    """Register ``replay`` on the subparsers ``sub``."""
+    rp = sub.add_parser("replay", help="rerun the advisor over a telemetry log (tlog)")
+    rp.add_argument("tlog", metavar="FLIGHT.tlog")
+    rp.add_argument("--airframes", metavar="FILE.toml", help="default: generic limits by type")
+    rp.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_replay_NAME.rrd")
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=cmd_replay)
+
+
+def add_advise(sub: argparse._SubParsersAction) -> None:
+    """Register ``advise`` on the subparsers ``sub``."""
+    a = sub.add_parser("advise", help="the physical advisory for a two-vehicle snapshot")
+    a.add_argument("snapshot", metavar="SNAPSHOT.json", help="both vehicles' states (see README)")
+    a.add_argument("--airframes", required=True, metavar="FILE.toml", help="airframe file")
+    a.add_argument("--reference", type=int, help="system id taken as vehicle 1 (default: lower)")
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=cmd_advise)
+
+
+def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
+    """``demo``: one simulated encounter (or ``--list``, or ``--synthesis``). Returns the exit
+    status; raises ``AdvisorError`` when the run fails."""
+    if args.list:
+        out.write("\n".join(NAMES) + "\n")
+        return 0
+    if args.synthesis:
+        return demo_figures(out, as_json=args.json)
+    from .. import runs
+
+    r = runs.simulate(
+        args.scenario,
+        progress=None if args.json else sys.stderr,
+        fast=args.fast,
+        faults=args.faults,
+        seed=args.seed,
+        viewer=_viewer(args),
+    )
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_encounter(r, out)
+    return 0
+
+
+def cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
+    """``sim``: only the simulated pair (``sim.server``). Returns its exit status."""
+    from advisor import AdvisorError
+    from sim.server import SimError, main
+
+    try:
+        return main(args, out)
+    except SimError as e:
+        raise AdvisorError(str(e)) from None
+
+
+def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
+    """``run``: the advisor against one or two MAVLink endpoints. Returns the exit status."""
+    from advisor import AdvisorError
+    from advisor.formats.airframe_file import load_config
+    from link.mavlink import EndpointError
+
+    from .. import runs
+
+    config = load_config(args.airframes)
+    if not 1 <= len(args.connect) <= 2:
+        raise AdvisorError("give --connect once (both vehicles) or twice (one each)")
+    try:
+        r = runs.run_advisor(
+            config, args.connect, duration=args.duration, fast=args.fast, viewer=_viewer(args)
+        )
+    except EndpointError as e:
+        raise AdvisorError(str(e)) from None
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_encounter(r, out)
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
+    """``eval``: ``--n`` seeded random encounters. Returns the exit status."""
+    from advisor import AdvisorError
+
+    from .. import runs
+
+    if args.n < 1:
+        raise AdvisorError("--n must be at least 1")
+    r = runs.evaluate(
+        args.n, faults=args.faults, seed=args.seed, progress=sys.stderr, viewer=_viewer(args)
+    )
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_eval(r, out)
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
+    """``replay``: the advisor over a tlog, written as a recording. Returns the exit status."""
+    from advisor.formats.airframe_file import load_config
+
+    from .. import runs
+    from ..replay import replay
+
+    config = load_config(args.airframes) if args.airframes else None
+    rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{Path(args.tlog).stem}")[0]
+    r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr)
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_replay(r, out)
+    return 0
+
+
+def cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
+    """``advise``: the physical advisory for one two-vehicle snapshot. Returns the exit status;
+    raises ``AdvisorError`` on bad input or when the advisor cannot advise."""
+    from advisor import AdvisorError
+    from advisor.formats import snapshot_json
+    from advisor.formats.airframe_file import load_config
+    from advisor.physical.advisory import Advisor
+
+    config = load_config(args.airframes)
+    now, states = snapshot_json.load(args.snapshot)
+    for s in states:
+        config.airframe_of(s.sysid)  # an unknown system id is bad input, not a quiet skip
+    adv = Advisor(config, reference_sysid=args.reference).update(states, now)
+    if adv.error:
+        raise AdvisorError(adv.error)
+    if args.json:
+        dump_json(adv.to_dict(), out)
+    else:
+        print_advisory(adv, out)
+    return 0

@@ -1,0 +1,181 @@
+"""What the commands print: JSON (NaN and infinity become null) and the short text tables.
+
+Light to import: the advisor's types are only named for the type checker.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from advisor import DispersalCurve, DispersalPoint, Solution, TriplePoint
+    from advisor.physical.advisory import Advisory
+
+    from ..results import EncounterResult, EvalResult, ReplayResult
+
+
+def _json_default(o: Any) -> Any:
+    if hasattr(o, "item"):
+        return o.item()
+    raise TypeError(type(o).__name__)
+
+
+def _finite(obj: Any) -> Any:
+    """JSON has no NaN or infinity: map them to null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def dump_json(obj: Any, out: TextIO) -> None:
+    """Write ``obj`` (dicts, lists, numbers, numpy scalars) as one JSON line on ``out``; a NaN
+    or infinite float becomes null."""
+    out.write(json.dumps(_finite(obj), default=_json_default, allow_nan=False))
+    out.write("\n")
+
+
+def print_solution(s: Solution, out: TextIO) -> None:
+    """``solve``'s table: the state, the optimal strategy and every candidate's miss and time
+    (non-dimensional)."""
+    from advisor import STRATEGIES
+
+    out.write(
+        f"state     x={s.x:g}  y={s.y:g}  theta={s.theta:g} rad ({math.degrees(s.theta):.1f} deg)"
+        f"  omega={s.omega:g}\n"
+    )
+    out.write(f"optimal   {s.strategy.value}  miss r_T = {s.miss:.6f}  time T = {s.time:.6f}\n")
+    if s.tie_break:
+        out.write(
+            f"tie-break the maneuver time decided (misses within {s.tie_tol:g}); "
+            f"{s.time_advantage:.6g} shorter than the next tied strategy\n"
+        )
+    out.write("strategy  miss r_T    time T\n")
+    for strat in STRATEGIES:
+        c = s.candidates[strat]
+        mark = "  <- chosen" if strat is s.strategy else ""
+        if c is None:
+            out.write(f"{strat.value:<9} not admissible\n")
+        else:
+            out.write(f"{strat.value:<9} {c.miss:<11.6f} {c.time:.6f}{mark}\n")
+
+
+def print_dispersal_point(p: DispersalPoint, out: TextIO) -> None:
+    """``dispersal --miss``'s table: the point's start and the tied strategies' times."""
+    out.write(f"{p.curve.value} dispersal point  theta={p.theta:g}  omega={p.omega:g}\n")
+    out.write(f"miss r_T = {p.miss:.6f}   start x = {p.x:.6f}  y = {p.y:.6f}\n")
+    for s, t in p.times.items():
+        out.write(f"  T_{s.value} = {t:.6f}\n")
+
+
+def print_dispersal_curve(c: DispersalCurve, out: TextIO) -> None:
+    """``dispersal``'s table: one line per point of the curve (miss, start, times)."""
+    names = list(c.times)
+    out.write(f"{c.curve.value} dispersal curve  theta={c.theta:g}  omega={c.omega:g}  ")
+    out.write(f"{len(c)} points\n")
+    out.write("miss r_T    x           y           " + "  ".join(f"T_{s.value:<9}" for s in names))
+    out.write("\n")
+    for p in c.points():
+        out.write(f"{p.miss:<11.6f} {p.x:<11.6f} {p.y:<11.6f} ")
+        out.write("  ".join(f"{p.times[s]:<11.6f}" for s in names) + "\n")
+
+
+def print_triple(tp: TriplePoint, out: TextIO) -> None:
+    """``triple``'s table: the triple point's miss, start and times."""
+    out.write(f"triple point  theta={tp.theta:g}  omega={tp.omega:g}\n")
+    out.write(f"miss r_T^tp = {tp.miss:.6f}   start x = {tp.x:.6f}  y = {tp.y:.6f}\n")
+    for s, t in tp.times.items():
+        out.write(f"  T_{s.value} = {t:.6f}\n")
+
+
+def print_advisory(adv: Advisory, out: TextIO) -> None:
+    """``advise``'s table: the alerting state, the misses (m), the strategy and the commands."""
+    w = out.write
+    w(f"state       {adv.state.value}   ({adv.reason})\n")
+    if adv.unresolved_miss_m is not None:
+        w(
+            f"unresolved  miss {adv.unresolved_miss_m:.1f} m in {adv.time_to_cpa_s:.1f} s "
+            f"(straight flight), range {adv.range_m:.0f} m\n"
+        )
+    if adv.last_moment_s is not None:
+        w(f"last moment {adv.last_moment_s:.1f} s from now\n")
+    if adv.strategy is not None:
+        tb = "  (tie-break: shorter maneuver)" if adv.tie_break else ""
+        w(f"strategy    {adv.strategy.value}{tb}\n")
+        w(
+            f"miss        predicted {adv.predicted_miss_m:.1f} m with roll-in, "
+            f"ideal {adv.ideal_miss_m:.1f} m; closest approach in {adv.maneuver_time_s:.1f} s\n"
+        )
+    for sysid, c in sorted(adv.commands.items()):
+        d = c.to_dict()
+        value = (
+            f"bank {d['bank_deg']:+.1f} deg"
+            if c.kind == "bank"
+            else (f"yaw rate {d['yaw_rate_dps']:+.1f} deg/s")
+        )
+        w(f"command     vehicle {sysid}: {value}\n")
+    if adv.note:
+        w(f"note        {adv.note}\n")
+
+
+def print_encounter(r: EncounterResult, out: TextIO) -> None:
+    """``demo``'s and ``run``'s summary: states, strategy, misses (m), counts, cycle times."""
+    w = out.write
+    w(f"scenario   {r.scenario if r.simulated else 'run'}\n")
+    w(f"states     {' -> '.join(r.states)}\n")
+    if r.strategy is None:
+        w("strategy   none: no resolution was needed\n")
+    else:
+        tb = " (tie-break: the shorter maneuver)" if r.tie_break else ""
+        w(f"strategy   {r.strategy}{tb}, engaged at t = {r.engage_time_s:.1f} s\n")
+        w(f"miss       unresolved {r.unresolved_miss_m:.1f} m, ")
+        w(f"predicted {r.predicted_miss_m:.1f} m")
+        if r.simulated:
+            w(f", achieved {r.achieved_miss_m:.1f} m (truth)")
+        w("\n")
+    w(
+        f"switches   {r.switches}, stale commands {r.stale_commands}, "
+        f"commands sent {r.commands_sent}\n"
+    )
+    w(f"cycle      p50 {r.cycle_ms_p50:.2f} ms, p99 {r.cycle_ms_p99:.2f} ms ")
+    w(f"over {r.cycles} cycles\n")
+    if r.recording:
+        w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
+    for e in r.errors:
+        w(f"note       {e}\n")
+
+
+def print_eval(r: EvalResult, out: TextIO) -> None:
+    """``eval``'s summary: engagements, achieved/optimal quantiles, misses below required."""
+    q = r.achieved_over_optimal
+    out.write(f"{r.n} random encounters ({r.engaged} engaged), faults: {r.faults or 'none'}\n")
+    if q.p50 is not None:
+        out.write(
+            f"achieved / optimal miss: min {q.min:.3f}  p5 {q.p5:.3f}  "
+            f"median {q.p50:.3f}  p95 {q.p95:.3f}  max {q.max:.3f}\n"
+        )
+    out.write(f"below the required {r.required_miss_m:g} m: {r.below_required}\n")
+    out.write(f"stale commands: {r.stale_commands}, switches: {r.switches}\n")
+
+
+def print_replay(r: ReplayResult, out: TextIO) -> None:
+    """``replay``'s summary: the log, the states, what the advisor would have done, and what
+    the live advisor sent."""
+    w = out.write
+    w(f"log        {r.log} ({r.messages} messages, vehicles {r.vehicles}, cycles at {r.clock})\n")
+    w(f"states     {' -> '.join(r.states)}\n")
+    if r.strategy:
+        tb = " (tie-break)" if r.tie_break else ""
+        w(
+            f"strategy   {r.strategy}{tb} at {r.engage_time_s:.1f}, predicted "
+            f"{r.predicted_miss_m:.1f} m; {r.commands} commands\n"
+        )
+    else:
+        w("strategy   none: the advisor would not have acted\n")
+    w(f"live       {r.live['commands']} commands sent by the advisor in the log\n")
+    w(f"recording  {r.recording}\n")

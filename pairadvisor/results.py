@@ -1,0 +1,230 @@
+"""What ``demo``, ``run``, ``eval`` and ``replay`` return: typed results, each projected once to
+the JSON its command prints (``to_dict``). Units are in the names: metres, seconds,
+milliseconds; times are seconds of the run's clock (of the simulator's epoch for ``demo``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+#: ``demo --json``'s top level, in order; every other field of a simulated encounter goes
+#: under ``details``.
+_DEMO_TOP = (
+    "scenario",
+    "strategy",
+    "tie_break",
+    "unresolved_miss_m",
+    "predicted_miss_m",
+    "achieved_miss_m",
+    "maneuver_time_s",
+    "engage_time_s",
+    "switches",
+    "stale_commands",
+    "cycle_ms_p50",
+    "cycle_ms_p99",
+    "recording",
+)
+
+#: A simulated encounter's fields in the order of its JSON (``_DEMO_TOP`` taken out first).
+_DEMO_ALL = (
+    "scenario",
+    "strategy",
+    "tie_break",
+    "unresolved_miss_m",
+    "predicted_miss_m",
+    "ideal_miss_m",
+    "achieved_miss_m",
+    "min_separation_m",
+    "maneuver_time_s",
+    "engage_time_s",
+    "release_time_s",
+    "time_of_min_s",
+    "switches",
+    "engagements",
+    "stale_commands",
+    "commands_sent",
+    "cycle_ms_p50",
+    "cycle_ms_p99",
+    "cycles",
+    "states",
+    "expected_strategy",
+    "required_miss_m",
+    "recording",
+    "tlog",
+    "link",
+    "sim",
+    "errors",
+)
+
+#: ``run --json``, in order.
+_RUN = (
+    "strategy",
+    "tie_break",
+    "unresolved_miss_m",
+    "predicted_miss_m",
+    "ideal_miss_m",
+    "maneuver_time_s",
+    "switches",
+    "stale_commands",
+    "commands_sent",
+    "cycle_ms_p50",
+    "cycle_ms_p99",
+    "cycles",
+    "states",
+    "link",
+    "errors",
+    "engage_time_s",
+    "min_believed_range_m",
+    "recording",
+    "tlog",
+)
+
+#: What ``eval --json`` keeps of each encounter.
+_EVAL_ROW = (
+    "scenario",
+    "strategy",
+    "achieved_miss_m",
+    "ideal_miss_m",
+    "predicted_miss_m",
+    "switches",
+)
+
+
+@dataclass(frozen=True)
+class EncounterResult:
+    """One advisory run: ``pairadvisor run`` against real endpoints, or ``demo``'s simulated
+    encounter, which adds the simulator's truth (``scenario`` and the fields after it).
+
+    The advisor's side: ``strategy`` (``"RR"``… or None when nothing was needed), ``tie_break``,
+    the misses of the first engagement (``unresolved_miss_m`` straight on, ``predicted_miss_m``
+    with roll-in, ``ideal_miss_m`` of the paper's model, m), ``maneuver_time_s`` and
+    ``engage_time_s``/``release_time_s`` (s; of the simulator's epoch in a demo), counts of
+    ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, the cycle time
+    percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
+    ``states`` in order, the ``link`` counters, ``errors`` (at most 20), and the ``recording``
+    (.rrd) and ``tlog`` paths (None when not recorded). ``min_believed_range_m`` (m, None when
+    never seen) is reported by ``run`` only.
+
+    The truth of a demo: ``achieved_miss_m`` (m, the closest approach while the advisory held),
+    ``min_separation_m`` and ``time_of_min_s`` over the whole run, ``expected_strategy`` of the
+    scenario, ``required_miss_m`` of its alerting settings and ``sim``, the simulator's report
+    (faults, message counts, vehicles, duration).
+    """
+
+    strategy: str | None
+    tie_break: bool | None
+    unresolved_miss_m: float | None
+    predicted_miss_m: float | None
+    ideal_miss_m: float | None
+    maneuver_time_s: float | None
+    engage_time_s: float | None
+    release_time_s: float | None
+    switches: int
+    engagements: int
+    stale_commands: int
+    commands_sent: int
+    cycle_ms_p50: float
+    cycle_ms_p99: float
+    cycles: int
+    states: list[str]
+    link: dict[str, Any]
+    errors: list[str]
+    recording: str | None
+    tlog: str | None
+    min_believed_range_m: float | None = None
+    scenario: str | None = None
+    achieved_miss_m: float | None = None
+    min_separation_m: float | None = None
+    time_of_min_s: float | None = None
+    expected_strategy: str | None = None
+    required_miss_m: float | None = None
+    sim: dict[str, Any] | None = None
+
+    @property
+    def simulated(self) -> bool:
+        """True for a demo's encounter (it carries the simulator's truth)."""
+        return self.scenario is not None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The command's JSON: ``demo --json`` (the headline keys and ``details``) for a
+        simulated encounter, ``run --json`` otherwise."""
+        if not self.simulated:
+            return {k: getattr(self, k) for k in _RUN}
+        top = {k: getattr(self, k) for k in _DEMO_TOP}
+        return top | {"details": {k: getattr(self, k) for k in _DEMO_ALL if k not in top}}
+
+
+@dataclass(frozen=True)
+class RatioQuantiles:
+    """Quantiles of achieved over optimal miss (dimensionless; None when nothing engaged)."""
+
+    min: float | None
+    p5: float | None
+    p50: float | None
+    p95: float | None
+    max: float | None
+
+    def to_dict(self) -> dict[str, float | None]:
+        """``{"min", "p5", "p50", "p95", "max"}``."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """``pairadvisor eval``: ``n`` seeded random encounters with ``faults`` (the option's text,
+    or None), how many ``engaged``, how many ended ``below_required`` (the achieved miss under
+    ``required_miss_m``, m), the quantiles of ``achieved_over_optimal``, the summed
+    ``stale_commands`` and ``switches``, and every encounter in ``runs``."""
+
+    n: int
+    faults: str | None
+    engaged: int
+    below_required: int
+    required_miss_m: float
+    achieved_over_optimal: RatioQuantiles
+    stale_commands: int
+    switches: int
+    runs: list[EncounterResult]
+
+    def to_dict(self) -> dict[str, Any]:
+        """``eval --json``: the totals and six keys of each encounter."""
+        return {
+            "n": self.n,
+            "faults": self.faults,
+            "engaged": self.engaged,
+            "below_required": self.below_required,
+            "required_miss_m": self.required_miss_m,
+            "achieved_over_optimal": self.achieved_over_optimal.to_dict(),
+            "stale_commands": self.stale_commands,
+            "switches": self.switches,
+            "runs": [{k: getattr(r, k) for k in _EVAL_ROW} for r in self.runs],
+        }
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """``pairadvisor replay``: the ``log`` read (its ``messages``), the two ``vehicles``' system
+    ids, the ``clock`` the cycles ran at and their number (``cycles``), the alerting ``states``
+    in order, the first engagement (``strategy``, ``tie_break``, ``engage_time_s`` in log time,
+    s, ``predicted_miss_m`` and ``ideal_miss_m``, m; None when the advisor would not have acted),
+    the number of ``commands`` the replay would have sent, what the ``live`` advisor sent
+    (``commands``, ``statustext``, ``first_command_s``) and the ``recording`` written."""
+
+    log: str
+    vehicles: list[int]
+    clock: str
+    cycles: int
+    messages: int
+    states: list[str]
+    strategy: str | None
+    tie_break: bool | None
+    engage_time_s: float | None
+    predicted_miss_m: float | None
+    ideal_miss_m: float | None
+    commands: int
+    live: dict[str, Any]
+    recording: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """``replay --json``: every field, in order."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
