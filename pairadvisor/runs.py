@@ -57,7 +57,7 @@ def recording_paths(
     label: str, logs: Path = LOGS, viewer: Viewer | None = None
 ) -> tuple[Path, Path]:
     """The recording's and the tlog's paths: ``viewer.save`` (and its .tlog) when given, else
-    new ``logs/DATE_label.rrd`` and ``.tlog`` (``logs`` is created)."""
+    new ``logs/DATE_LABEL.rrd`` and ``.tlog`` named after ``label`` (``logs`` is created)."""
     if viewer is not None and viewer.save:
         rrd = Path(viewer.save)
         return rrd, rrd.with_suffix(".tlog")
@@ -271,7 +271,8 @@ def run_advisor(
     """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
     ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
     interrupted or, with ``fast``, until the lockstep clock stops for 5 s), recorded under
-    ``logs`` unless ``record`` is False. Returns what the advisor did (times of its clock)."""
+    ``logs`` (or where ``viewer`` says) unless ``record`` is False. Returns what the advisor
+    did (times of its clock)."""
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -310,8 +311,9 @@ def evaluate(
 ) -> EvalResult:
     """Monte-Carlo over ``n`` seeded random encounters (``random_SEED`` from ``seed`` on, with
     the simulated ``faults``), each a lockstep run over real UDP, each recorded under ``logs/``
-    unless ``record`` is False (``--save`` names no single file here; it is ignored). A progress
-    bar goes to ``progress``. Returns the totals and every encounter."""
+    unless ``record`` is False, streamed as ``viewer`` says (its ``save`` names no single file
+    here; it is ignored). A progress bar goes to ``progress``. Returns the totals and every
+    encounter."""
     rows: list[EncounterResult] = []
     t0 = time.monotonic()
     for i in range(n):

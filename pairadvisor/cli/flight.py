@@ -116,8 +116,9 @@ def add_advise(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
-    """``demo``: one simulated encounter (or ``--list``, or ``--synthesis``). Returns the exit
-    status; raises ``AdvisorError`` when the run fails."""
+    """``demo`` (from the parsed ``args``, printing on ``out``): one simulated encounter (or
+    ``--list``, or ``--synthesis``). Returns the exit status; raises ``AdvisorError`` when the
+    run fails."""
     if args.list:
         out.write("\n".join(NAMES) + "\n")
         return 0
@@ -141,7 +142,8 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
-    """``sim``: only the simulated pair (``sim.server``). Returns its exit status."""
+    """``sim`` (from the parsed ``args``, printing on ``out``): only the simulated pair
+    (``sim.server``). Returns its exit status."""
     from advisor import AdvisorError
     from sim.server import SimError, main
 
@@ -152,7 +154,8 @@ def cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
-    """``run``: the advisor against one or two MAVLink endpoints. Returns the exit status."""
+    """``run`` (from the parsed ``args``, printing on ``out``): the advisor against one or two
+    MAVLink endpoints. Returns the exit status."""
     from advisor import AdvisorError
     from advisor.formats.airframe_file import load_config
     from link.mavlink import EndpointError
@@ -176,7 +179,8 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
-    """``eval``: ``--n`` seeded random encounters. Returns the exit status."""
+    """``eval`` (from the parsed ``args``, printing on ``out``): ``--n`` seeded random
+    encounters. Returns the exit status."""
     from advisor import AdvisorError
 
     from .. import runs
@@ -194,7 +198,8 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
-    """``replay``: the advisor over a tlog, written as a recording. Returns the exit status."""
+    """``replay`` (from the parsed ``args``, printing on ``out``): the advisor over a tlog,
+    written as a recording. Returns the exit status."""
     from advisor.formats.airframe_file import load_config
 
     from .. import runs
@@ -211,8 +216,9 @@ def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
-    """``advise``: the physical advisory for one two-vehicle snapshot. Returns the exit status;
-    raises ``AdvisorError`` on bad input or when the advisor cannot advise."""
+    """``advise`` (from the parsed ``args``, printing on ``out``): the physical advisory for one
+    two-vehicle snapshot. Returns the exit status; raises ``AdvisorError`` on bad input or when
+    the advisor cannot advise."""
     from advisor import AdvisorError
     from advisor.formats import snapshot_json
     from advisor.formats.airframe_file import load_config

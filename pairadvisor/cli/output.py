@@ -41,8 +41,8 @@ def dump_json(obj: Any, out: TextIO) -> None:
 
 
 def print_solution(s: Solution, out: TextIO) -> None:
-    """``solve``'s table: the state, the optimal strategy and every candidate's miss and time
-    (non-dimensional)."""
+    """``solve``'s table for the solution ``s`` on ``out``: the state, the optimal strategy and
+    every candidate's miss and time (non-dimensional)."""
     from advisor import STRATEGIES
 
     out.write(
@@ -66,7 +66,8 @@ def print_solution(s: Solution, out: TextIO) -> None:
 
 
 def print_dispersal_point(p: DispersalPoint, out: TextIO) -> None:
-    """``dispersal --miss``'s table: the point's start and the tied strategies' times."""
+    """``dispersal --miss``'s table for the point ``p`` on ``out``: the point's start and the
+    tied strategies' times."""
     out.write(f"{p.curve.value} dispersal point  theta={p.theta:g}  omega={p.omega:g}\n")
     out.write(f"miss r_T = {p.miss:.6f}   start x = {p.x:.6f}  y = {p.y:.6f}\n")
     for s, t in p.times.items():
@@ -74,7 +75,8 @@ def print_dispersal_point(p: DispersalPoint, out: TextIO) -> None:
 
 
 def print_dispersal_curve(c: DispersalCurve, out: TextIO) -> None:
-    """``dispersal``'s table: one line per point of the curve (miss, start, times)."""
+    """``dispersal``'s table for the curve ``c`` on ``out``: one line per point of the curve
+    (miss, start, times)."""
     names = list(c.times)
     out.write(f"{c.curve.value} dispersal curve  theta={c.theta:g}  omega={c.omega:g}  ")
     out.write(f"{len(c)} points\n")
@@ -86,7 +88,8 @@ def print_dispersal_curve(c: DispersalCurve, out: TextIO) -> None:
 
 
 def print_triple(tp: TriplePoint, out: TextIO) -> None:
-    """``triple``'s table: the triple point's miss, start and times."""
+    """``triple``'s table for the triple point ``tp`` on ``out``: its miss, start and
+    times."""
     out.write(f"triple point  theta={tp.theta:g}  omega={tp.omega:g}\n")
     out.write(f"miss r_T^tp = {tp.miss:.6f}   start x = {tp.x:.6f}  y = {tp.y:.6f}\n")
     for s, t in tp.times.items():
@@ -94,7 +97,8 @@ def print_triple(tp: TriplePoint, out: TextIO) -> None:
 
 
 def print_advisory(adv: Advisory, out: TextIO) -> None:
-    """``advise``'s table: the alerting state, the misses (m), the strategy and the commands."""
+    """``advise``'s table for the advisory ``adv`` on ``out``: the alerting state, the misses
+    (m), the strategy and the commands."""
     w = out.write
     w(f"state       {adv.state.value}   ({adv.reason})\n")
     if adv.unresolved_miss_m is not None:
@@ -124,7 +128,8 @@ def print_advisory(adv: Advisory, out: TextIO) -> None:
 
 
 def print_encounter(r: EncounterResult, out: TextIO) -> None:
-    """``demo``'s and ``run``'s summary: states, strategy, misses (m), counts, cycle times."""
+    """``demo``'s and ``run``'s summary of the encounter ``r`` on ``out``: states, strategy,
+    misses (m), counts, cycle times."""
     w = out.write
     w(f"scenario   {r.scenario if r.simulated else 'run'}\n")
     w(f"states     {' -> '.join(r.states)}\n")
@@ -151,7 +156,8 @@ def print_encounter(r: EncounterResult, out: TextIO) -> None:
 
 
 def print_eval(r: EvalResult, out: TextIO) -> None:
-    """``eval``'s summary: engagements, achieved/optimal quantiles, misses below required."""
+    """``eval``'s summary of ``r`` on ``out``: engagements, achieved/optimal quantiles, misses
+    below required."""
     q = r.achieved_over_optimal
     out.write(f"{r.n} random encounters ({r.engaged} engaged), faults: {r.faults or 'none'}\n")
     if q.p50 is not None:
@@ -164,8 +170,8 @@ def print_eval(r: EvalResult, out: TextIO) -> None:
 
 
 def print_replay(r: ReplayResult, out: TextIO) -> None:
-    """``replay``'s summary: the log, the states, what the advisor would have done, and what
-    the live advisor sent."""
+    """``replay``'s summary of ``r`` on ``out``: the log, the states, what the advisor would have
+    done, and what the live advisor sent."""
     w = out.write
     w(f"log        {r.log} ({r.messages} messages, vehicles {r.vehicles}, cycles at {r.clock})\n")
     w(f"states     {' -> '.join(r.states)}\n")

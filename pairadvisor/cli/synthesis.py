@@ -86,8 +86,9 @@ def add_diagram(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_solve(args: argparse.Namespace, out: TextIO) -> int:
-    """``solve``: one state (``--x --y --theta --omega``) or ``--batch FILE`` (with ``--json``).
-    Returns the exit status; raises ``AdvisorError`` on bad input."""
+    """``solve`` (from the parsed ``args``, printing on ``out``): one state (``--x --y --theta
+    --omega``) or ``--batch FILE`` (with ``--json``). Returns the exit status; raises
+    ``AdvisorError`` on bad input."""
     from advisor import DEFAULT_TIE_TOL, AdvisorError, solve
 
     tie_tol = DEFAULT_TIE_TOL if args.tie_tol is None else args.tie_tol
@@ -110,7 +111,7 @@ def cmd_solve(args: argparse.Namespace, out: TextIO) -> int:
 
 def solve_csv(path: str, out: TextIO, *, tie_tol: float) -> int:
     """Solve every row of the CSV ``path`` (``-`` for stdin) chunk by chunk, writing one JSON
-    line per row with the schema of ``solve --json``; a row that cannot be solved gets
+    line per row on ``out`` with the schema of ``solve --json``; a row that cannot be solved gets
     ``"error"`` and null fields and the run goes on. ``tie_tol`` is non-dimensional.
     Returns the exit status: 2 when some row failed (said on stderr), else 0."""
     import numpy as np
@@ -142,7 +143,8 @@ def solve_csv(path: str, out: TextIO, *, tie_tol: float) -> int:
 
 
 def cmd_dispersal(args: argparse.Namespace, out: TextIO) -> int:
-    """``dispersal``: the whole curve, or its point with ``--miss``. Returns the exit status."""
+    """``dispersal`` (from the parsed ``args``, printing on ``out``): the whole curve, or its
+    point with ``--miss``. Returns the exit status."""
     from advisor import dispersal_curve, dispersal_point
 
     if args.miss is not None:
@@ -163,7 +165,8 @@ def cmd_dispersal(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
-    """``triple``: the triple point for ``--theta`` and ``--omega``. Returns the exit status."""
+    """``triple`` (from the parsed ``args``, printing on ``out``): the triple point for
+    ``--theta`` and ``--omega``. Returns the exit status."""
     from advisor import triple_point
 
     tp = triple_point(args.theta, args.omega)
@@ -175,8 +178,9 @@ def cmd_triple(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
-    """``diagram``: the synthesis diagram on an ``--n`` × ``--n`` grid as a rerun recording
-    (``--out``, or under ``logs/``). Returns the exit status."""
+    """``diagram`` (from the parsed ``args``, printing on ``out``): the synthesis diagram on an
+    ``--n`` × ``--n`` grid as a rerun recording (``--out``, or under ``logs/``). Returns the exit
+    status."""
     from advisor import AdvisorError
 
     from .. import runs
@@ -199,7 +203,8 @@ def cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def demo_figures(out: TextIO, *, as_json: bool) -> int:
-    """``demo --synthesis``: the synthesis against the paper's own figures. Returns 0."""
+    """``demo --synthesis``: the synthesis against the paper's own figures, printed on ``out``
+    (one JSON line when ``as_json``). Returns 0."""
     from .. import demo_synthesis
 
     return demo_synthesis.run(out, as_json=as_json)
