@@ -204,7 +204,10 @@ def _encounter(
     taken from the simulator's epoch; ``paths`` are the recording's and the tlog's."""
     epoch = truth["epoch_s"]
     rrd, tlog_path = paths
-    since = lambda t: None if t is None else t - epoch  # noqa: E731
+
+    def since(t: float | None) -> float | None:
+        return None if t is None else t - epoch
+
     return EncounterResult(
         **_loop_fields(d),
         engage_time_s=since(d["engage_time_s"]),
