@@ -14,16 +14,15 @@ system 250) is read too, and summarised next to what the replay says it would ha
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 from typing import TextIO
 
 from advisor.formats.airframe_file import default_config
 from advisor.physical.advisory import Advisor, Advisory
 from advisor.physical.airframes import Config
-from link.mavlink import mavlink, mavutil
+from link.logread import COMMAND_KINDS, TlogMessages, statustext, vehicles_in
 from link.pair import OWN_SYSID
-from link.telemetry import LinkVehicle, decode, vehicle_state
+from link.telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 from .recorder import LinkStats, Recorder
 from .runs import RunError
@@ -31,25 +30,14 @@ from .runs import RunError
 CYCLE_S = 0.1
 
 
-def _vehicles_in(path: Path, limit: int = 20000) -> dict[int, bool]:
-    """System ids whose HEARTBEAT names an autopilot, with fixed_wing flags (first pass)."""
-    conn = mavutil.mavlink_connection(str(path))
-    found: dict[int, bool] = {}
-    for _ in range(limit):
-        msg = conn.recv_match(type="HEARTBEAT")
-        if msg is None:
-            break
-        if msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.get_srcSystem() != OWN_SYSID:
-            found.setdefault(msg.get_srcSystem(), msg.type == mavlink.MAV_TYPE_FIXED_WING)
-        if len(found) >= 2:
-            break
-    conn.close()
-    return found
+def _vehicles_in(path: Path) -> dict[int, str]:
+    """System ids whose HEARTBEAT names an autopilot, with their airframe kind (first pass)."""
+    return vehicles_in(path, exclude={OWN_SYSID})
 
 
-def _default_config(found: dict[int, bool]) -> Config:
+def _default_config(found: dict[int, str]) -> Config:
     """The packaged default airframes: fixed wings fly as "trainer", multirotors as "quad"."""
-    vehicles = {k: ("trainer" if fw else "quad") for k, fw in found.items()}
+    vehicles = {k: ("trainer" if kind == "fixed_wing" else "quad") for k, kind in found.items()}
     return default_config(vehicles, "default airframes (no --airframes given)")
 
 
@@ -70,8 +58,7 @@ def replay(
     vehicles = {s: LinkVehicle(s) for s in sysids}
     advisor = Advisor(config)
     recorder = Recorder(out, recording_name=f"replay of {path.name}")
-    conn = mavutil.mavlink_connection(str(path))
-    size = max(os.path.getsize(path), 1)
+    log = TlogMessages(path)
     al = config.alerting
     advisories: list[Advisory] = []
     live = {"commands": 0, "statustext": [], "first_command_s": None}
@@ -97,39 +84,33 @@ def replay(
         cycle += 1
 
     try:
-        while True:
-            msg = conn.recv_match()
-            if msg is None:
-                break
+        for entry in log:
             n += 1
             if progress is not None and n % 20000 == 0:
-                done = conn.f.tell() / size if hasattr(conn, "f") else 0.0
+                done = log.fraction
                 progress.write(f"\rreplay [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
                 progress.flush()
-            kind = msg.get_type()
-            if kind == "BAD_DATA":
-                continue
-            src = msg.get_srcSystem()
-            stamp = float(msg._timestamp)
+            src, kind, msg, stamp = entry.sysid, entry.kind, entry.msg, entry.time_s
             if src == OWN_SYSID:  # what the live advisor sent
-                if kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
+                if kind in COMMAND_KINDS:
                     live["commands"] += 1
                     if live["first_command_s"] is None:
                         live["first_command_s"] = stamp
                 elif kind == "STATUSTEXT":
-                    live["statustext"].append(msg.text)
+                    live["statustext"].append(statustext(msg))
                 continue
             v = vehicles.get(src)
             if v is None:
                 foreign += 1
                 continue
-            if kind == "TIMESYNC" and msg.tc1 == 0:
+            ts1 = tick_ns(msg)
+            if ts1 is not None:
                 ticked = True
-                t = msg.ts1 * 1e-9
-                if not updated or msg.ts1 != last_ts1:
+                t = ts1 * 1e-9
+                if not updated or ts1 != last_ts1:
                     now = t
                     run_cycle(t)
-                last_ts1 = msg.ts1
+                last_ts1 = ts1
                 continue
             clock = now if ticked else stamp
             if not math.isfinite(clock):
@@ -143,9 +124,9 @@ def replay(
                     next_cycle += CYCLE_S
     finally:
         recorder.close()
-        conn.close()
         if progress is not None:
             progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
+    n = log.counts.packets  # every packet framed in the log, decodable or not
     engaged = [a for a in advisories if "engage" in a.events]
     first = engaged[0] if engaged else None
     sent = sum(len(a.commands) for a in advisories)

@@ -4,4 +4,6 @@ typed values.
 
 - ``airframe_file``: the airframe TOML (airframes, ``[vehicles]``, ``[alerting]``) and the
   packaged defaults ``default_airframes.toml``.
+- ``tlog``: telemetry logs, [uint64 big-endian unix µs][MAVLink packet]…: the writer, and a
+  resynchronising reader that frames packets by their headers (decoding is ``link``'s).
 """

@@ -1,0 +1,242 @@
+"""Telemetry logs (tlog): the byte-level framing, pure Python (no pymavlink).
+
+A tlog is a sequence of records ``[uint64 big-endian unix time, µs][one MAVLink packet]``, the
+format MAVProxy, Mission Planner, QGroundControl and this project write. A packet's length is
+read from its header: MAVLink 1 (magic 0xFE) is 6 header bytes + payload + 2 CRC bytes,
+MAVLink 2 (magic 0xFD) 10 + payload + 2, plus a 13-byte signature when incompat_flags has the
+signed bit 0x01 (any other incompat bit makes the packet invalid, as the MAVLink spec says).
+
+Real logs are not always clean: a record may be shorter than its header claims, garbage may
+sit between records, a file may end mid-packet. The reader therefore trusts a record only
+when what follows it is the end of the file or another record whose timestamp is within
+``MAX_GAP_S`` of its own. A record that is not so confirmed is read as truncated if a
+confirmed record starts inside it (reading resumes there), and otherwise accepted as it is.
+Where no record starts, the reader moves on byte by byte (jumping between candidate magic
+bytes), so its work is bounded per byte and it never hangs or raises on bad input. The CRC is
+not checked here (it needs each message's CRC_EXTRA): decoding belongs to ``link``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import mmap
+import struct
+from collections.abc import Iterator
+from pathlib import Path
+from typing import BinaryIO, NamedTuple
+
+STAMP = struct.Struct(">Q")
+STAMP_LEN = STAMP.size  # 8
+MAGIC_V1 = 0xFE
+MAGIC_V2 = 0xFD
+HEADER_LEN_V1 = 6
+HEADER_LEN_V2 = 10
+CRC_LEN = 2
+SIGNATURE_LEN = 13
+IFLAG_SIGNED = 0x01
+#: Two consecutive records' timestamps further apart than this are not taken as neighbours
+#: (pymavlink's tlog reader uses the same three days).
+MAX_GAP_S = 3 * 24 * 3600.0
+_MAX_GAP_US = int(MAX_GAP_S * 1e6)
+
+
+class TlogRecord(NamedTuple):
+    """One record: ``time_s`` (unix time, s, as logged) and ``packet`` (one MAVLink packet)."""
+
+    time_s: float
+    packet: bytes
+
+
+def packet_length(buf, i: int) -> int | None:
+    """The length in bytes of the MAVLink packet whose header starts at ``buf[i]``.
+
+    :param buf: bytes-like data.
+    :param i: the index of the packet's magic byte.
+    :returns: header + payload + CRC (+ signature) length, or None when ``buf[i]`` is no
+        magic byte, the header is cut off, or a MAVLink 2 header has unknown incompat flags.
+    """
+    n = len(buf)
+    if i >= n:
+        return None
+    magic = buf[i]
+    if magic == MAGIC_V1:
+        if i + HEADER_LEN_V1 > n:
+            return None
+        return HEADER_LEN_V1 + buf[i + 1] + CRC_LEN
+    if magic == MAGIC_V2:
+        if i + HEADER_LEN_V2 > n:
+            return None
+        flags = buf[i + 2]
+        if flags & ~IFLAG_SIGNED:
+            return None
+        sig = SIGNATURE_LEN if flags & IFLAG_SIGNED else 0
+        return HEADER_LEN_V2 + buf[i + 1] + CRC_LEN + sig
+    return None
+
+
+def packet_msgid(packet: bytes) -> int | None:
+    """The message id in a MAVLink 1 or 2 packet's header, or None if it has no valid header.
+
+    :param packet: one packet, starting with its magic byte.
+    :returns: the message id (0..255 for MAVLink 1, 0..2**24-1 for MAVLink 2).
+    """
+    if packet_length(packet, 0) is None:
+        return None
+    if packet[0] == MAGIC_V1:
+        return packet[5]
+    return packet[7] | packet[8] << 8 | packet[9] << 16
+
+
+class TlogWriter:
+    """Appends records to a binary file.
+
+    :param f: a file opened for binary writing.
+    """
+
+    def __init__(self, f: BinaryIO):
+        self.f = f
+
+    def write(self, time_s: float, packet: bytes) -> None:
+        """Write one record, in one ``write`` call.
+
+        :param time_s: unix time of the packet, s (stored as whole µs, truncated).
+        :param packet: one MAVLink packet.
+        :raises ValueError: for a negative or non-finite time.
+        """
+        if not (math.isfinite(time_s) and time_s >= 0):
+            raise ValueError(f"tlog record time must be a finite time >= 0 s, got {time_s!r}")
+        self.f.write(STAMP.pack(int(time_s * 1e6)) + bytes(packet))
+
+
+class TlogReader:
+    """The records of a tlog held in ``data`` (bytes, or a memory map of the file).
+
+    Iterate it for ``TlogRecord`` s in file order. While and after iterating, ``offset`` is
+    the number of bytes consumed, ``records`` the records yielded, ``skipped_bytes`` the
+    bytes that belonged to no accepted record (garbage, truncated records, a cut-off tail).
+
+    :param data: the file's bytes.
+    """
+
+    def __init__(self, data):
+        self.data = data
+        self.size = len(data)
+        self.offset = 0
+        self.records = 0
+        self.skipped_bytes = 0
+
+    # --- record tests: each is O(1) -----------------------------------------------------
+
+    def _record_len(self, p: int) -> int | None:
+        """Length of a complete record (stamp + packet) starting at ``p``, or None."""
+        n = packet_length(self.data, p + STAMP_LEN)
+        if n is None or p + STAMP_LEN + n > self.size:
+            return None
+        return STAMP_LEN + n
+
+    def _stamp_us(self, p: int) -> int:
+        return STAMP.unpack_from(self.data, p)[0]
+
+    def _near(self, p: int, ref_us: int) -> bool:
+        """A complete record at ``p`` whose timestamp is within MAX_GAP_S of ``ref_us``."""
+        return self._record_len(p) is not None and abs(self._stamp_us(p) - ref_us) <= _MAX_GAP_US
+
+    def _confirmed(self, p: int, length: int) -> bool:
+        """The record at ``p`` is followed by the end of the file or a neighbouring record."""
+        end = p + length
+        return end == self.size or self._near(end, self._stamp_us(p))
+
+    def _good(self, p: int) -> int | None:
+        """The length of a complete, confirmed record at ``p``, else None."""
+        length = self._record_len(p)
+        if length is not None and self._confirmed(p, length):
+            return length
+        return None
+
+    # --- searching ----------------------------------------------------------------------
+
+    def _candidates(self, start: int, stop: int) -> Iterator[int]:
+        """Record starts ``p`` in [start, stop) whose packet begins with a magic byte."""
+        data = self.data
+        i1 = data.find(b"\xfe", start + STAMP_LEN, stop + STAMP_LEN)
+        i2 = data.find(b"\xfd", start + STAMP_LEN, stop + STAMP_LEN)
+        while i1 >= 0 or i2 >= 0:
+            if i2 < 0 or 0 <= i1 < i2:
+                yield i1 - STAMP_LEN
+                i1 = data.find(b"\xfe", i1 + 1, stop + STAMP_LEN)
+            else:
+                yield i2 - STAMP_LEN
+                i2 = data.find(b"\xfd", i2 + 1, stop + STAMP_LEN)
+
+    def _good_inside(self, p: int, length: int) -> int | None:
+        """The first confirmed record starting strictly inside the record at ``p``."""
+        for q in self._candidates(p + 1, p + length):
+            if self._good(q) is not None:
+                return q
+        return None
+
+    def _resync(self, p: int, last_us: int | None) -> tuple[int, int | None]:
+        """From garbage at ``p``: the next record start and its length (or the end, None)."""
+        for q in self._candidates(p + 1, self.size):
+            length = self._good(q)
+            if length is None and last_us is not None and self._near(q, last_us):
+                length = self._record_len(q)
+            if length is not None:
+                return q, length
+        return self.size, None
+
+    def __iter__(self) -> Iterator[TlogRecord]:
+        p = 0
+        last_us: int | None = None
+        size = self.size
+        while p < size:
+            length = self._record_len(p)
+            if length is not None and not self._confirmed(p, length):
+                plausible = last_us is None or self._near(p, last_us)
+                inside = self._good_inside(p, length)
+                if inside is not None:  # this record is cut short: the next one starts inside
+                    self.skipped_bytes += inside - p
+                    p = inside
+                    continue
+                if not plausible:
+                    length = None
+            if length is None:
+                q, length = self._resync(p, last_us)
+                self.skipped_bytes += q - p
+                p = q
+                if length is None:
+                    break
+            stamp_us = self._stamp_us(p)
+            packet = bytes(self.data[p + STAMP_LEN : p + length])
+            p += length
+            self.offset = p
+            last_us = stamp_us
+            self.records += 1
+            yield TlogRecord(stamp_us * 1e-6, packet)
+        self.offset = size
+
+
+@contextlib.contextmanager
+def open_tlog(path: str | Path) -> Iterator[TlogReader]:
+    """A ``TlogReader`` over the file at ``path``, memory-mapped while the ``with`` lasts.
+
+    :param path: the tlog file.
+    :returns: (as a context manager) the reader; iterate it for ``TlogRecord`` (time_s, packet).
+    :raises OSError: when the file cannot be opened.
+    """
+    with open(path, "rb") as f:
+        if f.seek(0, 2) == 0:
+            yield TlogReader(b"")
+            return
+        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            yield TlogReader(mm)
+
+
+def read_tlog(data: bytes) -> list[TlogRecord]:
+    """All records of a tlog held in memory.
+
+    :param data: the file's bytes.
+    :returns: the records, in file order.
+    """
+    return list(TlogReader(data))

@@ -1,0 +1,120 @@
+"""Reading a tlog as MAVLink messages: ``advisor.formats.tlog`` frames, pymavlink decodes.
+
+Each record's packet is decoded on its own (one ``MAVLink(None)`` parser, no stream state
+carried between records), so a damaged record can never swallow the ones after it. Packets
+that do not decode (bad CRC, a message this dialect does not know the CRC of) are counted,
+not raised.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from advisor.formats.tlog import open_tlog, packet_msgid
+
+from .mavlink import mavlink
+from .modes import kind_of
+
+_HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
+
+
+@dataclass
+class LogEntry:
+    """One decoded message of a log.
+
+    :param time_s: the record's unix time, s, as logged.
+    :param sysid: the sending system id.
+    :param kind: the message type name, e.g. "GLOBAL_POSITION_INT".
+    :param msg: the pymavlink message (fields in MAVLink's units).
+    """
+
+    time_s: float
+    sysid: int
+    kind: str
+    msg: object
+
+
+@dataclass
+class LogCounts:
+    """What a pass over a log met: ``packets`` framed (decoded or not), ``undecodable``
+    packets among them, and ``skipped_bytes`` that belonged to no record."""
+
+    packets: int = 0
+    undecodable: int = 0
+    skipped_bytes: int = 0
+
+
+class TlogMessages:
+    """Iterate a tlog's messages as ``LogEntry`` in file order.
+
+    :param path: the tlog file.
+    :param msgids: when given, only packets with these message ids are decoded and yielded
+        (the others are still counted in ``counts.packets``).
+    """
+
+    def __init__(self, path: str | Path, msgids: Collection[int] | None = None):
+        self.path = Path(path)
+        self.msgids = None if msgids is None else frozenset(msgids)
+        self.counts = LogCounts()
+        self.fraction = 0.0  # of the file read so far, 0..1
+
+    def __iter__(self) -> Iterator[LogEntry]:
+        mav = mavlink.MAVLink(None)
+        c = self.counts
+        with open_tlog(self.path) as reader:
+            size = max(reader.size, 1)
+            for time_s, packet in reader:
+                c.packets += 1
+                c.skipped_bytes = reader.skipped_bytes
+                self.fraction = reader.offset / size
+                if self.msgids is not None and packet_msgid(packet) not in self.msgids:
+                    continue
+                try:
+                    msg = mav.decode(bytearray(packet))
+                except mavlink.MAVError:
+                    c.undecodable += 1
+                    continue
+                yield LogEntry(time_s, msg.get_srcSystem(), msg.get_type(), msg)
+            c.skipped_bytes = reader.skipped_bytes
+            self.fraction = 1.0
+
+
+def vehicles_in(
+    path: str | Path, *, exclude: Collection[int] = (), limit: int = 20000, want: int = 2
+) -> dict[int, str]:
+    """The systems of a log that are vehicles, with their airframe kind (a first pass).
+
+    A vehicle is a system whose HEARTBEAT names a real autopilot (not MAV_AUTOPILOT_INVALID,
+    which a ground station or companion sends); its kind is "fixed_wing" for MAV_TYPE_FIXED_WING
+    and "multirotor" for anything else.
+
+    :param path: the tlog file.
+    :param exclude: system ids never taken as vehicles (the advisor's own).
+    :param limit: the most HEARTBEATs to read.
+    :param want: stop once this many vehicles are found.
+    :returns: system id → kind, in the order first heard.
+    """
+    found: dict[int, str] = {}
+    for i, e in enumerate(TlogMessages(path, msgids={_HEARTBEAT})):
+        if i >= limit:
+            break
+        if e.msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and e.sysid not in exclude:
+            found.setdefault(e.sysid, kind_of(e.msg.type == mavlink.MAV_TYPE_FIXED_WING))
+        if len(found) >= want:
+            break
+    return found
+
+
+def statustext(msg) -> str | None:
+    """A STATUSTEXT's text, or None for any other message.
+
+    :param msg: a decoded pymavlink message.
+    :returns: the text (as pymavlink decodes it).
+    """
+    return msg.text if msg.get_type() == "STATUSTEXT" else None
+
+
+#: Message types that carry one vehicle's half of a strategy (what the advisor commands).
+COMMAND_KINDS = frozenset({"SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"})
