@@ -1,4 +1,12 @@
-"""The MAVLink boundary (pymavlink): telemetry in, commands and announcements out.
+"""The MAVLink boundary: the only package that imports pymavlink. It carries what ``advisor``
+decided and never decides strategy itself.
 
-Empty until issue 4. The link never decides strategy; it carries what ``advisor`` decided.
+- ``mavlink``: pymavlink set up for MAVLink 2, endpoint strings, packing as an identity,
+  receiving datagrams without one bad datagram swallowing the next.
+- ``telemetry``: GLOBAL_POSITION_INT, ATTITUDE, SYSTEM_TIME, HEARTBEAT into ``VehicleState``.
+- ``pair``: ``PairLink``, both vehicles: streams, commands, mode changes, announcements, tlog.
+- ``modes``: ArduPilot's custom mode numbers per airframe kind (GUIDED, AUTO).
+- ``announce``: ``Severity`` and ``ThreatLevel``, MAVLink's STATUSTEXT and COLLISION levels.
+- ``logread``: a tlog (framed by ``advisor.formats.tlog``) as decoded messages; its vehicles.
+- ``errors``: ``LinkError`` and ``EndpointError``.
 """

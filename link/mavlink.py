@@ -20,9 +20,15 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from . import modes
+from .errors import EndpointError
+
 __all__ = [
     "Endpoint",
+    "EndpointError",
     "Identity",
+    "auto_mode",
+    "guided_mode",
     "mavlink",
     "mavutil",
     "open_endpoint",
@@ -32,43 +38,32 @@ __all__ = [
 
 _ENDPOINT = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):([^:]+):(\d{1,5})$")
 
-#: ArduPilot custom mode numbers (field notes; ArduPilot sources).
-PLANE_MODES = {
-    "MANUAL": 0,
-    "CIRCLE": 1,
-    "STABILIZE": 2,
-    "FBWA": 5,
-    "CRUISE": 7,
-    "AUTO": 10,
-    "RTL": 11,
-    "LOITER": 12,
-    "GUIDED": 15,
-}
-COPTER_MODES = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6}
-
 
 def guided_mode(fixed_wing: bool) -> int:
-    return PLANE_MODES["GUIDED"] if fixed_wing else COPTER_MODES["GUIDED"]
+    """GUIDED's custom mode number from a fixed-wing flag (kept for ``sim/``; see ``link.modes``).
+
+    :param fixed_wing: True for ArduPlane, False for ArduCopter.
+    :returns: 15 (Plane) or 4 (Copter).
+    """
+    return modes.guided_mode(modes.kind_of(fixed_wing))
 
 
 def auto_mode(fixed_wing: bool) -> int:
-    return PLANE_MODES["AUTO"] if fixed_wing else COPTER_MODES["AUTO"]
+    """AUTO's custom mode number from a fixed-wing flag (kept for ``sim/``; see ``link.modes``).
 
-
-def mode_name(custom_mode: int, fixed_wing: bool) -> str:
-    table = PLANE_MODES if fixed_wing else COPTER_MODES
-    for k, v in table.items():
-        if v == custom_mode:
-            return k
-    return f"MODE{custom_mode}"
-
-
-class EndpointError(ValueError):
-    """An endpoint string that is not one of the forms above, or that cannot be opened."""
+    :param fixed_wing: True for ArduPlane, False for ArduCopter.
+    :returns: 10 (Plane) or 3 (Copter).
+    """
+    return modes.auto_mode(modes.kind_of(fixed_wing))
 
 
 class Endpoint:
-    """A parsed endpoint string."""
+    """A parsed endpoint string.
+
+    :param kind: "udpin" (listen), "udpout" (send to), "tcp" (connect) or "tcpin" (listen).
+    :param host: the host name or address.
+    :param port: the UDP or TCP port, 0..65535.
+    """
 
     def __init__(self, kind: str, host: str, port: int):
         self.kind, self.host, self.port = kind, host, port
@@ -78,6 +73,12 @@ class Endpoint:
 
 
 def parse_endpoint(text: str) -> Endpoint:
+    """Parse an endpoint string (``udp`` is read as ``udpin``).
+
+    :param text: e.g. ``udpin:127.0.0.1:14550``.
+    :returns: the parsed ``Endpoint``.
+    :raises EndpointError: when the string is not one of the accepted forms.
+    """
     m = _ENDPOINT.match(text.strip())
     if not m:
         raise EndpointError(
@@ -92,7 +93,14 @@ def parse_endpoint(text: str) -> Endpoint:
 
 
 def open_endpoint(text: str, source_system: int = 255, source_component: int = 0):
-    """A pymavlink connection for an endpoint string (MAVLink 2, robust parsing)."""
+    """A pymavlink connection for an endpoint string (MAVLink 2, robust parsing).
+
+    :param text: the endpoint string (see ``parse_endpoint``).
+    :param source_system: the system id this side sends as (1..255).
+    :param source_component: the component id this side sends as (0..255).
+    :returns: a ``mavutil`` connection.
+    :raises EndpointError: when the string is malformed or the socket cannot be opened.
+    """
     ep = parse_endpoint(text)
     try:
         conn = mavutil.mavlink_connection(
@@ -109,12 +117,21 @@ def open_endpoint(text: str, source_system: int = 255, source_component: int = 0
 
 
 class Identity:
-    """Packs messages as one (system, component): ``Identity(1, 1).pack(msg)`` → bytes."""
+    """Packs messages as one (system, component): ``Identity(1, 1).pack(msg)`` → bytes.
+
+    :param system: the sending system id (1..255).
+    :param component: the sending component id (0..255).
+    """
 
     def __init__(self, system: int, component: int = 1):
         self.mav = mavlink.MAVLink(None, srcSystem=system, srcComponent=component)
 
     def pack(self, msg) -> bytes:
+        """One MAVLink 2 packet of ``msg`` from this identity (sequence numbers advance).
+
+        :param msg: a pymavlink message object.
+        :returns: the packet's bytes.
+        """
         return msg.pack(self.mav)
 
 
@@ -124,7 +141,11 @@ def receive(conn) -> tuple[list, int]:
     Over UDP every datagram holds whole packets, so the parser is reset at each datagram
     boundary: a malformed datagram whose header claims a long payload cannot swallow the
     packets that follow it (pymavlink's stream parser would wait for those bytes, and eat
-    the next datagrams). BAD_DATA and undecodable bytes are counted, never raised.
+    the next datagrams). BAD_DATA and undecodable bytes are counted, never raised; only
+    pymavlink's own decoding error (``MAVError``) is caught, anything else propagates.
+
+    :param conn: a connection from ``open_endpoint``.
+    :returns: the decoded messages and the number of malformed packets or datagrams.
     """
     msgs: list = []
     bad = 0
@@ -133,7 +154,7 @@ def receive(conn) -> tuple[list, int]:
         while True:  # a byte stream (TCP): pymavlink's own framing
             try:
                 m = conn.recv_msg()
-            except Exception:
+            except mavlink.MAVError:
                 bad += 1
                 continue
             if m is None:
@@ -151,7 +172,7 @@ def receive(conn) -> tuple[list, int]:
             return msgs, bad
         try:
             got = mav.parse_buffer(data) or []
-        except Exception:
+        except mavlink.MAVError:
             got = []
             bad += 1
         for m in got:

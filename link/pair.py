@@ -12,7 +12,8 @@ Time: a state carries the vehicle's time mapped onto the advisor's clock, from S
 (unix time against time_boot_ms) when the vehicle sends it, otherwise from the earliest
 receipt. A malformed datagram or a message from a system that is not one of the two vehicles
 is counted and dropped, never fatal. Every datagram in and out goes to the tlog if one is
-given: [uint64 big-endian unix µs][packet], the format MAVProxy and Mission Planner write.
+given, through ``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet], the format
+MAVProxy and Mission Planner write).
 """
 
 from __future__ import annotations
@@ -20,17 +21,19 @@ from __future__ import annotations
 import contextlib
 import math
 import select
-import struct
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import BinaryIO
 
+from advisor.formats.tlog import TlogWriter
 from advisor.physical.advisory import Command
 from advisor.physical.encounter import VehicleState
 
+from .announce import Severity, ThreatLevel
+from .errors import LinkError
 from .mavlink import Identity, mavlink, open_endpoint, receive
-from .telemetry import LinkVehicle, decode, vehicle_state
+from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
@@ -44,7 +47,11 @@ _VEL_TYPE_MASK = 0b0000_0111 | 0b0001_1100_0000 | 0b0100_0000_0000  # velocity +
 
 @dataclass
 class Tick:
-    """A TIMESYNC request from a vehicle: in lockstep runs, the simulator's clock."""
+    """A TIMESYNC request from a vehicle: in lockstep runs, the simulator's clock.
+
+    :param conn: the connection it arrived on (the answer goes back there).
+    :param ts1: the sender's clock, ns.
+    """
 
     conn: object
     ts1: int
@@ -52,6 +59,14 @@ class Tick:
 
 @dataclass
 class ModeRequest:
+    """A mode change awaiting its COMMAND_ACK (or a HEARTBEAT showing the mode).
+
+    :param sysid: the vehicle.
+    :param mode: the ArduPilot custom mode number asked for (see ``link.modes``).
+    :param sent_at: the advisor's clock when last sent, s.
+    :param tries: how many times it has been sent.
+    """
+
     sysid: int
     mode: int
     sent_at: float
@@ -61,7 +76,15 @@ class ModeRequest:
 
 
 class PairLink:
-    """Both vehicles over MAVLink. ``clock()`` is the advisor's time (wall, or lockstep)."""
+    """Both vehicles over MAVLink. ``clock()`` is the advisor's time (wall, or lockstep).
+
+    :param endpoints: endpoint strings (see ``link.mavlink.parse_endpoint``), at least one.
+    :param vehicles: the two vehicles' system ids.
+    :param clock: the advisor's clock, s.
+    :param stream_hz: the GLOBAL_POSITION_INT and ATTITUDE rate to request, Hz.
+    :param tlog: a binary file every datagram in and out is logged to, or None.
+    :raises LinkError: without endpoints; ``EndpointError`` (a ``LinkError``) for a bad one.
+    """
 
     def __init__(
         self,
@@ -74,11 +97,11 @@ class PairLink:
     ):
         self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
         if not self.conns:
-            raise ValueError("need at least one endpoint")
+            raise LinkError("need at least one endpoint")
         self.vehicles = {s: LinkVehicle(s) for s in vehicles}
         self.clock = clock
         self.stream_hz = stream_hz
-        self.tlog = tlog
+        self.tlog = None if tlog is None else TlogWriter(tlog)
         self.me = Identity(OWN_SYSID, OWN_COMPID)
         self.modes: dict[int, ModeRequest] = {}
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
@@ -89,10 +112,14 @@ class PairLink:
 
     def _log(self, data: bytes) -> None:
         if self.tlog is not None:
-            self.tlog.write(struct.pack(">Q", int(self.clock() * 1e6)) + data)
+            self.tlog.write(self.clock(), data)
 
     def poll(self, timeout: float = 0.0) -> list[Tick]:
-        """Read everything pending (waiting up to ``timeout`` for the first datagram)."""
+        """Read everything pending, update the vehicles, retry unacknowledged mode changes.
+
+        :param timeout: how long to wait for the first datagram, s (0: do not wait).
+        :returns: the TIMESYNC requests (lockstep ticks) that arrived.
+        """
         socks = [c.port for c in self.conns if hasattr(c, "port")]
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
@@ -102,10 +129,7 @@ class PairLink:
             msgs, bad = receive(conn)
             self.counts["malformed"] += bad
             for msg in msgs:
-                try:
-                    self._handle(conn, msg, ticks)
-                except Exception:  # a decodable message with absurd content
-                    self.counts["malformed"] += 1
+                self._handle(conn, msg, ticks)
         self._service_modes()
         self.busy_s += time.perf_counter() - t0
         return ticks
@@ -141,11 +165,15 @@ class PairLink:
                 and msg.result == mavlink.MAV_RESULT_ACCEPTED
             ):
                 req.done = True
-        elif kind == "TIMESYNC" and msg.tc1 == 0:
-            ticks.append(Tick(conn, int(msg.ts1)))
+        elif (ts1 := tick_ns(msg)) is not None:
+            ticks.append(Tick(conn, ts1))
 
     def state(self, sysid: int) -> VehicleState | None:
-        """The latest state of a vehicle, stamped with its own time on the advisor's clock."""
+        """The latest state of a vehicle, stamped with its own time on the advisor's clock.
+
+        :param sysid: one of the two vehicles.
+        :returns: the state (SI units), or None before its position and time are known.
+        """
         return vehicle_state(self.vehicles[sysid])
 
     # --- writing -----------------------------------------------------------------------
@@ -161,12 +189,21 @@ class PairLink:
         self._send(self.me.pack(msg), v.conn)
 
     def answer_tick(self, tick: Tick, now: float) -> None:
+        """Answer a TIMESYNC request (releases the simulator's next step in lockstep).
+
+        :param tick: the request.
+        :param now: the advisor's clock, s (sent as tc1 in ns).
+        """
         self._send(
             self.me.pack(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1)),
             tick.conn,
         )
 
     def request_streams(self, sysid: int) -> None:
+        """Ask a vehicle for GLOBAL_POSITION_INT and ATTITUDE at ``stream_hz``, SYSTEM_TIME at 1 Hz.
+
+        :param sysid: the vehicle.
+        """
         v = self.vehicles[sysid]
         v.streams_requested_at = self.clock()
         us = 1e6 / self.stream_hz
@@ -183,7 +220,11 @@ class PairLink:
             )
 
     def set_mode(self, sysid: int, mode: int) -> None:
-        """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried."""
+        """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried.
+
+        :param sysid: the vehicle.
+        :param mode: an ArduPilot custom mode number for the vehicle's kind (``link.modes``).
+        """
         self.modes[sysid] = ModeRequest(sysid, mode, self.clock())
         self._send_mode(sysid, mode)
 
@@ -222,12 +263,17 @@ class PairLink:
                     req.sent_at = now
                     self._send_mode(req.sysid, req.mode)
 
-    def mode_confirmed(self, sysid: int, mode: int) -> bool:
-        req = self.modes.get(sysid)
-        return req is not None and req.mode == mode and req.done
-
     def send_command(self, cmd: Command, state: VehicleState, now: float) -> None:
-        """One vehicle's half of the strategy, from its latest state."""
+        """One vehicle's half of the strategy, from its latest state.
+
+        A bank command (fixed wing) becomes SET_ATTITUDE_TARGET with the roll; a turn-rate
+        command (multirotor) SET_POSITION_TARGET_LOCAL_NED with the velocity turned by the
+        rate over the state's age, and the yaw rate.
+
+        :param cmd: the command (``value`` in rad for "bank", rad/s otherwise).
+        :param state: the vehicle's latest state.
+        :param now: the advisor's clock, s.
+        """
         if cmd.kind == "bank":
             r = cmd.value
             q = [math.cos(0.5 * r), math.sin(0.5 * r), 0.0, 0.0]
@@ -259,25 +305,38 @@ class PairLink:
             )
         self._to(cmd.sysid, msg)
 
-    def announce(self, text: str, severity: int = mavlink.MAV_SEVERITY_NOTICE) -> None:
-        """STATUSTEXT to whoever listens (the ground station behind a router)."""
+    def announce(self, text: str, severity: Severity = Severity.NOTICE) -> None:
+        """STATUSTEXT to whoever listens (the ground station behind a router).
+
+        :param text: the text, cut to MAVLink's 50 characters, non-ASCII replaced by "?".
+        :param severity: the STATUSTEXT severity.
+        """
         self._send(
             self.me.pack(
-                mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace"))
+                mavlink.MAVLink_statustext_message(
+                    int(severity), text[:50].encode("ascii", "replace")
+                )
             )
         )
 
     def collision(
-        self, threat_id: int, threat: int, t_min: float, d_alt: float, d_horiz: float
+        self, threat_id: int, threat: ThreatLevel, t_min: float, d_alt: float, d_horiz: float
     ) -> None:
-        """COLLISION about vehicle ``threat_id``: level, time to and size of the minimum miss."""
+        """COLLISION about vehicle ``threat_id``: level, time to and size of the minimum miss.
+
+        :param threat_id: the system id of the other vehicle.
+        :param threat: the threat level.
+        :param t_min: time to the minimum miss, s.
+        :param d_alt: altitude difference, m.
+        :param d_horiz: the horizontal miss, m.
+        """
         self._send(
             self.me.pack(
                 mavlink.MAVLink_collision_message(
                     mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
                     threat_id,
                     mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
-                    threat,
+                    int(threat),
                     float(t_min),
                     float(d_alt),
                     float(d_horiz),
@@ -286,6 +345,7 @@ class PairLink:
         )
 
     def close(self) -> None:
+        """Close every connection (errors on closing are ignored)."""
         for c in self.conns:
             with contextlib.suppress(OSError):
                 c.close()

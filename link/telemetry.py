@@ -19,6 +19,13 @@ from .mavlink import mavlink
 
 @dataclass
 class LinkVehicle:
+    """What the link knows of one vehicle (system id ``sysid``), updated by ``decode``.
+
+    Times are on the advisor's clock in seconds; ``gpi`` is (boot s, lat deg, lon deg, alt m,
+    vn, ve, vd m/s, heading cdeg) and ``att`` (boot s, roll rad, yaw rate rad/s). ``fixed_wing``
+    is None until a HEARTBEAT from the vehicle's autopilot arrives.
+    """
+
     sysid: int
     conn: object = None  # the connection it was last heard on
     fixed_wing: bool | None = None
@@ -28,22 +35,40 @@ class LinkVehicle:
     recv_offset: float | None = None  # fallback: min over messages of (receipt - boot time)
     gpi: tuple | None = None
     att: tuple | None = None
-    last_gpi_time: float = -math.inf  # advisor clock at receipt
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
     streams_requested_at: float = -math.inf
 
     def to_clock(self, boot_s: float) -> float | None:
+        """The advisor's time (s) of a vehicle boot time ``boot_s`` (s); None before a mapping."""
         off = self.boot_offset if self.boot_offset is not None else self.recv_offset
         return None if off is None else boot_s + off
 
     def rate_hz(self, now: float, window: float = 2.0) -> float:
+        """GLOBAL_POSITION_INT arrivals per second over the last ``window`` s before ``now`` (s)."""
         n = sum(1 for t in self.gpi_receipts if now - t <= window)
         return n / window
 
 
+def tick_ns(msg) -> int | None:
+    """A TIMESYNC request's ``ts1`` (the sender's clock, ns), or None for any other message.
+
+    :param msg: a decoded pymavlink message.
+    :returns: ``ts1`` when ``msg`` is a TIMESYNC request (``tc1 == 0``), else None.
+    """
+    if msg.get_type() == "TIMESYNC" and msg.tc1 == 0:
+        return int(msg.ts1)
+    return None
+
+
 def decode(v: LinkVehicle, msg, now: float) -> None:
-    """Update ``v`` from one of its messages received at ``now`` (the advisor's clock)."""
+    """Update ``v`` from one of its messages.
+
+    :param v: the vehicle the message came from.
+    :param msg: a decoded pymavlink message (HEARTBEAT, SYSTEM_TIME, GLOBAL_POSITION_INT and
+        ATTITUDE are used, anything else is ignored).
+    :param now: the advisor's clock at receipt, s.
+    """
     kind = msg.get_type()
     if kind == "HEARTBEAT":
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
@@ -68,14 +93,16 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
             msg.vz * 0.01,
             msg.hdg,
         )
-        v.last_gpi_time = now
         v.gpi_receipts.append(now)
     elif kind == "ATTITUDE":
         v.att = (msg.time_boot_ms * 1e-3, float(msg.roll), float(msg.yawspeed))
 
 
 def vehicle_state(v: LinkVehicle) -> VehicleState | None:
-    """The latest state, or None before a position and a time mapping exist."""
+    """The latest state of ``v`` in SI units, stamped with its own time on the advisor's clock.
+
+    :returns: the state, or None before a position and a time mapping exist.
+    """
     if v.gpi is None:
         return None
     t_boot, lat, lon, alt, vn, ve, vd, hdg = v.gpi

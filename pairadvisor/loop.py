@@ -23,7 +23,8 @@ import numpy as np
 
 from advisor.physical.advisory import Advisor, Advisory, AlertState
 from advisor.physical.airframes import Config, Recovery
-from link.mavlink import auto_mode, guided_mode, mavlink
+from link.announce import Severity, ThreatLevel
+from link.modes import auto_mode, guided_mode
 from link.pair import PairLink
 
 from .recorder import LinkStats
@@ -177,23 +178,21 @@ class AdvisoryLoop:
                 v = link.vehicles[sysid]
                 if v.custom_mode is not None:
                     self.previous_modes[sysid] = v.custom_mode
-                link.set_mode(sysid, guided_mode(bool(v.fixed_wing)))
+                link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
             why = " tie-break" if adv.tie_break else ""
             link.announce(
                 f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
-                mavlink.MAV_SEVERITY_WARNING,
+                Severity.WARNING,
             )
         if "switch" in adv.events:
             s.switches = adv.switches
-            link.announce(
-                f"PA switch {adv.strategy.value}: {adv.reason}"[:50], mavlink.MAV_SEVERITY_WARNING
-            )
+            link.announce(f"PA switch {adv.strategy.value}: {adv.reason}"[:50], Severity.WARNING)
         announce = bool(adv.events) and adv.state in (AlertState.TRAFFIC, AlertState.RESOLUTION)
         if announce or "release" in adv.events:
             threat = {
-                AlertState.TRAFFIC: mavlink.MAV_COLLISION_THREAT_LEVEL_LOW,
-                AlertState.RESOLUTION: mavlink.MAV_COLLISION_THREAT_LEVEL_HIGH,
-            }.get(adv.state, mavlink.MAV_COLLISION_THREAT_LEVEL_NONE)
+                AlertState.TRAFFIC: ThreatLevel.LOW,
+                AlertState.RESOLUTION: ThreatLevel.HIGH,
+            }.get(adv.state, ThreatLevel.NONE)
             t_min = (
                 adv.maneuver_time_s
                 if adv.maneuver_time_s is not None
@@ -213,11 +212,10 @@ class AdvisoryLoop:
                 s.release_time_s = now
             rec = adv.recovery or Recovery.PREVIOUS_MODE
             for sysid in by_id:
-                v = link.vehicles[sysid]
                 if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
                     link.set_mode(sysid, self.previous_modes[sysid])
                 elif rec is Recovery.RESUME_MISSION:
-                    link.set_mode(sysid, auto_mode(bool(v.fixed_wing)))
+                    link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
             link.announce(f"PA release: {rec.value}")
         if adv.state is AlertState.RESOLUTION and adv.commands:
             limit = self.config.alerting.max_state_age_s
