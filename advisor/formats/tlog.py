@@ -147,12 +147,10 @@ class TlogReader:
         end = p + length
         return end == self.size or self._near(end, self._stamp_us(p))
 
-    def _good(self, p: int) -> int | None:
-        """The length of a complete, confirmed record at ``p``, else None."""
+    def _chained(self, p: int) -> bool:
+        """A complete record at ``p`` followed by a complete record near it in time."""
         length = self._record_len(p)
-        if length is not None and self._confirmed(p, length):
-            return length
-        return None
+        return length is not None and self._near(p + length, self._stamp_us(p))
 
     # --- searching ----------------------------------------------------------------------
 
@@ -169,52 +167,55 @@ class TlogReader:
                 yield i2 - STAMP_LEN
                 i2 = data.find(b"\xfd", i2 + 1, stop + STAMP_LEN)
 
-    def _good_inside(self, p: int, length: int) -> int | None:
-        """The first confirmed record starting strictly inside the record at ``p``."""
+    def _start_inside(self, p: int, length: int, ref_us: int) -> int | None:
+        """The first complete record inside the record at ``p`` whose time is near ``ref_us``."""
         for q in self._candidates(p + 1, p + length):
-            if self._good(q) is not None:
+            if self._near(q, ref_us):
                 return q
         return None
 
-    def _resync(self, p: int, last_us: int | None) -> tuple[int, int | None]:
-        """From garbage at ``p``: the next record start and its length (or the end, None)."""
+    def _resync(self, p: int, last_us: int | None) -> int:
+        """From garbage at ``p``: the next record start near ``last_us`` or chained to the next
+        record, else the end of the data."""
         for q in self._candidates(p + 1, self.size):
-            length = self._good(q)
-            if length is None and last_us is not None and self._near(q, last_us):
-                length = self._record_len(q)
-            if length is not None:
-                return q, length
-        return self.size, None
+            if (last_us is not None and self._near(q, last_us)) or self._chained(q):
+                return q
+        return self.size
+
+    def _step(self, p: int, last_us: int | None) -> tuple[bool, int]:
+        """At ``p``: ``(True, length)`` when the record there is taken, else ``(False, the
+        next position to try)``. A record not followed by a neighbour is cut short when a
+        record near in time starts inside it, and is otherwise taken if its own time is near
+        the previous record's; anything else is garbage, skipped up to the next record."""
+        length = self._record_len(p)
+        if length is not None and self._confirmed(p, length):
+            return True, length
+        if length is not None:
+            plausible = last_us is None or self._near(p, last_us)
+            ref_us = self._stamp_us(p) if plausible or last_us is None else last_us
+            inside = self._start_inside(p, length, ref_us)
+            if inside is not None:
+                return False, inside
+            if plausible:
+                return True, length
+        return False, self._resync(p, last_us)
 
     def __iter__(self) -> Iterator[TlogRecord]:
         p = 0
         last_us: int | None = None
-        size = self.size
-        while p < size:
-            length = self._record_len(p)
-            if length is not None and not self._confirmed(p, length):
-                plausible = last_us is None or self._near(p, last_us)
-                inside = self._good_inside(p, length)
-                if inside is not None:  # this record is cut short: the next one starts inside
-                    self.skipped_bytes += inside - p
-                    p = inside
-                    continue
-                if not plausible:
-                    length = None
-            if length is None:
-                q, length = self._resync(p, last_us)
-                self.skipped_bytes += q - p
-                p = q
-                if length is None:
-                    break
-            stamp_us = self._stamp_us(p)
-            packet = bytes(self.data[p + STAMP_LEN : p + length])
-            p += length
+        while p < self.size:
+            taken, n = self._step(p, last_us)
+            if not taken:
+                self.skipped_bytes += n - p
+                p = n
+                continue
+            last_us = self._stamp_us(p)
+            packet = bytes(self.data[p + STAMP_LEN : p + n])
+            p += n
             self.offset = p
-            last_us = stamp_us
             self.records += 1
-            yield TlogRecord(stamp_us * 1e-6, packet)
-        self.offset = size
+            yield TlogRecord(last_us * 1e-6, packet)
+        self.offset = self.size
 
 
 @contextlib.contextmanager
