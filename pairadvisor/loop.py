@@ -54,6 +54,7 @@ class LoopSummary:
     min_believed_range_m: float = math.inf
 
     def to_dict(self) -> dict:
+        """The summary as JSON-ready values (cycle times as p50 and p99, ms)."""
         ms = np.array(self.cycle_ms) if self.cycle_ms else np.array([math.nan])
         return {
             "strategy": self.strategy,
@@ -78,6 +79,18 @@ class LoopSummary:
 
 
 class AdvisoryLoop:
+    """The advisor between two vehicles: real time, or in lockstep with a simulator (``fast``).
+
+    :param config: airframes, the two vehicles' system ids and the alerting parameters.
+    :param endpoints: MAVLink endpoint strings (see ``link.mavlink.parse_endpoint``).
+    :param fast: lockstep: a cycle per TIMESYNC tick of the simulator.
+    :param cycle_hz: real-time cycle rate, Hz.
+    :param stream_hz: telemetry rate to request, Hz.
+    :param recorder: a ``Recorder`` fed every cycle, or None.
+    :param tlog: a binary file for the raw MAVLink traffic, or None.
+    :param wall: the wall clock, unix s.
+    """
+
     def __init__(
         self,
         config: Config,
@@ -119,6 +132,7 @@ class AdvisoryLoop:
     # --- one cycle ---------------------------------------------------------------------
 
     def cycle(self, now: float) -> Advisory | None:
+        """One advisory cycle at ``now`` (the advisor's clock, s): None until both are known."""
         t0 = time.perf_counter()
         states = [self.link.state(s) for s in self.sysids]
         present = [s for s in states if s is not None]
@@ -162,72 +176,116 @@ class AdvisoryLoop:
         self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
 
     def _act(self, adv: Advisory, now: float, states) -> None:
-        link, s = self.link, self.summary
+        """Carry out one advisory: mode changes, announcements, and the commands."""
         by_id = {st.sysid: st for st in states}
         if "engage" in adv.events:
-            s.engagements += 1
-            if s.engagements == 1:  # the summary describes the encounter's first resolution
-                s.strategy = adv.strategy.value
-                s.tie_break = adv.tie_break
-                s.unresolved_miss_m = adv.unresolved_miss_m
-                s.predicted_miss_m = adv.predicted_miss_m
-                s.ideal_miss_m = adv.ideal_miss_m
-                s.maneuver_time_s = adv.maneuver_time_s
-                s.engage_time_s = now
-            for sysid in by_id:
-                v = link.vehicles[sysid]
-                if v.custom_mode is not None:
-                    self.previous_modes[sysid] = v.custom_mode
-                link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
-            why = " tie-break" if adv.tie_break else ""
-            link.announce(
-                f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
-                Severity.WARNING,
-            )
+            self._engage(adv, now, by_id)
         if "switch" in adv.events:
-            s.switches = adv.switches
-            link.announce(f"PA switch {adv.strategy.value}: {adv.reason}"[:50], Severity.WARNING)
+            self.summary.switches = adv.switches
+            self.link.announce(
+                f"PA switch {adv.strategy.value}: {adv.reason}"[:50], Severity.WARNING
+            )
         announce = bool(adv.events) and adv.state in (AlertState.TRAFFIC, AlertState.RESOLUTION)
         if announce or "release" in adv.events:
-            threat = {
-                AlertState.TRAFFIC: ThreatLevel.LOW,
-                AlertState.RESOLUTION: ThreatLevel.HIGH,
-            }.get(adv.state, ThreatLevel.NONE)
-            t_min = (
-                adv.maneuver_time_s
-                if adv.maneuver_time_s is not None
-                else (adv.time_to_cpa_s or 0.0)
-            )
-            miss = (
-                adv.predicted_miss_m
-                if adv.predicted_miss_m is not None
-                else (adv.unresolved_miss_m or 0.0)
-            )
-            for sysid in by_id:
-                other = next(o for o in by_id if o != sysid)
-                dalt = abs(by_id[other].alt_m - by_id[sysid].alt_m)
-                link.collision(other, threat, t_min, dalt, miss)
+            self._collision(adv, by_id)
         if "release" in adv.events:
-            if s.release_time_s is None:
-                s.release_time_s = now
-            rec = adv.recovery or Recovery.PREVIOUS_MODE
-            for sysid in by_id:
-                if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
-                    link.set_mode(sysid, self.previous_modes[sysid])
-                elif rec is Recovery.RESUME_MISSION:
-                    link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
-            link.announce(f"PA release: {rec.value}")
+            self._release(adv, now, by_id)
         if adv.state is AlertState.RESOLUTION and adv.commands:
+            s = self.summary
             limit = self.config.alerting.max_state_age_s
             for sysid, cmd in adv.commands.items():
                 st = by_id[sysid]
                 if now - st.time_s > limit:  # never from stale data (the advisor's rule too)
                     s.stale_commands += 1
                     continue
-                link.send_command(cmd, st, now)
+                self.link.send_command(cmd, st, now)
                 s.commands_sent += 1
 
+    def _engage(self, adv: Advisory, now: float, by_id) -> None:
+        """Both vehicles to GUIDED (the number of their configured kind), modes noted."""
+        link, s = self.link, self.summary
+        s.engagements += 1
+        if s.engagements == 1:  # the summary describes the encounter's first resolution
+            s.strategy = adv.strategy.value
+            s.tie_break = adv.tie_break
+            s.unresolved_miss_m = adv.unresolved_miss_m
+            s.predicted_miss_m = adv.predicted_miss_m
+            s.ideal_miss_m = adv.ideal_miss_m
+            s.maneuver_time_s = adv.maneuver_time_s
+            s.engage_time_s = now
+        for sysid in by_id:
+            v = link.vehicles[sysid]
+            if v.custom_mode is not None:
+                self.previous_modes[sysid] = v.custom_mode
+            link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
+        why = " tie-break" if adv.tie_break else ""
+        link.announce(
+            f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
+            Severity.WARNING,
+        )
+
+    def _collision(self, adv: Advisory, by_id) -> None:
+        """COLLISION to the ground station about each vehicle's threat."""
+        threat = {
+            AlertState.TRAFFIC: ThreatLevel.LOW,
+            AlertState.RESOLUTION: ThreatLevel.HIGH,
+        }.get(adv.state, ThreatLevel.NONE)
+        t_min = (
+            adv.maneuver_time_s if adv.maneuver_time_s is not None else (adv.time_to_cpa_s or 0.0)
+        )
+        miss = (
+            adv.predicted_miss_m
+            if adv.predicted_miss_m is not None
+            else (adv.unresolved_miss_m or 0.0)
+        )
+        for sysid in by_id:
+            other = next(o for o in by_id if o != sysid)
+            dalt = abs(by_id[other].alt_m - by_id[sysid].alt_m)
+            self.link.collision(other, threat, t_min, dalt, miss)
+
+    def _release(self, adv: Advisory, now: float, by_id) -> None:
+        """The recovery action: the previous mode, AUTO (of the configured kind), or stay."""
+        if self.summary.release_time_s is None:
+            self.summary.release_time_s = now
+        rec = adv.recovery or Recovery.PREVIOUS_MODE
+        for sysid in by_id:
+            if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
+                self.link.set_mode(sysid, self.previous_modes[sysid])
+            elif rec is Recovery.RESUME_MISSION:
+                self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
+        self.link.announce(f"PA release: {rec.value}")
+
     # --- the run -----------------------------------------------------------------------
+
+    def _lockstep_cycle(self, ticks: list) -> tuple[float, Advisory | None] | None:
+        """A cycle at the latest tick's time, the ticks answered after it; None while the
+        simulator is held (until both vehicles are known)."""
+        self._now = max(t.ts1 for t in ticks) * 1e-9
+        now = self._now
+        # a tick may arrive with the telemetry of its instant still in flight:
+        self.link.poll(0.0)
+        adv = self.cycle(now)
+        if adv is None and self.summary.engagements == 0 and not self._seen_both:
+            return None  # hold the simulator until both vehicles are known
+        self._seen_both = True
+        for t in ticks:
+            self.link.answer_tick(t, now)
+        return now, adv
+
+    def _realtime_cycle(self, next_cycle: float) -> tuple[float, Advisory | None, float] | None:
+        """Read until ``next_cycle`` (s, wall), then a cycle: (now, advisory, next cycle time);
+        None when the cycle is not due yet."""
+        now = self.clock()
+        self.link.poll(max(0.0, min(0.01, next_cycle - now)))
+        now = self.clock()
+        if now < next_cycle:
+            return None
+        next_cycle += self.cycle_s
+        if next_cycle < now:
+            next_cycle = now + self.cycle_s
+        for t in self.link.poll(0.0):
+            self.link.answer_tick(t, now)
+        return now, self.cycle(now), next_cycle
 
     def run(
         self,
@@ -255,29 +313,14 @@ class AdvisoryLoop:
                             break
                         continue
                     last_tick_wall = time.monotonic()
-                    ts = max(t.ts1 for t in ticks)
-                    self._now = ts * 1e-9
-                    now = self._now
-                    # a tick may arrive with the telemetry of its instant still in flight:
-                    self.link.poll(0.0)
-                    adv = self.cycle(now)
-                    if adv is None and self.summary.engagements == 0 and not self._seen_both:
-                        continue  # hold the simulator until both vehicles are known
-                    self._seen_both = True
-                    for t in ticks:
-                        self.link.answer_tick(t, now)
+                    done = self._lockstep_cycle(ticks)
                 else:
-                    now = self.clock()
-                    self.link.poll(max(0.0, min(0.01, next_cycle - now)))
-                    now = self.clock()
-                    if now < next_cycle:
-                        continue
-                    next_cycle += self.cycle_s
-                    if next_cycle < now:
-                        next_cycle = now + self.cycle_s
-                    for t in self.link.poll(0.0):
-                        self.link.answer_tick(t, now)
-                    adv = self.cycle(now)
+                    done = self._realtime_cycle(next_cycle)
+                    if done is not None:
+                        next_cycle = done[2]
+                if done is None:
+                    continue
+                now, adv = done[0], done[1]
                 if start is None:
                     start = now
                 if adv is not None and "release" in adv.events:
