@@ -65,6 +65,8 @@ class ModeRequest:
     :param mode: the ArduPilot custom mode number asked for (see ``link.modes``).
     :param sent_at: the advisor's clock when last sent, s.
     :param tries: how many times it has been sent.
+    :param done: acknowledged, or the vehicle's HEARTBEAT shows the mode.
+    :param failed: given up after ``MODE_RETRIES`` unacknowledged tries.
     """
 
     sysid: int
