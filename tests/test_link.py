@@ -168,22 +168,26 @@ def test_mutated_datagrams_are_counted_never_raised():
 
 
 def test_a_programming_error_while_handling_is_not_a_malformed_datagram():
+    """An exception raised while handling a good message (here the caller's clock, on its
+    second call: the first is the empty poll's) propagates; it is not counted as malformed."""
     calls = []
 
     def clock() -> float:
         calls.append(1)
-        raise ZeroDivisionError("a bug in the caller's clock")
+        if len(calls) == 2:
+            raise ZeroDivisionError("a bug in the caller's clock")
+        return 1000.0
 
     link = PairLink(["udpin:127.0.0.1:0"], [1, 2], clock=clock)
     sender = _udp()
     try:
         port = link.conns[0].port.getsockname()[1]
+        link.poll(0.0)  # the first clock call (mode service)
         sender.sendto(_packets()[1], ("127.0.0.1", port))
-        time.sleep(0.05)
+        time.sleep(0.1)
         with pytest.raises(ZeroDivisionError):
-            for _ in range(40):
-                link.poll(0.05)
-        assert link.counts["malformed"] == 0
+            link.poll(1.0)
+        assert link.counts["received"] == 1 and link.counts["malformed"] == 0  # inside _handle
     finally:
         link.close()
         sender.close()
