@@ -6,14 +6,16 @@ read from its header: MAVLink 1 (magic 0xFE) is 6 header bytes + payload + 2 CRC
 MAVLink 2 (magic 0xFD) 10 + payload + 2, plus a 13-byte signature when incompat_flags has the
 signed bit 0x01 (any other incompat bit makes the packet invalid, as the MAVLink spec says).
 
-Real logs are not always clean: a record may be shorter than its header claims, garbage may
-sit between records, a file may end mid-packet. The reader therefore trusts a record only
-when what follows it is the end of the file or another record whose timestamp is within
-``MAX_GAP_S`` of its own. A record that is not so confirmed is read as truncated if a
-confirmed record starts inside it (reading resumes there), and otherwise accepted as it is.
-Where no record starts, the reader moves on byte by byte (jumping between candidate magic
-bytes), so its work is bounded per byte and it never hangs or raises on bad input. The CRC is
-not checked here (it needs each message's CRC_EXTRA): decoding belongs to ``link``.
+Real logs are not always clean (the two MAVProxy logs in the project's test data hold records
+shorter than their headers claim and stray bytes between records): garbage may sit between
+records, a file may end mid-packet. A record is taken outright when what follows it is the end
+of the file or another record whose timestamp is within ``MAX_GAP_S`` of its own. Otherwise
+it is read as cut short if a record near it in time starts inside it (reading resumes there),
+else taken as it is if its own time is near the previous record's. Anything else is garbage:
+the reader moves on to the next candidate magic byte whose record is near the previous one in
+time or followed by a neighbour. Each test is O(1), so the work per byte is bounded and bad
+input never hangs it or raises. The CRC is not checked here (it needs each message's
+CRC_EXTRA): decoding, and so rejecting what survives framing but is damaged, is ``link``'s.
 """
 
 from __future__ import annotations
