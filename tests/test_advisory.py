@@ -273,7 +273,7 @@ def test_nondimensional_state_by_hand():
     ]
     nd = _advise(cfg, s, 0.0).nondimensional
     R1 = 20.0 / (9.80665 / 20.0)
-    assert nd.length_m == pytest.approx(R1, rel=1e-12)
+    assert nd.length_scale_m == pytest.approx(R1, rel=1e-12)
     assert nd.x == pytest.approx(20.0 / R1, abs=1e-6) and nd.y == pytest.approx(
         600.0 / R1, abs=1e-6
     )

@@ -1,29 +1,34 @@
 """The physical advisory: from two vehicles' states to an alerting state and a command for each.
 
-Per update (``Advisor.update``):
+``Advisor.update`` is the list of its steps, each in a module of its own:
 
-1. Each state is checked (``VehicleState.validate``) and must be younger than
-   ``max_state_age_s``; a stale or invalid state gives no command and says why, and the
-   alerting state is held (never released on stale data).
-2. Both are put in the tangent plane and dead-reckoned along their current turns to *now*
-   (for the conflict test) and to *now + latency* (when a command sent now takes effect).
-3. Conflict: not vertically separated, and the straight-line closest approach comes within
-   ``look_ahead_s`` closer than ``required_miss_m`` (the *unresolved* miss).
-4. Strategy outcomes at the effective time: the *ideal* miss (both at their maximum turn rate
-   at once — the paper's synthesis, with the speed ratio) and the *predicted* miss (with each
-   airframe's roll-in, ``roll_in``), in metres, with the maneuver times.
-5. The last moment: the longest wait before commanding after which the best predicted miss is
-   still ≥ required + ``engage_margin_m``. ``traffic`` while that is more than
-   ``engage_lead_s`` away; then ``resolution``.
-6. Choice at engagement: the paper's rule on the ideal misses (largest; within ``tie_tol_m``
-   the shortest maneuver), unless roll-in makes another strategy's predicted miss better by more
-   than ``switch_margin_m``. Committed: a switch only when the strategy stops being admissible
-   or another's predicted miss beats it by more than ``switch_margin_m``.
-7. Release: the range is opening, straight flight from here has no closest approach ahead, and
-   the range is at least ``required_miss_m``: ``clear_of_conflict`` (the recovery action), and
+1. Tracks: each state is checked (``VehicleState.validate``), put in the tangent plane and
+   dead-reckoned along its current turn to *now* (``encounter``); bad input gives no command
+   and says why.
+2. Freshness (``freshness``): a state older than ``max_state_age_s`` or stamped in the future
+   gives no command to its vehicle, and the alerting state is held (never released on stale
+   data).
+3. Detection (``detection``): not vertically separated, and the straight-line closest approach
+   comes within ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the
+   *unresolved* miss).
+4. Outcomes (``outcomes``) at the effective time *now + latency*: each strategy's *ideal* miss
+   (both at their maximum turn rate at once — the paper's synthesis, with the speed ratio) and
+   *predicted* miss (with each airframe's roll-in, ``roll_in``), in metres, with the maneuver
+   times.
+5. The last moment (``last_moment``): the longest wait before commanding after which the best
+   predicted miss is still ≥ required + ``engage_margin_m``. ``traffic`` while that is more
+   than ``engage_lead_s`` away; then ``resolution``.
+6. Choice (``choice``): at engagement the paper's rule on the ideal misses (largest; within
+   ``tie_tol_m`` the shortest maneuver), unless roll-in makes another strategy's predicted miss
+   better by more than ``switch_margin_m``. Committed: a switch only when the strategy stops
+   being admissible or another's predicted miss beats it by more than ``switch_margin_m``.
+7. Release (``release``): the range is opening, straight flight from here has no closest
+   approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
+   flown before does not close again: ``clear_of_conflict`` (the recovery action), and
    ``clear`` after ``release_hold_s``.
 
-The advisory never depends on which vehicle is the reference (tests swap them).
+Every answer is built in one place (``Advisor._answer``). The advisory never depends on which
+vehicle is the reference (tests swap them).
 """
 
 from __future__ import annotations
@@ -34,37 +39,33 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-import numpy as np
-
 from ..errors import AdvisorError, InvalidInputError
-from ..synthesis import closest_approach as _ca
-from ..synthesis.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN, T_MAX
-from ..synthesis.strategies import STRATEGIES, Strategy
+from ..synthesis.strategies import Strategy
 from .airframes import Config, Recovery
-from .encounter import (
-    Nondimensional,
-    Track,
-    VehicleState,
-    nondimensional,
-    straight_line_cpa,
-    to_track,
-    vertically_separated,
-)
+from .choice import committed_choice, engagement_choice
+from .detection import Detection, detect
+from .encounter import Nondimensional, Track, VehicleState, to_track
+from .freshness import FUTURE_TOL_S, stale_reason, stale_sysids
 from .geodesy import TangentPlane
-from .roll_in import merge, profile
+from .last_moment import LastMoment, last_moment
+from .outcomes import EQUAL_SPEED_NOTE, Outcome, outcomes, speed_ratio_note
+from .release import release_check
 
-#: A state stamped further than this ahead of the advisor's clock is treated as stale (a clock
-#: mismatch), like one that is too old.
-FUTURE_TOL_S = 0.25
-
-EQUAL_SPEED_NOTE = (
-    "the paper's dispersal curves assume equal speeds; with speed ratio {nu:.3g} the strategies "
-    "are evaluated directly (their predicted miss is exact, but nearly parallel, slowly closing "
-    "pairs can do better with gentler turns)"
-)
+__all__ = [
+    "EQUAL_SPEED_NOTE",
+    "FUTURE_TOL_S",
+    "Advisor",
+    "Advisory",
+    "AlertState",
+    "Command",
+    "Outcome",
+    "outcomes",
+]
 
 
 class AlertState(StrEnum):
+    """The alerting state: nothing, a predicted conflict, a commanded resolution, released."""
+
     CLEAR = "clear"
     TRAFFIC = "traffic"
     RESOLUTION = "resolution"
@@ -80,31 +81,21 @@ class Command:
     value: float
 
     def to_dict(self) -> dict[str, Any]:
+        """The command in ``advise --json``: ``bank_deg`` or ``yaw_rate_dps`` (degrees)."""
         if self.kind == "bank":
             return {"kind": "bank", "bank_deg": math.degrees(self.value)}
         return {"kind": "yaw_rate", "yaw_rate_dps": math.degrees(self.value)}
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """What one strategy would give if commanded now: misses in metres, times in seconds
-    from the moment the command takes effect (now + latency)."""
-
-    strategy: Strategy
-    predicted_miss_m: float | None
-    predicted_time_s: float | None
-    ideal_miss_m: float | None
-    ideal_time_s: float | None
-
-    @property
-    def admissible(self) -> bool:
-        return self.predicted_miss_m is not None
-
-
-@dataclass(frozen=True)
 class Advisory:
-    """The advisor's answer at one instant. ``commands`` is empty unless in ``resolution``
-    with fresh data."""
+    """The advisor's answer at ``time_s`` (s, its clock). ``commands`` (by system id) is empty
+    unless in ``resolution``; on stale data only the fresh vehicle keeps its command.
+
+    Misses in metres; ``time_to_cpa_s`` and ``last_moment_s`` from ``time_s``, and
+    ``maneuver_time_s`` from ``time_s`` including the latency; ``outcomes`` every strategy's
+    ``Outcome``; ``reason`` one line on why; ``events`` what changed at this update
+    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``release``, ``clear``)."""
 
     time_s: float
     state: AlertState
@@ -131,10 +122,10 @@ class Advisory:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``pairadvisor advise --json``."""
-        nd = None
+        pair = None
         if self.nondimensional is not None:
-            nd = self.nondimensional.to_dict()
-            nd["equal_speed_synthesis"] = abs(self.nondimensional.speed_ratio - 1.0) < 1e-9
+            pair = self.nondimensional.to_dict()
+            pair["equal_speed_synthesis"] = abs(self.nondimensional.speed_ratio - 1.0) < 1e-9
         return {
             "time_s": self.time_s,
             "state": self.state.value,
@@ -148,7 +139,7 @@ class Advisory:
             "last_moment_s": self.last_moment_s,
             "range_m": self.range_m,
             "commands": {str(k): c.to_dict() for k, c in sorted(self.commands.items())},
-            "nondimensional": nd,
+            "nondimensional": pair,
             "candidates": {
                 s.value: {
                     "predicted_miss_m": o.predicted_miss_m,
@@ -168,86 +159,60 @@ class Advisory:
         }
 
 
-# --- stateless evaluation --------------------------------------------------------------------
+def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
+    """Both vehicles' halves of ``strategy`` (``ref`` flies σ1, ``other`` σ2), each at its
+    airframe's limit (bank in rad or yaw rate in rad/s), by system id."""
+    cmds = {}
+    for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
+        af = track.airframe
+        cmds[track.sysid] = Command(track.sysid, af.command, sigma * af.max_control)
+    return cmds
 
 
-def _pair_order(a: Track, b: Track, reference: int | None) -> tuple[Track, Track]:
+def _reference_first(a: Track, b: Track, reference: int | None) -> tuple[Track, Track]:
     ref = min(a.sysid, b.sysid) if reference is None else reference
     return (a, b) if a.sysid == ref else (b, a)
 
 
-def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
-    """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
-
-    Times are from that instant. Raises ``InvalidInputError`` outside the supported speed
-    ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``)."""
-    nd = nondimensional(ref, other)
-    if not SPEED_RATIO_MIN <= nd.speed_ratio <= SPEED_RATIO_MAX:
-        raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nd.speed_ratio))
-    out: dict[Strategy, Outcome] = {}
-    for s in STRATEGIES:
-        Ti, ri, sti = _ca.first_cpa(
-            nd.x, nd.y, nd.theta, float(s.sigma1), nd.omega * s.sigma2, nd.speed_ratio, T_MAX
-        )
-        p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, s.sigma1, 0.0)
-        p2 = profile(other.airframe, other.speed_mps, other.turn_rate, s.sigma2, 0.0)
-        durs, r1, r2 = merge(p1, p2, nd.time_s, nd.rate_rps)
-        Tp, rp, stp = _ca.first_cpa_piecewise(nd.x, nd.y, nd.theta, nd.speed_ratio, durs, r1, r2)
-        out[s] = Outcome(
-            s,
-            rp * nd.length_m if stp == _ca.OK else None,
-            Tp * nd.time_s if stp == _ca.OK else None,
-            ri * nd.length_m if sti == _ca.OK else None,
-            Ti * nd.time_s if sti == _ca.OK else None,
-        )
-    return nd, out
-
-
-def _decide(values: Mapping[Strategy, tuple[float | None, float | None]], tie_tol: float):
-    miss = np.array([v[0] if v[0] is not None else -1.0 for v in values.values()])
-    time = np.array([v[1] if v[1] is not None else 0.0 for v in values.values()])
-    status = np.array([_ca.OK if v[0] is not None else _ca.NO_ROOT for v in values.values()])
-    winner, tie, _, _ = _ca.paper_rule(miss, time, status, tie_tol)
-    return (None if winner < 0 else STRATEGIES[winner]), bool(tie)
-
-
-def choose(out: Mapping[Strategy, Outcome], tie_tol_m: float, switch_margin_m: float):
-    """The strategy to engage with, and whether the tie-break decided (see module docstring)."""
-    ideal, tie = _decide({s: (o.ideal_miss_m, o.ideal_time_s) for s, o in out.items()}, tie_tol_m)
-    pred, ptie = _decide(
-        {s: (o.predicted_miss_m, o.predicted_time_s) for s, o in out.items()}, tie_tol_m
-    )
-    if pred is None:
-        return None, False
-    if ideal is None or out[ideal].predicted_miss_m is None:
-        return pred, ptie
-    if out[pred].predicted_miss_m - out[ideal].predicted_miss_m > switch_margin_m:
-        return pred, ptie
-    return ideal, tie
-
-
-# --- the state machine -----------------------------------------------------------------------
-
-
 class Advisor:
-    """Holds the alerting state between updates. Pure: no I/O, no clock of its own."""
+    """Holds the alerting state between updates. Pure: no I/O, no clock of its own.
+
+    ``config``: the airframes, the vehicles and the alerting settings; ``reference_sysid``:
+    the paper's vehicle 1 (default: the smaller system id)."""
 
     def __init__(self, config: Config, *, reference_sysid: int | None = None):
         self.config = config
         self.settings = config.alerting
         self.reference_sysid = reference_sysid
         self.state = AlertState.CLEAR
-        self.strategy: Strategy | None = None
+        self.strategy: Strategy | None = None  # set exactly while in resolution
         self.tie_break = False
         self.switches = 0
         self.released_at: float | None = None
         self.plane: TangentPlane | None = None
-        self.engaged_prediction_m: float | None = None
         self.engaged_courses: dict[int, float] = {}
 
-    # -- helpers --
+    def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
+        """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's
+        clock), the steps of the module docstring in order."""
+        try:
+            tracks = self._tracks(states, now_s)
+        except AdvisorError as e:
+            return self._answer(now_s, reason=str(e), error=str(e))
+        stale = stale_sysids(states, now_s, self.settings.max_state_age_s)
+        if stale:
+            return self._on_stale(states, stale, tracks, now_s)
+        seen = detect(*tracks, self.settings)
+        if self.state is AlertState.RESOLUTION:
+            return self._in_resolution(tracks, seen, now_s)
+        if not seen.conflict:
+            return self._without_conflict(tracks, seen, now_s)
+        return self._on_conflict(tracks, seen, now_s)
 
-    def _tracks(self, states: Sequence[VehicleState], now: float) -> tuple[Track, Track]:
+    # -- the steps --
+
+    def _tracks(self, states: Sequence[VehicleState], now_s: float) -> tuple[Track, Track]:
+        """Step 1: both vehicles in the plane at ``now_s``, the reference first."""
         if len(states) != 2:
             raise InvalidInputError(f"need exactly two vehicles, got {len(states)}")
         a, b = states
@@ -259,298 +224,159 @@ class Advisor:
             self.plane = TangentPlane(a.lat_rad, a.lon_rad, 0.0)
         ta = to_track(a, self.plane, self.config.airframe_of(a.sysid))
         tb = to_track(b, self.plane, self.config.airframe_of(b.sysid))
-        return _pair_order(ta.at(now), tb.at(now), self.reference_sysid)
+        return _reference_first(ta.at(now_s), tb.at(now_s), self.reference_sysid)
 
-    def _last_moment(self, ref: Track, other: Track, now: float) -> tuple[float, float]:
-        """(seconds from now until the last moment, best predicted miss if commanded now)."""
+    def _on_stale(self, states, stale, tracks, now_s) -> Advisory:
+        """Step 2: hold the state; the vehicle with fresh data keeps flying its half of the
+        committed strategy (its command depends on nothing stale), the stale one gets none."""
+        cmds: dict[int, Command] = {}
+        if self.state is AlertState.RESOLUTION and self.strategy is not None:
+            cmds = {
+                k: c for k, c in strategy_commands(self.strategy, *tracks).items() if k not in stale
+            }
+        reason = stale_reason(states, stale, now_s, self.settings.max_state_age_s)
+        return self._answer(now_s, tracks=tracks, stale=stale, commands=cmds, reason=reason)
+
+    def _without_conflict(self, tracks, seen: Detection, now_s: float) -> Advisory:
+        """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else
+        ``clear``."""
         st = self.settings
-        need = st.required_miss_m + st.engage_margin_m
+        if self.state is AlertState.CLEAR_OF_CONFLICT and (
+            now_s - (self.released_at or now_s) < st.release_hold_s
+        ):
+            return self._answer(
+                now_s, tracks=tracks, seen=seen, recovery=st.recovery, reason="released"
+            )
+        events = () if self.state is AlertState.CLEAR else ("clear",)
+        self.state = AlertState.CLEAR
+        return self._answer(now_s, tracks=tracks, seen=seen, reason=seen.why_not, events=events)
 
-        def best(wait: float) -> float:
-            t_eff = now + wait + st.latency_s
-            _, out = outcomes(ref.at(t_eff), other.at(t_eff))
-            return max((o.predicted_miss_m for o in out.values() if o.admissible), default=0.0)
-
-        m0 = best(0.0)
-        if m0 < need:
-            return 0.0, m0
-        t_cpa, _ = straight_line_cpa(ref, other)
-        hi = max(t_cpa, 0.0)
-        # coarse scan for the first wait that is too late, then bisection
-        lo = 0.0
-        n = 12
-        for k in range(1, n + 1):
-            w = hi * k / n
-            if best(w) < need:
-                hi = w
-                break
-            lo = w
-        else:
-            return hi, m0
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            if best(mid) >= need:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo < 0.01:
-                break
-        return lo, m0
-
-    def _recovery_miss(self, ref: Track, other: Track) -> float:
-        """Closest approach if both turned back now, at their maximum rate, to the courses they
-        flew when the advisory engaged, then flew straight (``stay`` recovery: straight on).
-
-        Sampled over the return and 60 s beyond at 0.05 s along exact arcs; the range only
-        grows after the last turn ends and the pair is opening (straight flight)."""
-        if self.settings.recovery is Recovery.STAY or not self.engaged_courses:
-            return math.inf
-        t = np.arange(0.0, 60.0, 0.05)
-        paths = []
-        for tr in (ref, other):
-            target = self.engaged_courses.get(tr.sysid, tr.course)
-            err = (target - tr.course + math.pi) % (2.0 * math.pi) - math.pi
-            w = math.copysign(tr.max_turn_rate, err)
-            t_turn = abs(err) / tr.max_turn_rate
-            tt = np.minimum(t, t_turn)
-            # heading course + w tt, position: arc for tt then straight for t - tt
-            h = 0.5 * w * tt
-            chord = tr.speed_mps * tt * np.sinc(h / np.pi)
-            n = tr.north_m + chord * np.cos(tr.course + h)
-            e = tr.east_m + chord * np.sin(tr.course + h)
-            c_end = tr.course + w * tt
-            n = n + tr.speed_mps * (t - tt) * np.cos(c_end)
-            e = e + tr.speed_mps * (t - tt) * np.sin(c_end)
-            paths.append((n, e))
-        d = np.hypot(paths[0][0] - paths[1][0], paths[0][1] - paths[1][1])
-        return float(d.min())
-
-    def _commands(self, strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
-        cmds = {}
-        for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
-            af = track.airframe
-            cmds[track.sysid] = Command(track.sysid, af.command, sigma * af.max_control)
-        return cmds
-
-    # -- the update --
-
-    def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
+    def _on_conflict(self, tracks, seen: Detection, now_s: float) -> Advisory:
+        """A conflict, not yet resolving: the outcomes (step 4) and the last moment (step 5);
+        ``traffic`` while it is more than ``engage_lead_s`` away, else engage."""
         st = self.settings
+        ref, other = tracks
         try:
-            ref, other = self._tracks(states, now_s)
+            moment = last_moment(ref, other, now_s, st)
+            t_eff = now_s + st.latency_s
+            pair, by_strategy = outcomes(ref.at(t_eff), other.at(t_eff))
         except AdvisorError as e:
-            return Advisory(
+            self.state = AlertState.TRAFFIC
+            return self._answer(
                 now_s,
-                self.state,
-                self.strategy,
-                reason=str(e),
+                tracks=tracks,
+                seen=seen,
+                reason=f"conflict, cannot advise: {e}",
                 error=str(e),
-                switches=self.switches,
             )
-        stale = tuple(
-            s.sysid
-            for s in states
-            if now_s - s.time_s > st.max_state_age_s or s.time_s - now_s > FUTURE_TOL_S
+        if moment.wait_s <= st.engage_lead_s:
+            return self._engage(tracks, seen, now_s, moment, pair, by_strategy)
+        events = () if self.state is AlertState.TRAFFIC else ("traffic",)
+        self.state = AlertState.TRAFFIC
+        return self._answer(
+            now_s,
+            tracks=tracks,
+            seen=seen,
+            last_moment_s=moment.wait_s,
+            nondimensional=pair,
+            outcomes=by_strategy,
+            reason=f"conflict predicted; {moment.wait_s:.1f} s until the last moment to act",
+            events=events,
+            note=speed_ratio_note(pair),
         )
-        if stale:
-            ages = ", ".join(f"{s.sysid}: {now_s - s.time_s:.2f} s" for s in states)
-            cmds: dict[int, Command] = {}
-            if self.state is AlertState.RESOLUTION and self.strategy is not None:
-                # the vehicle with fresh data keeps flying its half of the committed strategy
-                # (its command depends on nothing stale); the stale one gets nothing
-                cmds = {
-                    k: c
-                    for k, c in self._commands(self.strategy, ref, other).items()
-                    if k not in stale
-                }
-            return Advisory(
-                now_s,
-                self.state,
-                self.strategy,
-                stale=stale,
-                commands=cmds,
-                switches=self.switches,
-                tracks=(ref, other),
-                reason=(
-                    f"stale state of {', '.join(map(str, stale))}, no command to it "
-                    f"(ages {ages}; limit {st.max_state_age_s:g} s)"
-                ),
-            )
 
-        rng = math.hypot(other.north_m - ref.north_m, other.east_m - ref.east_m)
-        t_cpa, unresolved = straight_line_cpa(ref, other)
-        separated = vertically_separated(ref, other, max(t_cpa, 0.0), st.vertical_separation_m)
-        # within the look-ahead, or (slow closure) already within the alert range
-        near = t_cpa <= st.look_ahead_s or rng <= st.alert_range_m
-        conflict = (not separated) and t_cpa > 0.0 and near and unresolved < st.required_miss_m
-        common = {
-            "unresolved_miss_m": unresolved,
-            "time_to_cpa_s": t_cpa,
-            "range_m": rng,
-            "switches": self.switches,
-            "tracks": (ref, other),
-        }
-        events: list[str] = []
+    def _engage(self, tracks, seen, now_s, moment: LastMoment, pair, by_strategy) -> Advisory:
+        """Step 6 at engagement: choose, commit and command (``resolution``)."""
+        st = self.settings
+        strategy, tie = engagement_choice(by_strategy, st.tie_tol_m, st.switch_margin_m)
+        if strategy is None:
+            self.state = AlertState.TRAFFIC
+            return self._answer(now_s, tracks=tracks, seen=seen, reason="no admissible strategy")
+        self.state = AlertState.RESOLUTION
+        self.strategy, self.tie_break = strategy, tie
+        self.engaged_courses = {t.sysid: t.course for t in tracks}
+        late = ""
+        if moment.best_now_m < st.required_miss_m + st.engage_margin_m:
+            late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
+        events = ("engage", "tie-break") if tie else ("engage",)
+        reason = f"engage {strategy.value}" + late
+        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, moment)
 
-        if self.state is not AlertState.RESOLUTION:
-            if not conflict:
-                if self.state is AlertState.CLEAR_OF_CONFLICT and (
-                    now_s - (self.released_at or now_s) < st.release_hold_s
-                ):
-                    return Advisory(
-                        now_s, self.state, recovery=st.recovery, reason="released", **common
-                    )
-                if self.state is not AlertState.CLEAR:
-                    events.append("clear")
-                self.state = AlertState.CLEAR
-                why = "vertically separated" if separated else "no conflict within look-ahead"
-                return Advisory(now_s, self.state, reason=why, events=tuple(events), **common)
-            try:
-                wait, best_now = self._last_moment(ref, other, now_s)
-                t_eff = now_s + st.latency_s
-                nd, out = outcomes(ref.at(t_eff), other.at(t_eff))
-            except AdvisorError as e:
-                self.state = AlertState.TRAFFIC
-                return Advisory(
-                    now_s,
-                    self.state,
-                    reason=f"conflict, cannot advise: {e}",
-                    error=str(e),
-                    **common,
-                )
-            if wait > st.engage_lead_s:
-                if self.state is not AlertState.TRAFFIC:
-                    events.append("traffic")
-                self.state = AlertState.TRAFFIC
-                return Advisory(
-                    now_s,
-                    self.state,
-                    last_moment_s=wait,
-                    nondimensional=nd,
-                    outcomes=out,
-                    reason=f"conflict predicted; {wait:.1f} s until the last moment to act",
-                    events=tuple(events),
-                    note=_note(nd),
-                    **common,
-                )
-            strategy, tie = choose(out, st.tie_tol_m, st.switch_margin_m)
-            if strategy is None:
-                self.state = AlertState.TRAFFIC
-                return Advisory(now_s, self.state, reason="no admissible strategy", **common)
-            self.state = AlertState.RESOLUTION
-            self.strategy, self.tie_break = strategy, tie
-            self.engaged_prediction_m = out[strategy].predicted_miss_m
-            self.engaged_courses = {ref.sysid: ref.course, other.sysid: other.course}
-            late = (
-                ""
-                if best_now >= st.required_miss_m + st.engage_margin_m
-                else (f"; late: best achievable {best_now:.1f} m is below required + margin")
-            )
-            events.append("engage")
-            if tie:
-                events.append("tie-break")
-            return self._resolution(
-                now_s,
-                ref,
-                other,
-                nd,
-                out,
-                common,
-                tuple(events),
-                f"engage {strategy.value}" + late,
-                wait,
-            )
-
-        # in resolution
-        opening = _range_rate(ref, other) > 0.0
-        if opening and t_cpa <= 0.0 and rng >= st.required_miss_m:
-            back = self._recovery_miss(ref, other)
-            if back < st.required_miss_m:
-                opening = False  # returning to the courses flown before would close again
-                hold = f"; holding: the way back to the previous courses comes {back:.0f} m close"
-            else:
-                hold = ""
-        else:
-            hold = ""
-        if opening and t_cpa <= 0.0 and rng >= st.required_miss_m:
+    def _in_resolution(self, tracks, seen: Detection, now_s: float) -> Advisory:
+        """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
+        st = self.settings
+        ref, other = tracks
+        release = release_check(ref, other, seen, st, self.engaged_courses)
+        if release.release:
             self.state = AlertState.CLEAR_OF_CONFLICT
             self.released_at = now_s
-            released = self.strategy
-            self.strategy = None
-            return Advisory(
+            released, self.strategy = self.strategy, None
+            return self._answer(
                 now_s,
-                self.state,
-                released,
+                tracks=tracks,
+                seen=seen,
+                strategy=released,
                 recovery=st.recovery,
-                reason=f"closest approach passed, {rng:.0f} m apart: release",
+                reason=f"closest approach passed, {seen.range_m:.0f} m apart: release",
                 events=("release",),
-                **common,
             )
         t_eff = now_s + st.latency_s
         try:
-            nd, out = outcomes(ref.at(t_eff), other.at(t_eff))
+            pair, by_strategy = outcomes(ref.at(t_eff), other.at(t_eff))
         except AdvisorError as e:
-            return Advisory(
-                now_s,
-                self.state,
-                self.strategy,
-                reason=f"holding, no command: {e}",
-                error=str(e),
-                **common,
+            return self._answer(
+                now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)
             )
-        cur = out[self.strategy]
-        best, _ = _decide(
-            {s: (o.predicted_miss_m, o.predicted_time_s) for s, o in out.items()}, st.tie_tol_m
-        )
-        reason = f"holding {self.strategy.value}{hold}"
-        if best is not None and best is not self.strategy:
-            if not cur.admissible:
-                reason = f"{self.strategy.value} no longer admissible: switch to {best.value}"
-            elif out[best].predicted_miss_m - cur.predicted_miss_m > st.switch_margin_m:
-                reason = (
-                    f"{best.value} beats {self.strategy.value} by "
-                    f"{out[best].predicted_miss_m - cur.predicted_miss_m:.1f} m: switch"
-                )
-            else:
-                best = None
-            if best is not None:
-                self.strategy = best
-                self.switches += 1
-                common["switches"] = self.switches
-                events.append("switch")
-        return self._resolution(now_s, ref, other, nd, out, common, tuple(events), reason, 0.0)
+        switch = committed_choice(self.strategy, by_strategy, st.tie_tol_m, st.switch_margin_m)
+        events: tuple[str, ...] = ()
+        reason = f"holding {self.strategy.value}{release.hold_note}"
+        if switch is not None:
+            self.strategy, reason, events = switch.strategy, switch.reason, ("switch",)
+            self.switches += 1
+        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, None)
 
-    def _resolution(self, now_s, ref, other, nd, out, common, events, reason, wait) -> Advisory:
-        o = out[self.strategy]
+    # -- the answer --
+
+    def _resolution(
+        self, tracks, seen, now_s, pair, by_strategy, events, reason, moment: LastMoment | None
+    ) -> Advisory:
+        """The ``resolution`` answer: the committed strategy, its outcome and its commands;
+        ``last_moment_s`` the engagement's wait (0 once committed)."""
+        o = by_strategy[self.strategy]
         lat = self.settings.latency_s
-        return Advisory(
+        return self._answer(
             now_s,
-            AlertState.RESOLUTION,
-            self.strategy,
-            self.tie_break,
+            tracks=tracks,
+            seen=seen,
+            tie_break=self.tie_break,
             predicted_miss_m=o.predicted_miss_m,
             ideal_miss_m=o.ideal_miss_m,
             maneuver_time_s=None if o.predicted_time_s is None else o.predicted_time_s + lat,
-            last_moment_s=wait,
-            commands=self._commands(self.strategy, ref, other),
-            nondimensional=nd,
-            outcomes=out,
+            last_moment_s=0.0 if moment is None else moment.wait_s,
+            commands=strategy_commands(self.strategy, *tracks),
+            nondimensional=pair,
+            outcomes=by_strategy,
             reason=reason,
             events=events,
-            note=_note(nd),
-            **common,
+            note=speed_ratio_note(pair),
         )
 
-
-def _range_rate(a: Track, b: Track) -> float:
-    dn, de = b.north_m - a.north_m, b.east_m - a.east_m
-    vn = b.speed_mps * math.cos(b.course) - a.speed_mps * math.cos(a.course)
-    ve = b.speed_mps * math.sin(b.course) - a.speed_mps * math.sin(a.course)
-    r = math.hypot(dn, de)
-    return (dn * vn + de * ve) / r if r > 0 else 0.0
-
-
-def _note(nd: Nondimensional) -> str:
-    if abs(nd.speed_ratio - 1.0) < 1e-9:
-        return ""
-    return EQUAL_SPEED_NOTE.format(nu=nd.speed_ratio)
+    def _answer(
+        self,
+        now_s: float,
+        *,
+        tracks: tuple[Track, ...] = (),
+        seen: Detection | None = None,
+        **fields: Any,
+    ) -> Advisory:
+        """The one place an ``Advisory`` is built: the time, the alerting state, the committed
+        strategy (unless given), the switch count, the tracks and the conflict test's numbers
+        (range, time to and miss at the straight-line closest approach) are filled in here."""
+        if seen is not None:
+            fields.update(
+                unresolved_miss_m=seen.unresolved_miss_m,
+                time_to_cpa_s=seen.time_to_cpa_s,
+                range_m=seen.range_m,
+            )
+        fields.setdefault("strategy", self.strategy)
+        return Advisory(now_s, self.state, switches=self.switches, tracks=tracks, **fields)

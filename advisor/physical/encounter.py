@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..synthesis.kinematics import advance
 from .airframes import Airframe
 from .geodesy import TangentPlane
 
@@ -101,25 +102,26 @@ class Track:
 
     @property
     def max_turn_rate(self) -> float:
+        """The largest turn rate of its path at its ground speed (rad/s)."""
         return self.airframe.max_turn_rate(self.speed_mps)
 
     def at(self, t: float) -> Track:
-        """Dead-reckoned along its current turn to time ``t`` (exact arc)."""
+        """This vehicle dead-reckoned to time ``t`` (s, the advisor's clock) along its current
+        turn: an exact arc (``kinematics.advance``), the altitude at the current climb rate."""
         dt = t - self.time_s
-        w = self.turn_rate
-        h = 0.5 * w * dt
-        # chord of the arc: length V dt sinc(h), direction course + h
-        chord = self.speed_mps * dt * (math.sin(h) / h if h != 0.0 else 1.0)
+        p, course = advance(
+            complex(self.north_m, self.east_m), self.course, self.speed_mps, self.turn_rate, dt
+        )
         return Track(
             self.sysid,
             t,
-            self.north_m + chord * math.cos(self.course + h),
-            self.east_m + chord * math.sin(self.course + h),
+            float(p.real),
+            float(p.imag),
             self.alt_m + self.climb_mps * dt,
             self.climb_mps,
             self.speed_mps,
-            self.course + w * dt,
-            w,
+            float(course),
+            self.turn_rate,
             self.airframe,
         )
 
@@ -155,7 +157,12 @@ def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Tr
 
 @dataclass(frozen=True)
 class Nondimensional:
-    """The pair in the paper's units with ``reference_sysid`` as vehicle 1."""
+    """The pair in the paper's units with ``reference_sysid`` as vehicle 1.
+
+    ``x``, ``y``: the other vehicle in the reference's body frame (+x right, +y ahead), in units
+    of ``length_scale_m``; ``theta`` its course minus the reference's (rad, in [0, 2π));
+    ``omega`` = ω2max/ω1max; ``speed_ratio`` ν = V2/V1.
+    """
 
     reference_sysid: int
     other_sysid: int
@@ -164,11 +171,12 @@ class Nondimensional:
     theta: float
     omega: float
     speed_ratio: float
-    length_m: float  # R1 = V1 / ω1max
-    time_s: float  # 1 / ω1max
-    rate_rps: float  # ω1max
+    length_scale_m: float  # R1 = V1 / ω1max
+    time_scale_s: float  # 1 / ω1max
+    rate_scale_rps: float  # ω1max
 
     def to_dict(self) -> dict[str, float | int]:
+        """The ``nondimensional`` object of ``advise --json`` (the scales in metres, seconds)."""
         return {
             "reference_sysid": self.reference_sysid,
             "x": self.x,
@@ -176,15 +184,17 @@ class Nondimensional:
             "theta": self.theta,
             "omega": self.omega,
             "speed_ratio": self.speed_ratio,
-            "length_scale_m": self.length_m,
-            "time_scale_s": self.time_s,
+            "length_scale_m": self.length_scale_m,
+            "time_scale_s": self.time_scale_s,
         }
 
 
 def nondimensional(ref: Track, other: Track) -> Nondimensional:
-    """The paper's (x, y, θ, ω) and ν for two tracks at the same instant."""
+    """The paper's (x, y, θ, ω) and ν for two tracks at the same instant, ``ref`` as vehicle 1.
+
+    Raises ``InvalidInputError`` when the tracks are not at the same instant."""
     if abs(ref.time_s - other.time_s) > 1e-9:
-        raise ValueError("tracks must be at the same instant")
+        raise InvalidInputError("tracks must be at the same instant")
     w1 = ref.max_turn_rate
     R1 = ref.speed_mps / w1
     dn = other.north_m - ref.north_m
@@ -210,9 +220,10 @@ def nondimensional(ref: Track, other: Track) -> Nondimensional:
 def straight_line_cpa(a: Track, b: Track) -> tuple[float, float]:
     """Time from ``a.time_s`` to the closest approach flying straight, and its horizontal miss.
 
-    A time ≤ 0 means the range is already opening."""
+    Returns (seconds, metres). A time ≤ 0 means the range is already opening. Raises
+    ``InvalidInputError`` when the tracks are not at the same instant."""
     if abs(a.time_s - b.time_s) > 1e-9:
-        raise ValueError("tracks must be at the same instant")
+        raise InvalidInputError("tracks must be at the same instant")
     dn, de = b.north_m - a.north_m, b.east_m - a.east_m
     vn = b.speed_mps * math.cos(b.course) - a.speed_mps * math.cos(a.course)
     ve = b.speed_mps * math.sin(b.course) - a.speed_mps * math.sin(a.course)
@@ -231,3 +242,13 @@ def vertically_separated(a: Track, b: Track, horizon_s: float, threshold_m: floa
     if dz * end <= 0.0:
         return False  # the altitude difference changes sign: they cross
     return min(abs(dz), abs(end)) >= threshold_m
+
+
+def range_rate_mps(a: Track, b: Track) -> float:
+    """Rate of change of the horizontal range (m/s, > 0 opening) of two tracks at the same
+    instant; 0 when they coincide."""
+    dn, de = b.north_m - a.north_m, b.east_m - a.east_m
+    vn = b.speed_mps * math.cos(b.course) - a.speed_mps * math.cos(a.course)
+    ve = b.speed_mps * math.sin(b.course) - a.speed_mps * math.sin(a.course)
+    r = math.hypot(dn, de)
+    return (dn * vn + de * ve) / r if r > 0 else 0.0

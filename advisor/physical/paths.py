@@ -10,36 +10,38 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from ..synthesis.kinematics import advance
 from ..synthesis.strategies import Strategy
 from .encounter import Track
 from .roll_in import RateProfile, profile
 
 
 def fly(track: Track, prof: RateProfile, t: NDArray[np.float64]) -> tuple[np.ndarray, np.ndarray]:
-    """(north, east) of ``track`` at times ``t`` (seconds from its time) under ``prof``:
-    exact arcs piece by piece."""
+    """Where ``track`` is at times ``t`` (seconds from its time) under the rate profile ``prof``.
+
+    Returns (north, east) arrays in metres, shaped like ``t``: exact arcs piece by piece
+    (``kinematics.advance``)."""
     t = np.asarray(t, dtype=float)
-    n = np.full(t.shape, track.north_m)
-    e = np.full(t.shape, track.east_m)
+    position = np.full(t.shape, complex(track.north_m, track.east_m))
     course = np.full(t.shape, track.course)
     start = 0.0
     for dur, w in zip(prof.durations, prof.rates, strict=True):
-        dt = np.clip(t - start, 0.0, dur)
-        h = 0.5 * w * dt
-        chord = track.speed_mps * dt * np.sinc(h / np.pi)
-        n = n + chord * np.cos(course + h)
-        e = e + chord * np.sin(course + h)
-        course = course + w * dt
+        position, course = advance(
+            position, course, track.speed_mps, w, np.clip(t - start, 0.0, dur)
+        )
         start += dur
         if not math.isfinite(start) or start >= t.max():
             break
-    return n, e
+    return position.real, position.imag
 
 
 def strategy_paths(
     ref: Track, other: Track, strategy: Strategy, duration_s: float, samples: int = 60
 ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Both vehicles' predicted (north, east) under ``strategy`` for ``duration_s`` seconds."""
+    """Both vehicles' predicted paths under ``strategy``, with roll-in, from the tracks' time.
+
+    ``duration_s``: seconds to cover, in ``samples`` equal steps. Returns, by system id,
+    (north, east) arrays in metres."""
     t = np.linspace(0.0, max(duration_s, 0.0), samples)
     out = {}
     for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):

@@ -108,3 +108,23 @@ def start_from_terminal(
         - nu * np.exp(1j * np.asarray(theta0, dtype=float)) * arc(rate2, T)
         + arc(rate1, T)
     )
+
+
+def advance(
+    position: ArrayLike, course: ArrayLike, speed: ArrayLike, rate: ArrayLike, t: ArrayLike
+) -> tuple[NDArray[np.complex128], FloatArray]:
+    """A vehicle flown for time ``t`` at constant speed and turn rate: (position, course).
+
+    ``position`` is the complex ``north + i east`` (or the body frame's ``y + i x``), ``course``
+    clockwise from north (+y), ``rate`` positive to the right; any consistent units (metres,
+    seconds, rad/s in the physical layer). Exact arcs, straight at rate 0:
+
+        position + speed e^{i course} A(rate, t),        course + rate t,
+
+    with ``A`` = ``arc``. Arguments broadcast; ``t`` may be an array of times.
+    """
+    c = np.asarray(course, dtype=float)
+    moved = np.asarray(position, dtype=complex) + np.asarray(speed, dtype=float) * np.exp(
+        1j * c
+    ) * arc(rate, t)
+    return moved, c + np.asarray(rate, dtype=float) * np.asarray(t, dtype=float)

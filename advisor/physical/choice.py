@@ -1,0 +1,97 @@
+"""Which strategy to fly: the paper's rule, the choice at engagement, and the committed
+strategy with its switching hysteresis.
+
+* The paper's rule (``closest_approach.paper_rule``): the largest miss; within ``tie_tol_m``
+  of it, the shortest maneuver (the tie-break on a dispersal curve).
+* At engagement: the paper's rule on the *ideal* misses, unless roll-in makes another
+  strategy's *predicted* miss better by more than ``switch_margin_m``, then the paper's rule on
+  the predicted misses.
+* Committed: a switch only when the strategy stops being admissible, or the best by the
+  paper's rule on the predicted misses beats it by more than ``switch_margin_m``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..synthesis import closest_approach
+from ..synthesis.strategies import STRATEGIES, Strategy
+from .outcomes import Outcome
+
+#: By strategy, (miss in metres, time in seconds), ``None`` where the strategy is not admissible.
+MissesAndTimes = Mapping[Strategy, tuple[float | None, float | None]]
+
+
+@dataclass(frozen=True)
+class Switch:
+    """A change of the committed strategy, and why (the advisory's reason)."""
+
+    strategy: Strategy
+    reason: str
+
+
+def paper_choice(values: MissesAndTimes, tie_tol_m: float) -> tuple[Strategy | None, bool]:
+    """The paper's rule on ``values`` (in the order of ``STRATEGIES``): the winner, or ``None``
+    when no strategy is admissible, and whether the tie-break (within ``tie_tol_m``, m)
+    decided."""
+    miss = np.array([v[0] if v[0] is not None else -1.0 for v in values.values()])
+    time = np.array([v[1] if v[1] is not None else 0.0 for v in values.values()])
+    status = np.array(
+        [
+            closest_approach.OK if v[0] is not None else closest_approach.NO_ROOT
+            for v in values.values()
+        ]
+    )
+    winner, tie, _, _ = closest_approach.paper_rule(miss, time, status, tie_tol_m)
+    return (None if winner < 0 else STRATEGIES[winner]), bool(tie)
+
+
+def ideal(by_strategy: Mapping[Strategy, Outcome]) -> MissesAndTimes:
+    """The ideal (paper's) misses and times of ``by_strategy``."""
+    return {s: (o.ideal_miss_m, o.ideal_time_s) for s, o in by_strategy.items()}
+
+
+def predicted(by_strategy: Mapping[Strategy, Outcome]) -> MissesAndTimes:
+    """The predicted (roll-in) misses and times of ``by_strategy``."""
+    return {s: (o.predicted_miss_m, o.predicted_time_s) for s, o in by_strategy.items()}
+
+
+def engagement_choice(
+    by_strategy: Mapping[Strategy, Outcome], tie_tol_m: float, switch_margin_m: float
+) -> tuple[Strategy | None, bool]:
+    """The strategy to engage with (``None`` when none is admissible), and whether the
+    tie-break decided. Tolerance and margin in metres (see the module docstring)."""
+    by_ideal, tie = paper_choice(ideal(by_strategy), tie_tol_m)
+    by_predicted, ptie = paper_choice(predicted(by_strategy), tie_tol_m)
+    if by_predicted is None:
+        return None, False
+    if by_ideal is None or by_strategy[by_ideal].predicted_miss_m is None:
+        return by_predicted, ptie
+    gain = by_strategy[by_predicted].predicted_miss_m - by_strategy[by_ideal].predicted_miss_m
+    if gain > switch_margin_m:
+        return by_predicted, ptie
+    return by_ideal, tie
+
+
+def committed_choice(
+    current: Strategy,
+    by_strategy: Mapping[Strategy, Outcome],
+    tie_tol_m: float,
+    switch_margin_m: float,
+) -> Switch | None:
+    """The switch away from the committed ``current`` strategy, or ``None`` to hold it:
+    when it is no longer admissible, or the paper's rule on the predicted misses prefers
+    another by more than ``switch_margin_m`` (m)."""
+    best, _ = paper_choice(predicted(by_strategy), tie_tol_m)
+    if best is None or best is current:
+        return None
+    cur = by_strategy[current]
+    if not cur.admissible:
+        return Switch(best, f"{current.value} no longer admissible: switch to {best.value}")
+    gain = by_strategy[best].predicted_miss_m - cur.predicted_miss_m
+    if gain > switch_margin_m:
+        return Switch(best, f"{best.value} beats {current.value} by {gain:.1f} m: switch")
+    return None

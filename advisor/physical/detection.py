@@ -1,0 +1,46 @@
+"""The conflict test: is the pair, flying straight from now, going to pass too close?
+
+A conflict needs all of: not vertically separated until the closest approach, a closest
+approach ahead (time > 0), within the look-ahead or (slow closure) already within the alert
+range, and a straight-line (*unresolved*) miss below the required miss.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .airframes import AlertSettings
+from .encounter import Track, straight_line_cpa, vertically_separated
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The conflict test at one instant (metres, seconds from that instant)."""
+
+    range_m: float  # horizontal range now
+    time_to_cpa_s: float  # straight-line closest approach; ≤ 0: the range is opening
+    unresolved_miss_m: float  # horizontal miss at that closest approach
+    vertically_separated: bool
+    conflict: bool
+
+    @property
+    def why_not(self) -> str:
+        """The advisory's reason when there is no conflict."""
+        return (
+            "vertically separated"
+            if self.vertically_separated
+            else ("no conflict within look-ahead")
+        )
+
+
+def detect(ref: Track, other: Track, settings: AlertSettings) -> Detection:
+    """The conflict test for two tracks at the same instant, with ``settings``'
+    ``required_miss_m``, ``vertical_separation_m``, ``look_ahead_s`` and ``alert_range_m``."""
+    rng = math.hypot(other.north_m - ref.north_m, other.east_m - ref.east_m)
+    t_cpa, unresolved = straight_line_cpa(ref, other)
+    separated = vertically_separated(ref, other, max(t_cpa, 0.0), settings.vertical_separation_m)
+    # within the look-ahead, or (slow closure) already within the alert range
+    near = t_cpa <= settings.look_ahead_s or rng <= settings.alert_range_m
+    conflict = (not separated) and t_cpa > 0.0 and near and unresolved < settings.required_miss_m
+    return Detection(rng, t_cpa, unresolved, separated, conflict)

@@ -1,0 +1,83 @@
+"""Letting go of a resolution: the release criteria and the way back.
+
+The advisory is released (``clear_of_conflict``, the recovery action) when the range is
+opening, straight flight from here has no closest approach ahead, the range is at least
+``required_miss_m``, and, unless the recovery is ``stay``, turning back to the courses flown
+when the advisory engaged would not bring the pair within ``required_miss_m`` again.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..synthesis.kinematics import advance
+from .airframes import AlertSettings, Recovery
+from .detection import Detection
+from .encounter import Track, range_rate_mps
+
+RECOVERY_HORIZON_S = 60.0  # the way back is sampled over this long (s) ...
+RECOVERY_STEP_S = 0.05  # ... at this step (s)
+
+
+@dataclass(frozen=True)
+class Release:
+    """Whether to release now; ``hold_note`` says why not when only the way back holds it
+    (appended to the advisory's reason), else empty."""
+
+    release: bool
+    hold_note: str = ""
+
+
+def recovery_miss_m(
+    ref: Track, other: Track, engaged_courses: Mapping[int, float], recovery: Recovery
+) -> float:
+    """Closest approach (m) if both turned back now, at their maximum rate, to the courses
+    (rad, by system id) they flew when the advisory engaged, then flew straight; ``math.inf``
+    for the ``stay`` recovery (straight on) or when no courses were recorded.
+
+    Sampled over the return and ``RECOVERY_HORIZON_S`` beyond at ``RECOVERY_STEP_S`` along
+    exact arcs (``kinematics.advance``); the range only grows after the last turn ends and the
+    pair is opening (straight flight)."""
+    if recovery is Recovery.STAY or not engaged_courses:
+        return math.inf
+    t = np.arange(0.0, RECOVERY_HORIZON_S, RECOVERY_STEP_S)
+    paths = []
+    for tr in (ref, other):
+        target = engaged_courses.get(tr.sysid, tr.course)
+        err = (target - tr.course + math.pi) % (2.0 * math.pi) - math.pi
+        w = math.copysign(tr.max_turn_rate, err)
+        t_turn = abs(err) / tr.max_turn_rate
+        tt = np.minimum(t, t_turn)
+        # the turn back for tt, then straight for t - tt
+        p, c_end = advance(complex(tr.north_m, tr.east_m), tr.course, tr.speed_mps, w, tt)
+        p, _ = advance(p, c_end, tr.speed_mps, 0.0, t - tt)
+        paths.append(p)
+    return float(np.abs(paths[0] - paths[1]).min())
+
+
+def release_check(
+    ref: Track,
+    other: Track,
+    seen: Detection,
+    settings: AlertSettings,
+    engaged_courses: Mapping[int, float],
+) -> Release:
+    """The release criteria (module docstring) for two tracks at one instant, with the
+    conflict test ``seen`` at that instant."""
+    if not (
+        range_rate_mps(ref, other) > 0.0
+        and seen.time_to_cpa_s <= 0.0
+        and seen.range_m >= settings.required_miss_m
+    ):
+        return Release(False)
+    back = recovery_miss_m(ref, other, engaged_courses, settings.recovery)
+    if back < settings.required_miss_m:
+        # returning to the courses flown before would close again
+        return Release(
+            False, f"; holding: the way back to the previous courses comes {back:.0f} m close"
+        )
+    return Release(True)
