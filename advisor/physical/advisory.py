@@ -44,7 +44,7 @@ from ..synthesis.strategies import Strategy
 from .airframes import Config, Recovery
 from .choice import committed_choice, engagement_choice
 from .detection import Detection, detect
-from .encounter import Nondimensional, Track, VehicleState, to_track
+from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
 from .freshness import FUTURE_TOL_S, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
@@ -224,7 +224,7 @@ class Advisor:
             self.plane = TangentPlane(a.lat_rad, a.lon_rad, 0.0)
         ta = to_track(a, self.plane, self.config.airframe_of(a.sysid))
         tb = to_track(b, self.plane, self.config.airframe_of(b.sysid))
-        return _reference_first(ta.at(now_s), tb.at(now_s), self.reference_sysid)
+        return _reference_first(*pair_at(ta, tb, now_s), self.reference_sysid)
 
     def _on_stale(self, states, stale, tracks, now_s) -> Advisory:
         """Step 2: hold the state; the vehicle with fresh data keeps flying its half of the
@@ -258,8 +258,6 @@ class Advisor:
         ref, other = tracks
         try:
             moment = last_moment(ref, other, now_s, st)
-            t_eff = now_s + st.latency_s
-            pair, by_strategy = outcomes(ref.at(t_eff), other.at(t_eff))
         except AdvisorError as e:
             self.state = AlertState.TRAFFIC
             return self._answer(
@@ -269,8 +267,9 @@ class Advisor:
                 reason=f"conflict, cannot advise: {e}",
                 error=str(e),
             )
+        pair, by_strategy = moment.pair, moment.outcomes
         if moment.wait_s <= st.engage_lead_s:
-            return self._engage(tracks, seen, now_s, moment, pair, by_strategy)
+            return self._engage(tracks, seen, now_s, moment)
         events = () if self.state is AlertState.TRAFFIC else ("traffic",)
         self.state = AlertState.TRAFFIC
         return self._answer(
@@ -285,10 +284,10 @@ class Advisor:
             note=speed_ratio_note(pair),
         )
 
-    def _engage(self, tracks, seen, now_s, moment: LastMoment, pair, by_strategy) -> Advisory:
+    def _engage(self, tracks, seen, now_s, moment: LastMoment) -> Advisory:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
         st = self.settings
-        strategy, tie = engagement_choice(by_strategy, st.tie_tol_m, st.switch_margin_m)
+        strategy, tie = engagement_choice(moment.outcomes, st.tie_tol_m, st.switch_margin_m)
         if strategy is None:
             self.state = AlertState.TRAFFIC
             return self._answer(now_s, tracks=tracks, seen=seen, reason="no admissible strategy")
@@ -300,7 +299,9 @@ class Advisor:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
         events = ("engage", "tie-break") if tie else ("engage",)
         reason = f"engage {strategy.value}" + late
-        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, moment)
+        return self._resolution(
+            tracks, seen, now_s, moment.pair, moment.outcomes, events, reason, moment
+        )
 
     def _in_resolution(self, tracks, seen: Detection, now_s: float) -> Advisory:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
@@ -322,7 +323,7 @@ class Advisor:
             )
         t_eff = now_s + st.latency_s
         try:
-            pair, by_strategy = outcomes(ref.at(t_eff), other.at(t_eff))
+            pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
         except AdvisorError as e:
             return self._answer(
                 now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)

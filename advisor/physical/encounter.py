@@ -108,22 +108,43 @@ class Track:
     def at(self, t: float) -> Track:
         """This vehicle dead-reckoned to time ``t`` (s, the advisor's clock) along its current
         turn: an exact arc (``kinematics.advance``), the altitude at the current climb rate."""
-        dt = t - self.time_s
         p, course = advance(
-            complex(self.north_m, self.east_m), self.course, self.speed_mps, self.turn_rate, dt
+            complex(self.north_m, self.east_m),
+            self.course,
+            self.speed_mps,
+            self.turn_rate,
+            t - self.time_s,
         )
+        return self.moved(t, complex(p), float(course))
+
+    def moved(self, t: float, position: complex, course: float) -> Track:
+        """This vehicle at time ``t`` (s) at ``position`` (north + i east, m) on ``course``
+        (rad), its speed, turn and climb unchanged, its altitude at the climb rate."""
         return Track(
             self.sysid,
             t,
-            float(p.real),
-            float(p.imag),
-            self.alt_m + self.climb_mps * dt,
+            float(position.real),
+            float(position.imag),
+            self.alt_m + self.climb_mps * (t - self.time_s),
             self.climb_mps,
             self.speed_mps,
             float(course),
             self.turn_rate,
             self.airframe,
         )
+
+
+def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
+    """Both tracks dead-reckoned to time ``t`` (s) along their current turns (``Track.at``),
+    in one call of the propagator (``kinematics.advance``)."""
+    p, c = advance(
+        (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)),
+        (a.course, b.course),
+        (a.speed_mps, b.speed_mps),
+        (a.turn_rate, b.turn_rate),
+        (t - a.time_s, t - b.time_s),
+    )
+    return a.moved(t, p[0], c[0]), b.moved(t, p[1], c[1])
 
 
 def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Track:

@@ -7,11 +7,13 @@ wait that is too late; bisection then narrows it to ``TOLERANCE_S``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
+from ..synthesis.strategies import Strategy
 from .airframes import AlertSettings
-from .encounter import Track, straight_line_cpa
-from .outcomes import outcomes
+from .encounter import Nondimensional, Track, pair_at, straight_line_cpa
+from .outcomes import Outcome, outcomes
 
 SCAN_STEPS = 12  # waits of the coarse scan, evenly up to the closest approach
 BISECTIONS = 30  # at most, after the scan
@@ -21,17 +23,25 @@ TOLERANCE_S = 0.01  # the bisection stops when the bracket is narrower (s)
 @dataclass(frozen=True)
 class LastMoment:
     """``wait_s``: seconds from now until the last moment (0 when already late);
-    ``best_now_m``: the best predicted miss (m) if commanded now."""
+    ``best_now_m``: the best predicted miss (m) if commanded now; ``pair`` and ``outcomes``:
+    the pair and every strategy's outcome if commanded now (``outcomes.outcomes`` at now +
+    latency)."""
 
     wait_s: float
     best_now_m: float
+    pair: Nondimensional
+    outcomes: Mapping[Strategy, Outcome]
 
 
-def best_predicted_miss_m(ref: Track, other: Track, t_eff: float) -> float:
-    """The largest predicted (roll-in) miss (m) over the admissible strategies when the command
-    takes effect at ``t_eff`` (s, the advisor's clock); 0 when none is admissible."""
-    _, by_strategy = outcomes(ref.at(t_eff), other.at(t_eff))
-    return max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
+def commanded_at(
+    ref: Track, other: Track, t_eff: float
+) -> tuple[Nondimensional, dict[Strategy, Outcome], float]:
+    """The pair, every strategy's outcome and the largest predicted (roll-in) miss (m; 0 when
+    no strategy is admissible) when the command takes effect at ``t_eff`` (s, the advisor's
+    clock)."""
+    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
+    best = max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
+    return pair, by_strategy, best
 
 
 def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings) -> LastMoment:
@@ -41,11 +51,11 @@ def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings)
     need = settings.required_miss_m + settings.engage_margin_m
 
     def enough(wait: float) -> bool:
-        return best_predicted_miss_m(ref, other, now_s + wait + settings.latency_s) >= need
+        return commanded_at(ref, other, now_s + wait + settings.latency_s)[2] >= need
 
-    m0 = best_predicted_miss_m(ref, other, now_s + settings.latency_s)
+    pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
     if m0 < need:
-        return LastMoment(0.0, m0)
+        return LastMoment(0.0, m0, pair, by_strategy)
     t_cpa, _ = straight_line_cpa(ref, other)
     hi = max(t_cpa, 0.0)
     lo = 0.0
@@ -56,7 +66,7 @@ def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings)
             break
         lo = w
     else:
-        return LastMoment(hi, m0)
+        return LastMoment(hi, m0, pair, by_strategy)
     for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)
         if enough(mid):
@@ -65,4 +75,4 @@ def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings)
             hi = mid
         if hi - lo < TOLERANCE_S:
             break
-    return LastMoment(lo, m0)
+    return LastMoment(lo, m0, pair, by_strategy)
