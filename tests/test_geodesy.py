@@ -13,11 +13,21 @@ from advisor.physical.geodesy import (
     A,
     TangentPlane,
     ecef_to_geodetic,
-    flat_plane_error_bound,
     geodetic_to_ecef,
 )
 
 WGS84 = Geodesic.WGS84
+
+
+def flat_plane_error_bound(s: float, lat: float = 0.0) -> float:
+    """Bound on |horizontal plane distance - geodesic distance| at surface distance s (m).
+
+    s³/(6 R_min²) with R_min the smallest radius of curvature at ``lat`` (the meridional one),
+    with a factor 1.5 for the ellipsoid's variation of curvature along the path.
+    """
+    sl = math.sin(lat)
+    r_min = A * (1.0 - E2) / (1.0 - E2 * sl * sl) ** 1.5
+    return 1.5 * s**3 / (6.0 * r_min**2)
 
 
 def test_hand_computed_offsets_at_the_equator():

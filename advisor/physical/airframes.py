@@ -53,28 +53,33 @@ class Airframe:
 
     @property
     def is_fixed_wing(self) -> bool:
+        """True for a fixed wing (commanded in bank), False for a multirotor (yaw rate)."""
         return self.kind == "fixed_wing"
 
     def max_turn_rate(self, speed_mps: float) -> float:
-        """Largest turn rate of the path (rad/s) at ground speed ``speed_mps``."""
+        """Largest turn rate of the path (rad/s) at ground speed ``speed_mps`` (m/s):
+        g tan(max_bank)/V for a fixed wing, ``max_yaw_rate`` for a multirotor."""
         if self.is_fixed_wing:
             return G * math.tan(self.max_bank) / speed_mps
         return self.max_yaw_rate
 
     def turn_rate_of(self, control: float, speed_mps: float) -> float:
-        """Turn rate for a bank angle (fixed wing, rad) or a yaw rate (multirotor, rad/s)."""
+        """Turn rate (rad/s) at ground speed ``speed_mps`` (m/s) for ``control``, a bank angle
+        (fixed wing, rad; coordinated turn g tan(bank)/V) or a yaw rate (multirotor, rad/s)."""
         if self.is_fixed_wing:
             return G * math.tan(control) / speed_mps
         return control
 
     def control_of(self, turn_rate: float, speed_mps: float) -> float:
-        """Inverse of ``turn_rate_of``: the bank angle or yaw rate that gives ``turn_rate``."""
+        """Inverse of ``turn_rate_of``: the bank angle (rad) or yaw rate (rad/s) that gives
+        ``turn_rate`` (rad/s) at ground speed ``speed_mps`` (m/s)."""
         if self.is_fixed_wing:
             return math.atan(turn_rate * speed_mps / G)
         return turn_rate
 
     @property
     def max_control(self) -> float:
+        """The command's limit: ``max_bank`` (rad) or ``max_yaw_rate`` (rad/s)."""
         return self.max_bank if self.is_fixed_wing else self.max_yaw_rate
 
 
@@ -106,6 +111,7 @@ class Config:
     source: str = "<memory>"
 
     def airframe_of(self, sysid: int) -> Airframe:
+        """The airframe of system id ``sysid``; ``ConfigError`` when [vehicles] has none."""
         try:
             return self.airframes[self.vehicles[sysid]]
         except KeyError:

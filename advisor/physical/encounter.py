@@ -148,8 +148,11 @@ def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
 
 
 def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Track:
-    """Telemetry into the plane. The current turn rate comes from the roll angle (fixed wing,
-    coordinated turn) or the yaw rate (multirotor), clamped to the airframe's limit."""
+    """Telemetry ``state`` into the tangent plane ``plane`` as a ``Track`` flown by
+    ``airframe``. The current turn rate (rad/s) comes from the roll angle (fixed wing,
+    coordinated turn) or the yaw rate (multirotor), clamped to the airframe's limit; the course
+    is the direction of the ground velocity. Raises ``InvalidInputError`` for impossible
+    input."""
     state.validate()
     ned = plane.to_ned(state.lat_rad, state.lon_rad, state.alt_m)
     v = plane.velocity_to_plane(
@@ -255,8 +258,9 @@ def straight_line_cpa(a: Track, b: Track) -> tuple[float, float]:
 
 
 def vertically_separated(a: Track, b: Track, horizon_s: float, threshold_m: float) -> bool:
-    """True when the altitude difference stays ≥ ``threshold_m`` over [0, horizon_s]
-    (altitudes extrapolated at the current climb rates)."""
+    """True when the altitude difference of two tracks at the same instant stays
+    ≥ ``threshold_m`` (m) over the next ``horizon_s`` seconds (altitudes extrapolated at the
+    current climb rates) without changing sign."""
     dz = b.alt_m - a.alt_m
     dvz = b.climb_mps - a.climb_mps
     end = dz + dvz * max(horizon_s, 0.0)

@@ -8,11 +8,12 @@ local radius of curvature), short of the geodesic by
 
     ε(s) ≈ s³ / (6 R²)          1 km: 4 µm    10 km: 4 mm    50 km: 0.5 m
 
-which the tests check against geographiclib's geodesics, and headings between the plane's
+which the tests check against geographiclib's geodesics (``tests/test_geodesy.py`` holds the
+bound), and headings between the plane's
 axes and each vehicle's local north differ by the meridian convergence, which the velocity
 rotation removes. The plane's "down" coordinate includes the drop of the surface below the
 plane (s²/2R, 7.8 m at 10 km); vertical separation is therefore taken from altitudes, not from
-it (``vertical`` in ``encounter``).
+it (``vertically_separated`` in ``encounter``).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ def geodetic_to_ecef(lat: float, lon: float, h: float) -> np.ndarray:
 
 
 def ecef_to_geodetic(p: np.ndarray) -> tuple[float, float, float]:
-    """Inverse of ``geodetic_to_ecef`` (Bowring's iteration, converged to < 1e-12 rad)."""
+    """Geodetic (latitude, longitude in rad, ellipsoidal height in m) of the ECEF position ``p``
+    (m): the inverse of ``geodetic_to_ecef`` (Bowring's iteration, converged to < 1e-12 rad)."""
     x, y, z = (float(v) for v in p)
     lon = math.atan2(y, x)
     rho = math.hypot(x, y)
@@ -59,7 +61,8 @@ def ecef_to_geodetic(p: np.ndarray) -> tuple[float, float, float]:
 
 
 def ned_rotation(lat: float, lon: float) -> np.ndarray:
-    """Rows are the north, east and down unit vectors at (lat, lon), in ECEF."""
+    """The 3×3 rotation whose rows are the north, east and down unit vectors at latitude
+    ``lat`` and longitude ``lon`` (rad), in ECEF axes."""
     sl, cl = math.sin(lat), math.cos(lat)
     so, co = math.sin(lon), math.cos(lon)
     return np.array(
@@ -73,7 +76,8 @@ def ned_rotation(lat: float, lon: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TangentPlane:
-    """A local north-east-down frame at a fixed origin (radians and metres)."""
+    """A local north-east-down frame at the origin ``lat0``, ``lon0`` (rad), ``h0`` (m, above
+    the ellipsoid)."""
 
     lat0: float
     lon0: float
@@ -84,28 +88,21 @@ class TangentPlane:
         object.__setattr__(self, "_rot", ned_rotation(self.lat0, self.lon0))
 
     def to_ned(self, lat: float, lon: float, h: float) -> np.ndarray:
-        """(north, east, down) in metres of a geodetic point."""
+        """(north, east, down) in metres of the geodetic point ``lat``, ``lon`` (rad), ``h``
+        (m)."""
         return self._rot @ (geodetic_to_ecef(lat, lon, h) - self._origin)
 
     def from_ned(self, ned: np.ndarray) -> tuple[float, float, float]:
-        """Geodetic (lat, lon rad, h m) of a point given in this plane."""
+        """Geodetic (lat, lon in rad, h in m) of the point ``ned`` (north, east, down in m)
+        given in this plane."""
         return ecef_to_geodetic(self._origin + self._rot.T @ np.asarray(ned, dtype=float))
 
     def velocity_to_plane(self, lat: float, lon: float, v_ned: np.ndarray) -> np.ndarray:
-        """Rotate a velocity given in the local NED axes at (lat, lon) into this plane's axes."""
+        """A velocity ``v_ned`` (m/s) given in the local NED axes at ``lat``, ``lon`` (rad),
+        rotated into this plane's axes (m/s)."""
         return self._rot @ (ned_rotation(lat, lon).T @ np.asarray(v_ned, dtype=float))
 
     def velocity_from_plane(self, lat: float, lon: float, v_plane: np.ndarray) -> np.ndarray:
-        """Inverse of ``velocity_to_plane``."""
+        """A velocity ``v_plane`` (m/s) in this plane's axes, rotated into the local NED axes
+        at ``lat``, ``lon`` (rad): the inverse of ``velocity_to_plane``."""
         return ned_rotation(lat, lon) @ (self._rot.T @ np.asarray(v_plane, dtype=float))
-
-
-def flat_plane_error_bound(s: float, lat: float = 0.0) -> float:
-    """Bound on |horizontal plane distance - geodesic distance| at surface distance s (m).
-
-    s³/(6 R_min²) with R_min the smallest radius of curvature at ``lat`` (the meridional one),
-    with a factor 1.5 for the ellipsoid's variation of curvature along the path.
-    """
-    sl = math.sin(lat)
-    r_min = A * (1.0 - E2) / (1.0 - E2 * sl * sl) ** 1.5
-    return 1.5 * s**3 / (6.0 * r_min**2)

@@ -40,6 +40,7 @@ class RateProfile:
     rates: tuple[float, ...]
 
     def rate_at(self, t: float) -> float:
+        """The turn rate (rad/s) at ``t`` seconds from the profile's start."""
         acc = 0.0
         for d, r in zip(self.durations, self.rates, strict=True):
             acc += d
@@ -57,68 +58,84 @@ def _mean_tan_rate(b_a: float, b_b: float, speed: float) -> float:
 def profile(
     airframe: Airframe, speed_mps: float, current_rate: float, sense: int, delay_s: float
 ) -> RateProfile:
-    """Turn-rate profile when, after ``delay_s`` at ``current_rate``, the vehicle is commanded
-    to its maximum turn in ``sense`` (+1 right, -1 left, 0 wings level / no yaw)."""
+    """Turn-rate profile when, after ``delay_s`` (s) at ``current_rate`` (rad/s), the vehicle
+    flying at ``speed_mps`` (m/s) is commanded to its maximum turn in ``sense`` (+1 right,
+    -1 left, 0 wings level / no yaw). Returns the pieces (module docstring), the last one
+    lasting for ever at the final rate."""
     durs: list[float] = []
     rates: list[float] = []
     if delay_s > 0.0:
         durs.append(delay_s)
         rates.append(current_rate)
-    resp = airframe.response
     if airframe.is_fixed_wing:
-        b_max = airframe.max_bank
-        b0 = max(-b_max, min(b_max, airframe.control_of(current_rate, speed_mps)))
-        bt = sense * b_max
-        if resp.rate_limit is not None:
-            t_r = abs(bt - b0) / resp.rate_limit
-            if t_r > 0.0:
-                bank = np.linspace(b0, bt, PIECES + 1)
-                for a, b in itertools.pairwise(bank):
-                    durs.append(t_r / PIECES)
-                    rates.append(_mean_tan_rate(float(a), float(b), speed_mps))
-        else:
-            tau = resp.time_constant_s
-            if b0 != bt:
-
-                def rate(t: float) -> float:
-                    return G * math.tan(bt + (b0 - bt) * math.exp(-t / tau)) / speed_mps
-
-                edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
-                for ta, tb in itertools.pairwise(edges):
-                    durs.append(float(tb - ta))
-                    rates.append((rate(ta) + 4.0 * rate(0.5 * (ta + tb)) + rate(tb)) / 6.0)
-        final = airframe.turn_rate_of(bt, speed_mps)
+        final = _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates)
     else:
-        r_max = airframe.max_yaw_rate
-        r0 = max(-r_max, min(r_max, current_rate))
-        rt = sense * r_max
-        if resp.rate_limit is not None:
-            t_r = abs(rt - r0) / resp.rate_limit
-            if t_r > 0.0:
-                lvl = np.linspace(r0, rt, PIECES + 1)
-                for a, b in itertools.pairwise(lvl):
-                    durs.append(t_r / PIECES)
-                    rates.append(float(0.5 * (a + b)))
-        else:
-            tau = resp.time_constant_s
-            if r0 != rt:
-                edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
-                for ta, tb in itertools.pairwise(edges):
-                    mean = rt + (r0 - rt) * tau * (math.exp(-ta / tau) - math.exp(-tb / tau)) / (
-                        tb - ta
-                    )
-                    durs.append(float(tb - ta))
-                    rates.append(float(mean))
-        final = rt
+        final = _multirotor_roll_in(airframe, current_rate, sense, durs, rates)
     durs.append(math.inf)
     rates.append(final)
     return RateProfile(tuple(durs), tuple(rates))
 
 
+def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -> float:
+    """Appends the roll-in pieces (s, rad/s) of a fixed wing to ``durs``, ``rates``; returns
+    the final turn rate (rad/s)."""
+    resp = airframe.response
+    b_max = airframe.max_bank
+    b0 = max(-b_max, min(b_max, airframe.control_of(current_rate, speed_mps)))
+    bt = sense * b_max
+    if resp.rate_limit is not None:
+        t_r = abs(bt - b0) / resp.rate_limit
+        if t_r > 0.0:
+            bank = np.linspace(b0, bt, PIECES + 1)
+            for a, b in itertools.pairwise(bank):
+                durs.append(t_r / PIECES)
+                rates.append(_mean_tan_rate(float(a), float(b), speed_mps))
+    else:
+        tau = resp.time_constant_s
+        if b0 != bt:
+
+            def rate(t: float) -> float:
+                return G * math.tan(bt + (b0 - bt) * math.exp(-t / tau)) / speed_mps
+
+            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            for ta, tb in itertools.pairwise(edges):
+                durs.append(float(tb - ta))
+                rates.append((rate(ta) + 4.0 * rate(0.5 * (ta + tb)) + rate(tb)) / 6.0)
+    return airframe.turn_rate_of(bt, speed_mps)
+
+
+def _multirotor_roll_in(airframe, current_rate, sense, durs, rates) -> float:
+    """Appends the yaw-rate pieces (s, rad/s) of a multirotor to ``durs``, ``rates``; returns
+    the final turn rate (rad/s)."""
+    resp = airframe.response
+    r_max = airframe.max_yaw_rate
+    r0 = max(-r_max, min(r_max, current_rate))
+    rt = sense * r_max
+    if resp.rate_limit is not None:
+        t_r = abs(rt - r0) / resp.rate_limit
+        if t_r > 0.0:
+            lvl = np.linspace(r0, rt, PIECES + 1)
+            for a, b in itertools.pairwise(lvl):
+                durs.append(t_r / PIECES)
+                rates.append(float(0.5 * (a + b)))
+    else:
+        tau = resp.time_constant_s
+        if r0 != rt:
+            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            for ta, tb in itertools.pairwise(edges):
+                mean = rt + (r0 - rt) * tau * (math.exp(-ta / tau) - math.exp(-tb / tau)) / (
+                    tb - ta
+                )
+                durs.append(float(tb - ta))
+                rates.append(float(mean))
+    return rt
+
+
 def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float):
     """Both vehicles' profiles on common breakpoints, non-dimensional (durations in units of
-    ``time_unit_s``, rates in units of ``rate_unit``), as arrays for the kernel. The infinite
-    last piece becomes a long finite one."""
+    ``time_unit_s``, rates in units of ``rate_unit`` rad/s), as arrays for the kernel. The
+    infinite last piece becomes a long finite one. Returns (durations, rates of vehicle 1,
+    rates of vehicle 2)."""
     edges = sorted(
         {0.0}
         | {float(e) for e in np.cumsum(p1.durations[:-1])}
