@@ -8,5 +8,11 @@ round, and it touches no socket, file or logger.
 - ``encounter``: ``VehicleState`` (the link's boundary type), tracks, the paper's units;
 - ``roll_in``: how a turn command bites (latency, roll-in) as piecewise-constant rates;
 - ``paths``: predicted paths under each strategy;
-- ``advisory``: the ``Advisor`` (alerting state machine).
+- ``outcomes``: each strategy's ideal and predicted (roll-in) miss, in metres;
+- ``detection``: the conflict test (straight-line closest approach, vertical separation);
+- ``freshness``: the stale-data policy;
+- ``last_moment``: the longest wait before commanding;
+- ``choice``: the paper's rule, the engagement choice, the committed strategy's hysteresis;
+- ``release``: when to let go, and the way back;
+- ``advisory``: the ``Advisor`` (alerting state machine), the steps above in order.
 """

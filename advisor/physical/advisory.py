@@ -45,15 +45,14 @@ from .airframes import Config, Recovery
 from .choice import committed_choice, engagement_choice
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
-from .freshness import FUTURE_TOL_S, stale_reason, stale_sysids
+from .freshness import stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
-from .outcomes import EQUAL_SPEED_NOTE, Outcome, outcomes, speed_ratio_note
+from .outcomes import Outcome, outcomes, speed_ratio_note
 from .release import release_check
 
+#: ``Outcome`` and ``outcomes`` are re-exported: other packages import them from here.
 __all__ = [
-    "EQUAL_SPEED_NOTE",
-    "FUTURE_TOL_S",
     "Advisor",
     "Advisory",
     "AlertState",
@@ -159,6 +158,10 @@ class Advisory:
         }
 
 
+#: The two vehicles at one instant, the reference (the paper's vehicle 1) first.
+Pair = tuple[Track, Track]
+
+
 def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
     """Both vehicles' halves of ``strategy`` (``ref`` flies σ1, ``other`` σ2), each at its
     airframe's limit (bank in rad or yaw rate in rad/s), by system id."""
@@ -169,7 +172,7 @@ def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int,
     return cmds
 
 
-def _reference_first(a: Track, b: Track, reference: int | None) -> tuple[Track, Track]:
+def _reference_first(a: Track, b: Track, reference: int | None) -> Pair:
     ref = min(a.sysid, b.sysid) if reference is None else reference
     return (a, b) if a.sysid == ref else (b, a)
 
@@ -211,7 +214,7 @@ class Advisor:
 
     # -- the steps --
 
-    def _tracks(self, states: Sequence[VehicleState], now_s: float) -> tuple[Track, Track]:
+    def _tracks(self, states: Sequence[VehicleState], now_s: float) -> Pair:
         """Step 1: both vehicles in the plane at ``now_s``, the reference first."""
         if len(states) != 2:
             raise InvalidInputError(f"need exactly two vehicles, got {len(states)}")
@@ -226,7 +229,9 @@ class Advisor:
         tb = to_track(b, self.plane, self.config.airframe_of(b.sysid))
         return _reference_first(*pair_at(ta, tb, now_s), self.reference_sysid)
 
-    def _on_stale(self, states, stale, tracks, now_s) -> Advisory:
+    def _on_stale(
+        self, states: Sequence[VehicleState], stale: tuple[int, ...], tracks: Pair, now_s: float
+    ) -> Advisory:
         """Step 2: hold the state; the vehicle with fresh data keeps flying its half of the
         committed strategy (its command depends on nothing stale), the stale one gets none."""
         cmds: dict[int, Command] = {}
@@ -237,7 +242,7 @@ class Advisor:
         reason = stale_reason(states, stale, now_s, self.settings.max_state_age_s)
         return self._answer(now_s, tracks=tracks, stale=stale, commands=cmds, reason=reason)
 
-    def _without_conflict(self, tracks, seen: Detection, now_s: float) -> Advisory:
+    def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else
         ``clear``."""
         st = self.settings
@@ -251,7 +256,7 @@ class Advisor:
         self.state = AlertState.CLEAR
         return self._answer(now_s, tracks=tracks, seen=seen, reason=seen.why_not, events=events)
 
-    def _on_conflict(self, tracks, seen: Detection, now_s: float) -> Advisory:
+    def _on_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """A conflict, not yet resolving: the outcomes (step 4) and the last moment (step 5);
         ``traffic`` while it is more than ``engage_lead_s`` away, else engage."""
         st = self.settings
@@ -284,7 +289,7 @@ class Advisor:
             note=speed_ratio_note(pair),
         )
 
-    def _engage(self, tracks, seen, now_s, moment: LastMoment) -> Advisory:
+    def _engage(self, tracks: Pair, seen: Detection, now_s: float, moment: LastMoment) -> Advisory:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
         st = self.settings
         strategy, tie = engagement_choice(moment.outcomes, st.tie_tol_m, st.switch_margin_m)
@@ -300,10 +305,10 @@ class Advisor:
         events = ("engage", "tie-break") if tie else ("engage",)
         reason = f"engage {strategy.value}" + late
         return self._resolution(
-            tracks, seen, now_s, moment.pair, moment.outcomes, events, reason, moment
+            tracks, seen, now_s, moment.pair, moment.outcomes, events, reason, moment.wait_s
         )
 
-    def _in_resolution(self, tracks, seen: Detection, now_s: float) -> Advisory:
+    def _in_resolution(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
         st = self.settings
         ref, other = tracks
@@ -334,15 +339,23 @@ class Advisor:
         if switch is not None:
             self.strategy, reason, events = switch.strategy, switch.reason, ("switch",)
             self.switches += 1
-        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, None)
+        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, 0.0)
 
     # -- the answer --
 
     def _resolution(
-        self, tracks, seen, now_s, pair, by_strategy, events, reason, moment: LastMoment | None
+        self,
+        tracks: Pair,
+        seen: Detection,
+        now_s: float,
+        pair: Nondimensional,
+        by_strategy: Mapping[Strategy, Outcome],
+        events: tuple[str, ...],
+        reason: str,
+        last_moment_s: float,
     ) -> Advisory:
         """The ``resolution`` answer: the committed strategy, its outcome and its commands;
-        ``last_moment_s`` the engagement's wait (0 once committed)."""
+        ``last_moment_s`` the engagement's wait (s; 0 once committed)."""
         o = by_strategy[self.strategy]
         lat = self.settings.latency_s
         return self._answer(
@@ -353,7 +366,7 @@ class Advisor:
             predicted_miss_m=o.predicted_miss_m,
             ideal_miss_m=o.ideal_miss_m,
             maneuver_time_s=None if o.predicted_time_s is None else o.predicted_time_s + lat,
-            last_moment_s=0.0 if moment is None else moment.wait_s,
+            last_moment_s=last_moment_s,
             commands=strategy_commands(self.strategy, *tracks),
             nondimensional=pair,
             outcomes=by_strategy,

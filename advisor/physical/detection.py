@@ -27,11 +27,9 @@ class Detection:
     @property
     def why_not(self) -> str:
         """The advisory's reason when there is no conflict."""
-        return (
-            "vertically separated"
-            if self.vertically_separated
-            else ("no conflict within look-ahead")
-        )
+        if self.vertically_separated:
+            return "vertically separated"
+        return "no conflict within look-ahead"
 
 
 def detect(ref: Track, other: Track, settings: AlertSettings) -> Detection:
