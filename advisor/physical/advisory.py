@@ -245,12 +245,12 @@ class Advisor:
     def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else
         ``clear``."""
-        st = self.settings
+        settings = self.settings
         if self.state is AlertState.CLEAR_OF_CONFLICT and (
-            now_s - (self.released_at or now_s) < st.release_hold_s
+            now_s - (self.released_at or now_s) < settings.release_hold_s
         ):
             return self._answer(
-                now_s, tracks=tracks, seen=seen, recovery=st.recovery, reason="released"
+                now_s, tracks=tracks, seen=seen, recovery=settings.recovery, reason="released"
             )
         events = () if self.state is AlertState.CLEAR else ("clear",)
         self.state = AlertState.CLEAR
@@ -259,10 +259,10 @@ class Advisor:
     def _on_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """A conflict, not yet resolving: the outcomes (step 4) and the last moment (step 5);
         ``traffic`` while it is more than ``engage_lead_s`` away, else engage."""
-        st = self.settings
+        settings = self.settings
         ref, other = tracks
         try:
-            moment = last_moment(ref, other, now_s, st)
+            moment = last_moment(ref, other, now_s, settings)
         except AdvisorError as e:
             self.state = AlertState.TRAFFIC
             return self._answer(
@@ -273,7 +273,7 @@ class Advisor:
                 error=str(e),
             )
         pair, by_strategy = moment.pair, moment.outcomes
-        if moment.wait_s <= st.engage_lead_s:
+        if moment.wait_s <= settings.engage_lead_s:
             return self._engage(tracks, seen, now_s, moment)
         events = () if self.state is AlertState.TRAFFIC else ("traffic",)
         self.state = AlertState.TRAFFIC
@@ -291,8 +291,10 @@ class Advisor:
 
     def _engage(self, tracks: Pair, seen: Detection, now_s: float, moment: LastMoment) -> Advisory:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
-        st = self.settings
-        strategy, tie = engagement_choice(moment.outcomes, st.tie_tol_m, st.switch_margin_m)
+        settings = self.settings
+        strategy, tie = engagement_choice(
+            moment.outcomes, settings.tie_tol_m, settings.switch_margin_m
+        )
         if strategy is None:
             self.state = AlertState.TRAFFIC
             return self._answer(now_s, tracks=tracks, seen=seen, reason="no admissible strategy")
@@ -300,7 +302,7 @@ class Advisor:
         self.strategy, self.tie_break = strategy, tie
         self.engaged_courses = {t.sysid: t.course for t in tracks}
         late = ""
-        if moment.best_now_m < st.required_miss_m + st.engage_margin_m:
+        if moment.best_now_m < settings.required_miss_m + settings.engage_margin_m:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
         events = ("engage", "tie-break") if tie else ("engage",)
         reason = f"engage {strategy.value}" + late
@@ -310,9 +312,9 @@ class Advisor:
 
     def _in_resolution(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
-        st = self.settings
+        settings = self.settings
         ref, other = tracks
-        release = release_check(ref, other, seen, st, self.engaged_courses)
+        release = release_check(ref, other, seen, settings, self.engaged_courses)
         if release.release:
             self.state = AlertState.CLEAR_OF_CONFLICT
             self.released_at = now_s
@@ -322,18 +324,20 @@ class Advisor:
                 tracks=tracks,
                 seen=seen,
                 strategy=released,
-                recovery=st.recovery,
+                recovery=settings.recovery,
                 reason=f"closest approach passed, {seen.range_m:.0f} m apart: release",
                 events=("release",),
             )
-        t_eff = now_s + st.latency_s
+        t_eff = now_s + settings.latency_s
         try:
             pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
         except AdvisorError as e:
             return self._answer(
                 now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)
             )
-        switch = committed_choice(self.strategy, by_strategy, st.tie_tol_m, st.switch_margin_m)
+        switch = committed_choice(
+            self.strategy, by_strategy, settings.tie_tol_m, settings.switch_margin_m
+        )
         events: tuple[str, ...] = ()
         reason = f"holding {self.strategy.value}{release.hold_note}"
         if switch is not None:

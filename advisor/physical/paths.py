@@ -43,8 +43,8 @@ def strategy_paths(
     ``duration_s``: seconds to cover, in ``samples`` equal steps. Returns, by system id,
     (north, east) arrays in metres."""
     t = np.linspace(0.0, max(duration_s, 0.0), samples)
-    out = {}
+    paths = {}
     for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
         prof = profile(track.airframe, track.speed_mps, track.turn_rate, sigma, 0.0)
-        out[track.sysid] = fly(track, prof, t)
-    return out
+        paths[track.sysid] = fly(track, prof, t)
+    return paths
