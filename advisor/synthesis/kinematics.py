@@ -124,7 +124,6 @@ def advance(
     with ``A`` = ``arc``. Arguments broadcast; ``t`` may be an array of times.
     """
     c = np.asarray(course, dtype=float)
-    moved = np.asarray(position, dtype=complex) + np.asarray(speed, dtype=float) * np.exp(
-        1j * c
-    ) * arc(rate, t)
+    velocity = np.asarray(speed, dtype=float) * np.exp(1j * c)
+    moved = np.asarray(position, dtype=complex) + velocity * arc(rate, t)
     return moved, c + np.asarray(rate, dtype=float) * np.asarray(t, dtype=float)
