@@ -1,0 +1,78 @@
+"""The last moment to act: the longest wait before commanding after which the best predicted
+miss is still at least the required miss plus the engagement margin.
+
+A coarse scan of ``SCAN_STEPS`` waits up to the straight-line closest approach finds the first
+wait that is too late; bisection then narrows it to ``TOLERANCE_S``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from ..synthesis.strategies import Strategy
+from .airframes import AlertSettings
+from .encounter import Nondimensional, Track, pair_at, straight_line_cpa
+from .outcomes import Outcome, outcomes
+
+SCAN_STEPS = 12  # waits of the coarse scan, evenly up to the closest approach
+BISECTIONS = 30  # at most, after the scan
+TOLERANCE_S = 0.01  # the bisection stops when the bracket is narrower (s)
+
+
+@dataclass(frozen=True)
+class LastMoment:
+    """``wait_s``: seconds from now until the last moment (0 when already late);
+    ``best_now_m``: the best predicted miss (m) if commanded now; ``pair`` and ``outcomes``:
+    the pair and every strategy's outcome if commanded now (``outcomes.outcomes`` at now +
+    latency)."""
+
+    wait_s: float
+    best_now_m: float
+    pair: Nondimensional
+    outcomes: Mapping[Strategy, Outcome]
+
+
+def commanded_at(
+    ref: Track, other: Track, t_eff: float
+) -> tuple[Nondimensional, dict[Strategy, Outcome], float]:
+    """The pair, every strategy's outcome and the largest predicted (roll-in) miss (m; 0 when
+    no strategy is admissible) when the command takes effect at ``t_eff`` (s, the advisor's
+    clock)."""
+    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
+    best = max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
+    return pair, by_strategy, best
+
+
+def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings) -> LastMoment:
+    """The last moment to act for two tracks at ``now_s`` (s), commands taking effect
+    ``settings.latency_s`` after they are sent; the miss needed is ``required_miss_m +
+    engage_margin_m``. Raises ``InvalidInputError`` where ``outcomes`` does."""
+    need = settings.required_miss_m + settings.engage_margin_m
+
+    def enough(wait: float) -> bool:
+        return commanded_at(ref, other, now_s + wait + settings.latency_s)[2] >= need
+
+    pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
+    if m0 < need:
+        return LastMoment(0.0, m0, pair, by_strategy)
+    t_cpa, _ = straight_line_cpa(ref, other)
+    hi = max(t_cpa, 0.0)
+    lo = 0.0
+    for k in range(1, SCAN_STEPS + 1):
+        w = hi * k / SCAN_STEPS
+        if not enough(w):
+            hi = w
+            break
+        lo = w
+    else:
+        return LastMoment(hi, m0, pair, by_strategy)
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if enough(mid):
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < TOLERANCE_S:
+            break
+    return LastMoment(lo, m0, pair, by_strategy)
