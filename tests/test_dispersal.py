@@ -19,7 +19,7 @@ from advisor import (
     solve_batch,
     triple_point,
 )
-from advisor.synthesis import dispersal as disp
+from advisor.synthesis import continuation, loci
 
 THETAS = [k * math.pi / 12 for k in range(1, 12)]
 OMEGAS = [0.25, 0.4, 0.6, 0.8, 0.95, 1.0, 1.05, 1.25, 1.6, 2.5, 4.0]
@@ -60,7 +60,7 @@ def test_closed_forms_19_20_checked_by_the_direct_method(theta):
     certified root search) must give the miss (20) for all three, the times (19) for RR and LL,
     and θ0/2 for RL, with nothing better."""
     T, r = closed_form_triple(theta)
-    q, _, _ = disp._q_same(-1.0, T, r, theta, 1.0)
+    q, _, _ = loci.same_turn_start(-1.0, T, r, theta, 1.0)
     s = solve(q.imag, q.real, theta, 1.0)
     for k in ("RR", "LL", "RL"):
         assert s.candidates[k].miss == pytest.approx(r, rel=1e-10, abs=1e-13)
@@ -69,8 +69,8 @@ def test_closed_forms_19_20_checked_by_the_direct_method(theta):
     assert s.candidates["RL"].time == pytest.approx(theta / 2, abs=1e-10)
     assert s.candidates["LR"].miss <= r + 1e-12
     # and the point is the same on the three loci (the derived (17) at ω = 1)
-    qr, _, _ = disp._q_same(1.0, T, r, theta, 1.0)
-    C, _ = disp._rl_center(theta, 1.0)
+    qr, _, _ = loci.same_turn_start(1.0, T, r, theta, 1.0)
+    C, _ = loci.rl_center(theta, 1.0)
     assert abs(q - qr) < 1e-13 and abs(abs(q - C) - r) < 1e-13
 
 
@@ -181,7 +181,7 @@ def test_omega_below_one_symmetry_agrees_with_direct_continuation():
     """Where continuing directly below ω = 1 stays on the right root (θ0 = 2π/3), it must
     agree with the relabel+mirror route the code uses."""
     th, w = 2 * math.pi / 3, 0.5
-    direct = disp._omega_path(th, w, disp._triple_omega_one(th), disp._newton_triple, "test")
+    direct = continuation.omega_path(th, w, loci.triple_omega_one(th), loci.newton_triple, "test")
     tp = triple_point(th, w)
     assert direct[2] == pytest.approx(tp.miss, rel=1e-11)
     assert direct[0] == pytest.approx(tp.times["LL"], abs=1e-11)

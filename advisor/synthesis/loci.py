@@ -1,0 +1,280 @@
+r"""Loci of initial positions that reach a given miss, and the Newton correctors on them.
+
+The loci are derived here from the backward solution of (9) (``kinematics.start_from_terminal``)
+rather than copied from the transcription. With A(s, T) = (e^{isT} - 1)/(is) (``kinematics.arc``),
+q = y + i x and σ = ±1:
+
+* RR (σ = 1) and LL (σ = -1) end on a terminal zero range-rate line, φ_T = θ_T/2 - π for RR and
+  φ_T = θ_T/2 for LL, with θ_T = θ0 + σ(ω - 1)T (Property 2, (16)). The start that reaches miss
+  r in time T is
+
+      q_σ(T, r) = -σ r e^{i(θ0 + σ(1 + ω)T)/2} - e^{iθ0} A(σω, T) + A(σ, T),
+
+  the spirals (14)-(15);
+* RL ends with θ_T = 0 at T_RL = θ0/(1 + ω) (first equation of (10)); its starts with miss r
+  form the circle |q - C| = r about C = A(1, T_RL) - e^{iθ0} A(-ω, T_RL), which is (11).
+
+Then the RR-LL point solves q_LL(T_LL, r) = q_RR(T_RR, r) (the paper's (21)), the RL-LL point
+|q_LL(T_LL, r) - C| = r ((22)), the RL-RR point |q_RR(T_RR, r) - C| = r ((23)) and the triple
+point all three at once ((17)-(18)). Expanding these reproduces (18) and (21)-(23) term by term
+except for two additive "- 2" terms that the transcription has and the derivation does not: at
+the end of the second equation of (21), and in the second brace of the third equation of (18).
+The closed forms (19)-(20) do satisfy the derived equations at ω = 1 (tests check this).
+
+Everything here is for the canonical half 0 < θ0 < π (``dispersal`` maps the other half by the
+mirror symmetry). Units are the paper's: lengths in R1 = V1/ω1max, times in 1/ω1max, angles in
+radians, ω = ω2max/ω1max. The Newton correctors return None when they do not converge; the
+continuation (``continuation``) then shortens its step.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+
+#: Newton convergence on the maneuver times and r_T (non-dimensional).
+NEWTON_TOL = 1e-13
+#: ... and when rounding keeps the steps above NEWTON_TOL, steps below this still converge
+#: (the direct cross-check, at ``dispersal.CHECK_TIME``, is the final judge).
+NEWTON_STALL = 1e-11
+#: Iteration cap of each Newton corrector.
+NEWTON_ITER = 30
+
+
+def _arc(s: float, T: float) -> complex:
+    h = 0.5 * s * T
+    return cmath.exp(1j * h) * (2.0 * math.sin(h) / s)
+
+
+def same_turn_start(
+    sigma: float, T: float, r: float, theta: float, omega: float
+) -> tuple[complex, complex, complex]:
+    """Start q_σ(T, r) of the RR (σ = 1) or LL (σ = -1) path reaching miss r at time T.
+
+    The spirals (14) (LL) and (15) (RR), from the backward solution of (9) with the terminal
+    condition (5) on the terminal zero range-rate line (16).
+
+    Parameters
+    ----------
+    sigma : float
+        +1 for RR, -1 for LL (the common control σ1 = σ2).
+    T : float
+        Maneuver time, in 1/ω1max.
+    r : float
+        Miss distance r_T, in R1.
+    theta : float
+        Initial relative heading θ0, rad, in (0, π).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max.
+
+    Returns
+    -------
+    (q, dq_dT, dq_dr) : tuple of complex
+        The start q = y0 + i x0 (in R1) and its partial derivatives in T and in r.
+    """
+    ph = cmath.exp(0.5j * (theta + sigma * (1.0 + omega) * T))
+    eth = cmath.exp(1j * theta)
+    q = -sigma * r * ph - eth * _arc(sigma * omega, T) + _arc(sigma, T)
+    dT = (
+        -0.5j * r * (1.0 + omega) * ph
+        - eth * cmath.exp(1j * sigma * omega * T)
+        + cmath.exp(1j * sigma * T)
+    )
+    dr = -sigma * ph
+    return q, dT, dr
+
+
+def rl_center(theta: float, omega: float) -> tuple[complex, float]:
+    """Centre C of the RL circle of starts (11) and the RL maneuver time T_RL.
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad, in (0, π).
+    omega : float
+        Turn-rate ratio ω.
+
+    Returns
+    -------
+    (C, T_RL) : tuple of complex and float
+        C = A(1, T_RL) - e^{iθ0} A(-ω, T_RL) as y + i x, in R1; the starts of RL paths with miss
+        r form the circle |q - C| = r. T_RL = θ0/(1 + ω), in 1/ω1max (first equation of (10)).
+    """
+    T = theta / (1.0 + omega)
+    return _arc(1.0, T) - cmath.exp(1j * theta) * _arc(-omega, T), T
+
+
+def triple_omega_one(theta: float) -> tuple[float, float, float]:
+    """(T_LL, T_RR, r_T) at the triple point for ω = 1: the closed forms (19)-(20).
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad, in (0, π).
+
+    Returns
+    -------
+    (T_LL, T_RR, r_T) : tuple of float
+        The equal maneuver times (19), in 1/ω1max, and the miss (20), in R1.
+    """
+    s, c = math.sin(0.5 * theta), math.cos(0.5 * theta)
+    r = (1.0 - c) ** 2 / (s + c - 1.0)
+    T = math.acos(2.0 * s / (r + 2.0 * s))
+    return T, T, r
+
+
+def rr_ll_time_omega_one(theta: float, r: float) -> float:
+    """T_LL = T_RR on the RR-LL curve for ω = 1: Proposition 1, (24).
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad, in (0, π].
+    r : float
+        Miss distance r_T, in R1.
+
+    Returns
+    -------
+    float
+        The common maneuver time, in 1/ω1max.
+    """
+    s = math.sin(0.5 * theta)
+    return math.acos(2.0 * s / (r + 2.0 * s))
+
+
+def _solve3(J: list[list[float]], F: list[float]) -> list[float]:
+    return list(np.linalg.solve(np.array(J), -np.array(F)))
+
+
+def newton_triple(
+    theta: float, omega: float, guess: tuple[float, float, float]
+) -> tuple[float, float, float] | None:
+    """Newton's method on the triple-point conditions (17), derived form of (18).
+
+    Solves q_LL(T_LL, r) = q_RR(T_RR, r) and |q_LL(T_LL, r) - C| = r for (T_LL, T_RR, r).
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad, in (0, π).
+    omega : float
+        Turn-rate ratio ω.
+    guess : tuple of float
+        Starting (T_LL, T_RR, r_T), times in 1/ω1max, miss in R1.
+
+    Returns
+    -------
+    tuple of float or None
+        (T_LL, T_RR, r_T^tp), or None without convergence or with a non-positive component.
+    """
+    TL, TR, r = guess
+    C, _ = rl_center(theta, omega)
+    for _ in range(NEWTON_ITER):
+        qL, dL, rL = same_turn_start(-1.0, TL, r, theta, omega)
+        qR, dR, rR = same_turn_start(1.0, TR, r, theta, omega)
+        F1 = qL - qR
+        D = qL - C
+        F = [F1.real, F1.imag, abs(D) ** 2 - r * r]
+        J = [
+            [dL.real, -dR.real, (rL - rR).real],
+            [dL.imag, -dR.imag, (rL - rR).imag],
+            [2.0 * (D.conjugate() * dL).real, 0.0, 2.0 * (D.conjugate() * rL).real - 2.0 * r],
+        ]
+        try:
+            step = _solve3(J, F)
+        except np.linalg.LinAlgError:
+            return None
+        TL, TR, r = TL + step[0], TR + step[1], r + step[2]
+        if not all(math.isfinite(v) for v in (TL, TR, r)):
+            return None
+        last = max(abs(s) for s in step)
+        if last < NEWTON_TOL * max(1.0, r):
+            break
+    if last >= NEWTON_STALL * max(1.0, r):
+        return None
+    return (float(TL), float(TR), float(r)) if TL > 0 and TR > 0 and r > 0 else None
+
+
+def newton_rr_ll(
+    theta: float, omega: float, r: float, T_LL: float, T_RR: float
+) -> tuple[float, float] | None:
+    """Newton's method on the RR-LL condition q_LL(T_LL, r) = q_RR(T_RR, r), derived (21).
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad, in (0, π].
+    omega : float
+        Turn-rate ratio ω.
+    r : float
+        Miss distance r_T, in R1 (held fixed).
+    T_LL, T_RR : float
+        Starting maneuver times, in 1/ω1max.
+
+    Returns
+    -------
+    tuple of float or None
+        (T_LL, T_RR), or None without convergence or with a non-positive time.
+    """
+    TL, TR = T_LL, T_RR
+    for _ in range(NEWTON_ITER):
+        qL, dL, _ = same_turn_start(-1.0, TL, r, theta, omega)
+        qR, dR, _ = same_turn_start(1.0, TR, r, theta, omega)
+        F = qL - qR
+        det = -dL.real * dR.imag + dR.real * dL.imag
+        if det == 0.0:
+            return None
+        # [dL.re -dR.re; dL.im -dR.im] [a b] = -[F.re F.im]
+        a = (-F.real * -dR.imag - -dR.real * -F.imag) / det
+        b = (dL.real * -F.imag - dL.imag * -F.real) / det
+        TL, TR = TL + a, TR + b
+        if not (math.isfinite(TL) and math.isfinite(TR)):
+            return None
+        last = max(abs(a), abs(b))
+        if last < NEWTON_TOL:
+            break
+    if last >= NEWTON_STALL:
+        return None
+    return (TL, TR) if TL > 0 and TR > 0 else None
+
+
+def newton_rl(sigma: float, theta: float, omega: float, r: float, T: float) -> float | None:
+    """Newton's method on |q_σ(T, r) - C| = r: the RL-LL (22) or RL-RR (23) point, derived.
+
+    Parameters
+    ----------
+    sigma : float
+        -1 for the RL-LL curve (unknown T_LL), +1 for RL-RR (unknown T_RR).
+    theta : float
+        Initial relative heading θ0, rad, in (0, π).
+    omega : float
+        Turn-rate ratio ω.
+    r : float
+        Miss distance r_T, in R1 (held fixed).
+    T : float
+        Starting maneuver time of the same-turn strategy, in 1/ω1max.
+
+    Returns
+    -------
+    float or None
+        The maneuver time, or None without convergence or when it is not positive.
+    """
+    C, _ = rl_center(theta, omega)
+    for _ in range(NEWTON_ITER):
+        q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
+        D = q - C
+        f = abs(D) ** 2 - r * r
+        fp = 2.0 * (D.conjugate() * dT).real
+        if fp == 0.0:
+            return None
+        step = -f / fp
+        T += step
+        if not math.isfinite(T):
+            return None
+        if abs(step) < NEWTON_TOL:
+            break
+    if abs(step) >= NEWTON_STALL:
+        return None
+    return T if T > 0 else None
