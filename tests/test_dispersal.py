@@ -74,6 +74,19 @@ def test_closed_forms_19_20_checked_by_the_direct_method(theta):
     assert abs(q - qr) < 1e-13 and abs(abs(q - C) - r) < 1e-13
 
 
+def test_scalar_locus_is_the_backward_solution_of_9():
+    """The Newton correctors' scalar q_σ(T, r) (with partials) is the same map as the curves'
+    vectorised one, which is ``kinematics.start_from_terminal`` from the terminal point (5)."""
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        sigma = rng.choice([-1.0, 1.0])
+        T, r, theta = rng.uniform(0.01, 3.0, size=3)
+        omega = rng.uniform(0.25, 4.0)
+        q, _, _ = loci.same_turn_start(sigma, T, r, theta, omega)
+        qv = loci.same_turn_starts(np.array([sigma]), np.array([T]), np.array([r]), theta, omega)
+        assert abs(q - qv[0]) < 1e-14 * max(1.0, abs(q))
+
+
 @pytest.mark.parametrize("theta", THETAS)
 @pytest.mark.parametrize("frac", [0.05, 0.3, 0.7, 0.99])
 def test_rr_ll_times_match_24_at_omega_1(theta, frac):

@@ -33,7 +33,7 @@ from .loci import (
     newton_triple,
     rl_center,
     rr_ll_time_omega_one,
-    same_turn_start,
+    same_turn_starts,
     triple_omega_one,
 )
 
@@ -240,7 +240,6 @@ def trace_rr_ll_head_on(
         The starts q = y0 + i x0 in R1 and the maneuver times in 1/ω1max.
     """
     n = targets.size
-    q = np.empty(n, dtype=complex)
     TLs, TRs = np.empty(n), np.empty(n)
     for i, r in enumerate(targets):
         T1 = rr_ll_time_omega_one(theta, r)
@@ -251,8 +250,7 @@ def trace_rr_ll_head_on(
             lambda t, ww, g, r=r: newton_rr_ll(t, ww, r, *g),
             f"RR-LL point r_T={r:.6g} (head-on)",
         )
-        q[i] = same_turn_start(-1.0, TLs[i], r, theta, omega)[0]
-    return q, TLs, TRs
+    return same_turn_starts(-1.0, TLs, targets, theta, omega), TLs, TRs
 
 
 def trace_rr_ll(
@@ -280,7 +278,6 @@ def trace_rr_ll(
     """
     TL0, TR0, rtp = triple
     n = targets.size
-    q = np.empty(n, dtype=complex)
     TLs, TRs = np.empty(n), np.empty(n)
     state = (TL0, TR0)
     p = rtp
@@ -296,8 +293,7 @@ def trace_rr_ll(
         )
         p = r
         TLs[i], TRs[i] = state
-        q[i] = same_turn_start(-1.0, TLs[i], r, theta, omega)[0]
-    return q, TLs, TRs
+    return same_turn_starts(-1.0, TLs, targets, theta, omega), TLs, TRs
 
 
 def trace_rl(
@@ -328,15 +324,15 @@ def trace_rl(
     """
     TL0, TR0, rtp = triple
     name = "RL-LL" if sigma < 0 else "RL-RR"
+    C, T_rl = rl_center(theta, omega)
     n = targets.size
-    q = np.empty(n, dtype=complex)
     Ts = np.empty(n)
     T = TL0 if sigma < 0 else TR0
     p = rtp
     for i in range(n):
         r = float(targets[i])
         T = follow(
-            lambda rr, g: newton_rl(sigma, theta, omega, rr, g),
+            lambda rr, g: newton_rl(sigma, theta, omega, rr, g, C),
             p,
             r,
             T,
@@ -345,5 +341,4 @@ def trace_rl(
         )
         p = r
         Ts[i] = T
-        q[i] = same_turn_start(sigma, T, r, theta, omega)[0]
-    return q, Ts, rl_center(theta, omega)[1]
+    return same_turn_starts(sigma, Ts, targets, theta, omega), Ts, T_rl

@@ -26,12 +26,32 @@ FloatArray = NDArray[np.float64]
 
 
 def arc(rate: ArrayLike, t: ArrayLike) -> NDArray[np.complex128]:
-    """Displacement along a unit-speed arc, ``(e^{i rate t} - 1)/(i rate)``, exact at rate 0."""
+    """Displacement along a unit-speed arc, A(s, t) = (e^{i s t} - 1)/(i s), exact at s = 0.
+
+    The closed form of every constant-rate path in (9): A(s, t) is where a unit-speed vehicle
+    turning at rate s ends after time t, relative to its start, in the frame of its initial
+    heading (as y + i x).
+
+    Parameters
+    ----------
+    rate : array_like
+        Turn rate s, in units of ω1max (+ right, - left, 0 straight).
+    t : array_like
+        Time, in 1/ω1max; broadcast against ``rate``.
+
+    Returns
+    -------
+    ndarray of complex
+        A(s, t), in R1 (units of V1/ω1max).
+    """
     s = np.asarray(rate, dtype=float)
     t = np.asarray(t, dtype=float)
     half = 0.5 * s * t
-    # (e^{2ih} - 1)/(i s) = e^{ih} 2 sin(h)/s = e^{ih} t sinc(h/π)
-    return np.exp(1j * half) * t * np.sinc(half / np.pi)
+    # (e^{2ih} - 1)/(i s) = e^{ih} 2 sin(h)/s = e^{ih} t sin(h)/h, and e^{ih} t at h = 0. The
+    # quotient sin(h)/h directly (not np.sinc(h/π)) is exact in relative terms near h = kπ and
+    # costs fewer numpy calls, which matters to the scalar Newton steps of ``loci``.
+    ratio = np.divide(np.sin(half), half, out=np.ones(half.shape), where=half != 0.0)
+    return np.exp(1j * half) * (t * ratio)
 
 
 def relative_position_inertial(

@@ -33,6 +33,9 @@ import cmath
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .kinematics import arc, start_from_terminal
 
 #: Newton convergence on the maneuver times and r_T (non-dimensional).
 NEWTON_TOL = 1e-13
@@ -43,9 +46,29 @@ NEWTON_STALL = 1e-11
 NEWTON_ITER = 30
 
 
-def _arc(s: float, T: float) -> complex:
-    h = 0.5 * s * T
-    return cmath.exp(1j * h) * (2.0 * math.sin(h) / s)
+def _arcs(rates: tuple[float, ...], times: float | tuple[float, ...]) -> list[complex]:
+    """``kinematics.arc`` at several (rate, time) pairs in one numpy call, as Python complex.
+
+    One call per Newton iteration instead of one per arc: numpy's per-call cost on tiny arrays
+    dominates, and the scalar arithmetic around it is faster in ``cmath``.
+    """
+    return arc(rates, times).tolist()
+
+
+def _start(
+    sigma: float, T: float, r: float, theta: float, omega: float, a_w: complex, a_1: complex
+) -> tuple[complex, complex, complex]:
+    """q_σ(T, r) and its partials from the arcs a_w = A(σω, T) and a_1 = A(σ, T)."""
+    ph = cmath.exp(0.5j * (theta + sigma * (1.0 + omega) * T))
+    eth = cmath.exp(1j * theta)
+    q = -sigma * r * ph - eth * a_w + a_1
+    dT = (
+        -0.5j * r * (1.0 + omega) * ph
+        - eth * cmath.exp(1j * sigma * omega * T)
+        + cmath.exp(1j * sigma * T)
+    )
+    dr = -sigma * ph
+    return q, dT, dr
 
 
 def same_turn_start(
@@ -74,16 +97,50 @@ def same_turn_start(
     (q, dq_dT, dq_dr) : tuple of complex
         The start q = y0 + i x0 (in R1) and its partial derivatives in T and in r.
     """
-    ph = cmath.exp(0.5j * (theta + sigma * (1.0 + omega) * T))
-    eth = cmath.exp(1j * theta)
-    q = -sigma * r * ph - eth * _arc(sigma * omega, T) + _arc(sigma, T)
-    dT = (
-        -0.5j * r * (1.0 + omega) * ph
-        - eth * cmath.exp(1j * sigma * omega * T)
-        + cmath.exp(1j * sigma * T)
-    )
-    dr = -sigma * ph
-    return q, dT, dr
+    a_w, a_1 = _arcs((sigma * omega, sigma), T)
+    return _start(sigma, T, r, theta, omega, a_w, a_1)
+
+
+def same_turn_starts(
+    sigma: ArrayLike, T: ArrayLike, r: ArrayLike, theta: float, omega: float
+) -> NDArray[np.complex128]:
+    """The starts q_σ(T, r) of ``same_turn_start`` over arrays, without the partials.
+
+    Literally the backward solution of (9), ``kinematics.start_from_terminal``, from the
+    terminal point q_T = -σ r e^{iθ_T/2} (the condition (5) on the line (16)) with
+    θ_T = θ0 + σ(ω - 1)T. Used for whole curves at once; the arguments broadcast.
+
+    Parameters
+    ----------
+    sigma : array_like
+        +1 for RR, -1 for LL.
+    T : array_like
+        Maneuver times, in 1/ω1max.
+    r : array_like
+        Misses r_T, in R1.
+    theta : float
+        Initial relative heading θ0, rad, in (0, π].
+    omega : float
+        Turn-rate ratio ω.
+
+    Returns
+    -------
+    ndarray of complex
+        The starts q = y0 + i x0, in R1.
+    """
+    sigma = np.asarray(sigma, dtype=float)
+    T = np.asarray(T, dtype=float)
+    theta_T = theta + sigma * (omega - 1.0) * T
+    q_T = -sigma * np.asarray(r, dtype=float) * np.exp(0.5j * theta_T)
+    return start_from_terminal(q_T, theta, sigma, sigma * omega, T)
+
+
+def _same_turn_pair(
+    T_LL: float, T_RR: float, r: float, theta: float, omega: float
+) -> tuple[tuple[complex, complex, complex], tuple[complex, complex, complex]]:
+    """``same_turn_start`` for LL at T_LL and RR at T_RR, with one call of ``kinematics.arc``."""
+    lw, l1, rw, r1 = _arcs((-omega, -1.0, omega, 1.0), (T_LL, T_LL, T_RR, T_RR))
+    return _start(-1.0, T_LL, r, theta, omega, lw, l1), _start(1.0, T_RR, r, theta, omega, rw, r1)
 
 
 def rl_center(theta: float, omega: float) -> tuple[complex, float]:
@@ -103,7 +160,8 @@ def rl_center(theta: float, omega: float) -> tuple[complex, float]:
         r form the circle |q - C| = r. T_RL = θ0/(1 + ω), in 1/ω1max (first equation of (10)).
     """
     T = theta / (1.0 + omega)
-    return _arc(1.0, T) - cmath.exp(1j * theta) * _arc(-omega, T), T
+    a_1, a_w = _arcs((1.0, -omega), T)
+    return a_1 - cmath.exp(1j * theta) * a_w, T
 
 
 def triple_omega_one(theta: float) -> tuple[float, float, float]:
@@ -172,8 +230,7 @@ def newton_triple(
     TL, TR, r = guess
     C, _ = rl_center(theta, omega)
     for _ in range(NEWTON_ITER):
-        qL, dL, rL = same_turn_start(-1.0, TL, r, theta, omega)
-        qR, dR, rR = same_turn_start(1.0, TR, r, theta, omega)
+        (qL, dL, rL), (qR, dR, rR) = _same_turn_pair(TL, TR, r, theta, omega)
         F1 = qL - qR
         D = qL - C
         F = [F1.real, F1.imag, abs(D) ** 2 - r * r]
@@ -220,8 +277,7 @@ def newton_rr_ll(
     """
     TL, TR = T_LL, T_RR
     for _ in range(NEWTON_ITER):
-        qL, dL, _ = same_turn_start(-1.0, TL, r, theta, omega)
-        qR, dR, _ = same_turn_start(1.0, TR, r, theta, omega)
+        (qL, dL, _), (qR, dR, _) = _same_turn_pair(TL, TR, r, theta, omega)
         F = qL - qR
         det = -dL.real * dR.imag + dR.real * dL.imag
         if det == 0.0:
@@ -240,7 +296,9 @@ def newton_rr_ll(
     return (TL, TR) if TL > 0 and TR > 0 else None
 
 
-def newton_rl(sigma: float, theta: float, omega: float, r: float, T: float) -> float | None:
+def newton_rl(
+    sigma: float, theta: float, omega: float, r: float, T: float, center: complex | None = None
+) -> float | None:
     """Newton's method on |q_σ(T, r) - C| = r: the RL-LL (22) or RL-RR (23) point, derived.
 
     Parameters
@@ -255,13 +313,15 @@ def newton_rl(sigma: float, theta: float, omega: float, r: float, T: float) -> f
         Miss distance r_T, in R1 (held fixed).
     T : float
         Starting maneuver time of the same-turn strategy, in 1/ω1max.
+    center : complex, optional
+        ``rl_center(theta, omega)[0]`` if already known (it depends on θ0 and ω only).
 
     Returns
     -------
     float or None
         The maneuver time, or None without convergence or when it is not positive.
     """
-    C, _ = rl_center(theta, omega)
+    C = rl_center(theta, omega)[0] if center is None else center
     for _ in range(NEWTON_ITER):
         q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
         D = q - C
