@@ -211,10 +211,10 @@ def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
             status[k] = NOT_CONVERGING
         return
     for k in range(4):
-        T, rT, st = first_cpa(x, y, th, _S1[k], omega * _S2[k], nu, t_max)
+        T, rT, code = first_cpa(x, y, th, _S1[k], omega * _S2[k], nu, t_max)
         miss[k] = rT
         time[k] = T
-        status[k] = st
+        status[k] = code
 
 
 @njit(cache=True)
@@ -223,19 +223,19 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
 
     Layout: miss[0:4], time[4:8], status[8:12], winner, tie_break, deficit, advantage.
     """
-    out = np.empty(16)
-    miss = out[0:4]
-    time = out[4:8]
+    flat = np.empty(16)
+    miss = flat[0:4]
+    time = flat[4:8]
     status = np.empty(4, dtype=np.int64)
     evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status)
-    winner, tie, deficit, adv = paper_rule(miss, time, status, tie_tol)
+    winner, tie, deficit, advantage = paper_rule(miss, time, status, tie_tol)
     for k in range(4):
-        out[8 + k] = status[k]
-    out[12] = winner
-    out[13] = 1.0 if tie else 0.0
-    out[14] = deficit
-    out[15] = adv
-    return out
+        flat[8 + k] = status[k]
+    flat[12] = winner
+    flat[13] = 1.0 if tie else 0.0
+    flat[14] = deficit
+    flat[15] = advantage
+    return flat
 
 
 @njit(cache=True)
@@ -246,11 +246,9 @@ def _solve_row(i, t_max, inputs, outputs):
         winner[i] = -1
         return
     evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, miss[i], time[i], status[i])
-    w, tb, de, ad = paper_rule(miss[i], time[i], status[i], tie_tol[i])
-    winner[i] = w
-    tie[i] = tb
-    deficit[i] = de
-    advantage[i] = ad
+    winner[i], tie[i], deficit[i], advantage[i] = paper_rule(
+        miss[i], time[i], status[i], tie_tol[i]
+    )
 
 
 @njit(cache=True)
@@ -296,10 +294,10 @@ def first_cpa_piecewise(x0, y0, theta0, nu, durations, rates1, rates2):
     x, y, th = x0, y0, theta0
     t0 = 0.0
     for k in range(durations.shape[0]):
-        T, r, st = first_cpa(x, y, th, rates1[k], rates2[k], nu, durations[k])
-        if st == OK:
+        T, r, code = first_cpa(x, y, th, rates1[k], rates2[k], nu, durations[k])
+        if code == OK:
             return t0 + T, r, OK
-        if st == NOT_CONVERGING:
+        if code == NOT_CONVERGING:
             if k == 0:
                 return 0.0, r, NOT_CONVERGING
             return t0, r, OK

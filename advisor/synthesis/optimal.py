@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DivergingStartError, InvalidInputError, NoClosestApproachError
-from . import closest_approach as _ca
+from . import closest_approach
 from .strategies import STRATEGIES, Strategy
 
 #: Default tie tolerance on the miss distance: numerical noise (the kernel resolves r_T to
@@ -182,30 +182,34 @@ def solve(
     """
     x, y, theta, omega, tie_tol, nu = (float(v) for v in (x, y, theta, omega, tie_tol, speed_ratio))
     _check_scalar(x, y, theta, omega, tie_tol, nu)
-    out = _ca.solve_state(x, y, theta, omega, nu, T_MAX, tie_tol)
-    status = out[8:12]
-    if np.all(status == _ca.NOT_CONVERGING):
+    flat = closest_approach.solve_state(x, y, theta, omega, nu, T_MAX, tie_tol)
+    status = flat[8:12]
+    if np.all(status == closest_approach.NOT_CONVERGING):
         th = theta % (2.0 * math.pi)
         rdot = (x * nu * math.sin(th) + y * (nu * math.cos(th) - 1.0)) / math.hypot(x, y)
         raise DivergingStartError(
             f"diverging start: range rate at t = 0 is {rdot:+.6g} >= 0 "
             "(the pair is not closing, no maneuver is needed)"
         )
-    winner = int(out[12])
+    winner = int(flat[12])
     if winner < 0:
         raise NoClosestApproachError("no closest approach found within the search horizon")
     candidates = {
-        s: (Candidate(float(out[k]), float(out[4 + k])) if status[k] == _ca.OK else None)
+        s: (
+            Candidate(float(flat[k]), float(flat[4 + k]))
+            if status[k] == closest_approach.OK
+            else None
+        )
         for k, s in enumerate(STRATEGIES)
     }
-    tie = bool(out[13])
+    tie = bool(flat[13])
     return Solution(
         strategy=STRATEGIES[winner],
-        miss=float(out[winner]),
-        time=float(out[4 + winner]),
+        miss=float(flat[winner]),
+        time=float(flat[4 + winner]),
         tie_break=tie,
-        miss_deficit=float(out[14]),
-        time_advantage=float(out[15]) if tie else None,
+        miss_deficit=float(flat[14]),
+        time_advantage=float(flat[15]) if tie else None,
         candidates=candidates,
         x=x,
         y=y,
@@ -242,10 +246,6 @@ class BatchSolution:
     time_advantage: NDArray[np.float64]
     candidates: Mapping[Strategy, BatchCandidate]
     error: NDArray[np.int8]
-
-    @property
-    def ok(self) -> NDArray[np.bool_]:
-        return self.error == E_OK
 
     def row(self, index: int | tuple[int, ...]) -> dict[str, Any]:
         """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved)."""
@@ -323,17 +323,17 @@ def solve_batch(
     deficit = np.full(n, np.nan)
     advantage = np.full(n, np.nan)
     threaded = n >= THREADED_MIN if threads is None else threads
-    kernel = _ca.solve_many_threaded if threaded else _ca.solve_many
+    kernel = closest_approach.solve_many_threaded if threaded else closest_approach.solve_many
     kernel(
         T_MAX,
         (xf, yf, thf, wf, nf, tf, valid),
         (miss, time, status, winner, tie, deficit, advantage),
     )
-    diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
+    diverging = valid & np.all(status == closest_approach.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT
     solved = error == E_OK
-    admissible = status == _ca.OK
+    admissible = status == closest_approach.OK
     miss[~admissible] = np.nan
     time[~admissible] = np.nan
     code = np.where(solved, winner, -1)

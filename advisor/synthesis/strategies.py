@@ -42,16 +42,8 @@ class Strategy(StrEnum):
         """The same maneuver named with vehicle 2 as the reference: the letters swap places."""
         return Strategy(self.value[::-1])
 
-    @classmethod
-    def from_code(cls, code: int) -> Strategy:
-        return _ORDER[code]
-
 
 _ORDER: tuple[Strategy, ...] = (Strategy.RR, Strategy.LL, Strategy.RL, Strategy.LR)
 
 #: All strategies in their array order (RR, LL, RL, LR).
 STRATEGIES: tuple[Strategy, ...] = _ORDER
-
-#: sigma1 and sigma2 per strategy code, as plain tuples for compiled kernels.
-SIGMA1: tuple[float, ...] = tuple(float(s.sigma1) for s in _ORDER)
-SIGMA2: tuple[float, ...] = tuple(float(s.sigma2) for s in _ORDER)
