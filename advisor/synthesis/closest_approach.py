@@ -1,8 +1,9 @@
 r"""First closest approach of a constant-turn pair, and the optimal choice among the strategies.
 
-Compiled with numba (``cache=True``): one state costs about a microsecond, so the same kernel
-serves the scalar call, batches and the advisory loop, and results are bitwise identical
-between them.
+Compiled with numba (``cache=True``): one state (four strategies) costs a few microseconds, so
+the same kernel serves the scalar call, batches and the advisory loop, and results are bitwise
+identical between them. Units are the paper's: positions in R1 = V1/ω1max, times in 1/ω1max,
+rates in ω1max, angles in radians; ν = V2/V1.
 
 The root search
 ---------------
@@ -26,9 +27,9 @@ amount never passes the first root, and the iterates increase monotonically towa
 below. Near a simple root τ* is a Newton step less a term of order (M + g'') e²/g', so the
 convergence is quadratic. The minorant (left) has a root τ_up when g' > 0 and g'² + 2Mg ≥ 0;
 then g(t + τ_up) ≥ 0 and the first root lies in [t + τ*, t + τ_up]. The loop stops when that
-certified bracket is narrower than ``T_TOL`` (1e-13) and returns its midpoint, or when g(t) ≥ 0
-lands exactly on the root. A tangency (g touching 0 from below) is a closest approach by (2)
-and is returned as one.
+certified bracket is narrower than ``T_TOL`` (1e-13) and returns the point one Newton step on
+from t, which lies inside it, or when g(t) ≥ 0 lands exactly on the root. A tangency (g
+touching 0 from below) is a closest approach by (2) and is returned as one.
 
 Two bounds M are used, in the two branches of ``first_cpa``:
 
@@ -88,8 +89,27 @@ def _turn(s, t):
 def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
     """First closest approach under constant rates s1 (vehicle 1) and s2 (vehicle 2).
 
-    Returns ``(T, r_T, status)``; ``status`` is OK, NOT_CONVERGING (ṙ(0) ≥ 0) or NO_ROOT (none
-    before ``t_max``). The search is certified, see the module docstring.
+    The maneuver time T is the first t > 0 with ṙ = 0, (2), from a start with ṙ(0) < 0, (3).
+    The search is certified, see the module docstring.
+
+    Parameters
+    ----------
+    x0, y0 : float
+        Vehicle 2's initial position in vehicle 1's body frame, in R1.
+    theta0 : float
+        Initial relative heading θ0, rad.
+    s1, s2 : float
+        Turn rates in units of ω1max: σ1 and ω σ2 for a strategy; either may be 0 (straight).
+    nu : float
+        Speed ratio ν = V2/V1.
+    t_max : float
+        Search horizon, in 1/ω1max.
+
+    Returns
+    -------
+    (T, r_T, status) : tuple
+        Maneuver time (1/ω1max), miss distance (R1) and OK, NOT_CONVERGING (ṙ(0) ≥ 0, then
+        T = 0 and r_T the initial range) or NO_ROOT (none before ``t_max``).
     """
     q0 = complex(y0, x0)
     e20 = nu * complex(math.cos(theta0), math.sin(theta0))
@@ -172,10 +192,20 @@ def paper_rule(miss, time, status, tie_tol):
     is deterministic, and it is the rules-of-the-air "both turn right" where the times are
     equal by symmetry (ω = 1 on the RR-LL curve, and the head-on case θ0 = π).
 
-    Returns ``(winner, tie_break, miss_deficit, time_advantage)``: winner -1 if no strategy
-    is admissible; ``tie_break`` when two or more candidates were tied on miss so the time
-    decided; ``miss_deficit`` = best miss - chosen miss; ``time_advantage`` = how much
-    sooner the chosen strategy ends than the next tied one (NaN without a tie).
+    Parameters
+    ----------
+    miss, time, status : arrays of length 4
+        Each strategy's r_T (R1), T (1/ω1max) and status, in the order RR, LL, RL, LR.
+    tie_tol : float
+        Misses within this of the best (R1) are tied.
+
+    Returns
+    -------
+    (winner, tie_break, miss_deficit, time_advantage) : tuple
+        winner -1 if no strategy is admissible; ``tie_break`` when two or more candidates were
+        tied on miss so the time decided; ``miss_deficit`` = best miss - chosen miss (R1);
+        ``time_advantage`` = how much sooner the chosen strategy ends than the next tied one
+        (1/ω1max; NaN without a tie).
     """
     best = -1.0
     for k in range(4):
@@ -201,7 +231,12 @@ def paper_rule(miss, time, status, tie_tol):
 
 @njit(cache=True)
 def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
-    """Fill ``miss``, ``time``, ``status`` (length 4, order RR, LL, RL, LR) for one state."""
+    """Fill ``miss``, ``time``, ``status`` (length 4, order RR, LL, RL, LR) for one state.
+
+    (x, y) in R1, θ in rad, ω the turn-rate ratio, ν = V2/V1, ``t_max`` in 1/ω1max; each
+    strategy is ``first_cpa`` at rates (σ1, ω σ2). A start with ṙ(0) ≥ 0 (the first row of
+    (1)) marks all four NOT_CONVERGING with T = 0 and r_T the initial range.
+    """
     th = theta % TWO_PI
     # r ṙ(0) is the same for every strategy: ν x sin θ + y (ν cos θ - 1)
     if x * (nu * math.sin(th)) + y * (nu * math.cos(th) - 1.0) >= 0.0:
@@ -221,7 +256,8 @@ def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
 def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
     """Evaluate the four strategies and decide; returns a flat float array of length 16.
 
-    Layout: miss[0:4], time[4:8], status[8:12], winner, tie_break, deficit, advantage.
+    Arguments as in ``evaluate_state``, ``tie_tol`` as in ``paper_rule``. Layout: miss[0:4]
+    (R1), time[4:8] (1/ω1max), status[8:12], winner, tie_break, deficit, advantage.
     """
     flat = np.empty(16)
     miss = flat[0:4]
@@ -273,7 +309,11 @@ def solve_many_threaded(t_max, inputs, outputs):
 
 @njit(cache=True)
 def propagate(x0, y0, theta0, s1, s2, nu, T):
-    """Body-frame state (x, y, θ) after time T at constant rates (the forward closed form)."""
+    """Body-frame state (x, y, θ) after time T at constant rates (the forward closed form).
+
+    (x0, y0) and the result's (x, y) in R1, θ in rad, rates s1, s2 in ω1max, ν = V2/V1, T in
+    1/ω1max. The same map as ``kinematics.relative_state``, inside numba (via ``_turn``).
+    """
     e1, a1 = _turn(s1, T)
     _, a2 = _turn(s2, T)
     d = complex(y0, x0) + nu * complex(math.cos(theta0), math.sin(theta0)) * a2 - a1
@@ -289,7 +329,8 @@ def first_cpa_piecewise(x0, y0, theta0, nu, durations, rates1, rates2):
     should be long (it is searched up to its duration). Each segment is searched with the
     certified kernel and, without a root, propagated exactly to the next. r ṙ is continuous
     across breakpoints (positions and velocities are), so a segment that starts with ṙ ≥ 0
-    means the closest approach is at that breakpoint. Returns ``(T, r_T, status)``.
+    means the closest approach is at that breakpoint. Units as in ``first_cpa`` (durations in
+    1/ω1max, rates in ω1max). Returns ``(T, r_T, status)`` as ``first_cpa`` does.
     """
     x, y, th = x0, y0, theta0
     t0 = 0.0

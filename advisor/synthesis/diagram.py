@@ -1,4 +1,4 @@
-"""Synthesis-of-optimal-control diagram data (the paper's Figures 2-7) as plain arrays.
+"""Synthesis-of-optimal-control diagram data (the paper's Figures 2-4, 6, 7) as plain arrays.
 
 For given θ0 and ω: the optimal strategy over a grid of initial positions, the zero range-rate
 line (Property 1), the dispersal curves and the triple point (Section V), and the optimal
@@ -8,6 +8,7 @@ logging layer draws these; nothing here draws or logs.
 
 Trajectories are in vehicle 1's body frame, as in the paper's figures: the path of vehicle 2
 relative to vehicle 1, which starts at the initial position and ends at the closest approach.
+Units are the paper's: lengths in R1 = V1/ω1max, times in 1/ω1max, angles in radians.
 """
 
 from __future__ import annotations
@@ -37,7 +38,11 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A relative path in vehicle 1's body frame for one strategy, from t = 0 to T."""
+    """A relative path in vehicle 1's body frame for one strategy, from t = 0 to T.
+
+    ``t`` in 1/ω1max (200 samples), ``x``, ``y`` in R1; ``miss`` the final range (R1) and
+    ``time`` the maneuver time T (1/ω1max).
+    """
 
     strategy: Strategy
     label: str
@@ -50,7 +55,10 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class Line:
-    """A line through the origin at bearing ``phi`` (clockwise from +y), clipped to the grid."""
+    """A line through the origin at bearing ``phi`` (rad, clockwise from +y), across the grid.
+
+    ``x``, ``y``: its two end points, in R1, at √2 times the grid's half-width from the origin.
+    """
 
     name: str
     phi: float
@@ -61,7 +69,13 @@ class Line:
 @dataclass(frozen=True)
 class SynthesisDiagram:
     """Everything in one synthesis diagram. ``region[j, i]`` is the strategy code (0 RR, 1 LL,
-    2 RL, 3 LR) at (x[i], y[j]), -1 where the start is diverging (ṙ(0) ≥ 0) or invalid."""
+    2 RL, 3 LR) at (x[i], y[j]), -1 where the start is diverging (ṙ(0) ≥ 0) or invalid.
+
+    ``x``, ``y``: the grid axes, in R1; ``miss``: the optimal miss r_T there, in R1 (NaN where
+    unsolved); ``tie_break``: where the maneuver time decided; ``terminal_lines``: the lines
+    (16) on which the reference point's RR and LL trajectories end; ``reference``: that RR-LL
+    dispersal point (None if the requested miss is beyond the triple point's).
+    """
 
     theta: float
     omega: float
@@ -79,6 +93,7 @@ class SynthesisDiagram:
 
     @property
     def extent(self) -> float:
+        """Half-width of the grid, in R1."""
         return float(self.x[-1])
 
 
@@ -108,7 +123,26 @@ def synthesis_diagram(
 
     ``extent`` defaults to 1.5 times the triple point's distance, within [2, 20] radii.
     ``reference_miss`` (default half the triple point's miss, or 1 head-on) picks the RR-LL
-    dispersal point whose trajectories and terminal lines are included.
+    dispersal point whose trajectories and terminal lines (16) are included.
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad (clockwise).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max.
+    n : int
+        Grid points per side, 2 to 4000.
+    extent : float, optional
+        Half-width of the grid, in R1.
+    reference_miss : float, optional
+        Miss r_T of the reference RR-LL dispersal point, in R1 (below r_T^tp).
+
+    Returns
+    -------
+    SynthesisDiagram
+        The regions (``solve_batch`` over the grid), the zero range-rate line (Property 1), the
+        dispersal curves and triple point (Section V) and the trajectories.
     """
     if not (isinstance(n, int) and 2 <= n <= 4000):
         raise InvalidInputError(f"grid size n must be an integer in [2, 4000], got {n!r}")

@@ -63,7 +63,29 @@ def relative_position_inertial(
     t: ArrayLike,
     speed_ratio: ArrayLike = 1.0,
 ) -> NDArray[np.complex128]:
-    """Relative position ``d(t) = y + i x`` in the inertial frame of vehicle 1 at t = 0."""
+    """Relative position ``d(t) = y + i x`` in the inertial frame of vehicle 1 at t = 0.
+
+    d(t) = q0 + ν e^{iθ0} A(rate2, t) - A(rate1, t), the closed-form solution of (9) under
+    constant rates (module docstring).
+
+    Parameters
+    ----------
+    x0, y0 : array_like
+        Vehicle 2's initial position in vehicle 1's body frame, in R1 = V1/ω1max.
+    theta0 : array_like
+        Initial relative heading θ0, rad (clockwise).
+    rate1, rate2 : array_like
+        Constant turn rates of vehicles 1 and 2, in units of ω1max (σ1 and ω σ2 for a strategy).
+    t : array_like
+        Time, in 1/ω1max.
+    speed_ratio : array_like
+        ν = V2/V1 (1 in the paper).
+
+    Returns
+    -------
+    ndarray of complex
+        d(t), in R1; all arguments broadcast.
+    """
     q0 = np.asarray(y0, dtype=float) + 1j * np.asarray(x0, dtype=float)
     nu = np.asarray(speed_ratio, dtype=float)
     return q0 + nu * np.exp(1j * np.asarray(theta0, dtype=float)) * arc(rate2, t) - arc(rate1, t)
@@ -82,6 +104,16 @@ def relative_state(
 
     This is the exact solution of the forward equations (conventions; the paper's (9) in
     forward time), θ left unwrapped.
+
+    Parameters
+    ----------
+    x0, y0, theta0, rate1, rate2, t, speed_ratio : array_like
+        As in ``relative_position_inertial`` (R1, rad, ω1max, 1/ω1max, V2/V1).
+
+    Returns
+    -------
+    (x, y, theta) : tuple of ndarray
+        Body-frame position in R1 and relative heading θ(t) = θ0 + (rate2 - rate1) t in rad.
     """
     t = np.asarray(t, dtype=float)
     r1 = np.asarray(rate1, dtype=float)
@@ -94,7 +126,22 @@ def relative_state(
 def range_rate(
     x: ArrayLike, y: ArrayLike, theta: ArrayLike, speed_ratio: ArrayLike = 1.0
 ) -> FloatArray:
-    """ṙ = ν cos(θ - φ) - cos φ (first row of the paper's (1); ν = 1 there)."""
+    """ṙ = ν cos(θ - φ) - cos φ (first row of the paper's (1); ν = 1 there).
+
+    Parameters
+    ----------
+    x, y : array_like
+        Vehicle 2's position in vehicle 1's body frame, in R1 (not both zero).
+    theta : array_like
+        Relative heading θ, rad.
+    speed_ratio : array_like
+        ν = V2/V1.
+
+    Returns
+    -------
+    ndarray
+        Range rate ṙ, in units of V1 (R1 per 1/ω1max).
+    """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     theta = np.asarray(theta, dtype=float)
@@ -119,6 +166,24 @@ def start_from_terminal(
         q0 = e^{i σ1 T} q_T - ν e^{iθ0} A(ω σ2, T) + A(σ1, T).
 
     The paper's loci (10)-(15) are this map with the terminal conditions (4)-(5) inserted.
+
+    Parameters
+    ----------
+    q_terminal : array_like
+        Terminal position q_T = y_T + i x_T in vehicle 1's body frame at time T, in R1.
+    theta0 : array_like
+        Initial relative heading θ0, rad.
+    rate1, rate2 : array_like
+        Constant turn rates, in units of ω1max (σ1 and ω σ2 for a strategy).
+    T : array_like
+        Maneuver time, in 1/ω1max.
+    speed_ratio : array_like
+        ν = V2/V1.
+
+    Returns
+    -------
+    ndarray of complex
+        The initial position q0 = y0 + i x0, in R1.
     """
     T = np.asarray(T, dtype=float)
     r1 = np.asarray(rate1, dtype=float)

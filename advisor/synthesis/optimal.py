@@ -3,10 +3,13 @@
 ``solve`` evaluates the four constant strategies RR, LL, RL, LR exactly (closed-form arcs and a
 certified first-root search, ``closest_approach``), keeps the largest miss distance r_T and,
 among the strategies within ``tie_tol`` of it, the shortest maneuver time T (Section VI).
-``solve_batch`` is the same over arrays and is exactly equal to it element by element.
+Each strategy's maneuver ends at its first closest approach, (2), and is admissible only from a
+closing start, (3). ``solve_batch`` is the same over arrays and is bitwise equal to it element
+by element (both run ``closest_approach.evaluate_state`` and ``paper_rule``).
 
 States are non-dimensional, as in the paper: (x, y) is vehicle 2's position in vehicle 1's body
-frame in units of R1 = V/ω1max, θ the relative heading (radians, clockwise), ω = ω2max/ω1max.
+frame in units of R1 = V1/ω1max, θ the relative heading (radians, clockwise), ω = ω2max/ω1max;
+times are in units of 1/ω1max. The speed ratio ν = V2/V1 extends the paper's ν = 1.
 """
 
 from __future__ import annotations
@@ -94,7 +97,9 @@ class Solution:
     ``tie_break`` is True when two or more strategies were within ``tie_tol`` of the best miss,
     so the maneuver time decided. ``miss_deficit`` is the best miss minus the chosen one (≥ 0,
     at most ``tie_tol``); ``time_advantage`` is how much sooner the chosen strategy ends than
-    the next tied one (None without a tie).
+    the next tied one (None without a tie). Misses are in R1, times in 1/ω1max; ``candidates``
+    holds None for a strategy that found no closest approach; ``x`` ... ``speed_ratio`` echo the
+    state solved (θ as given, not reduced mod 2π).
     """
 
     strategy: Strategy
@@ -177,8 +182,34 @@ def solve(
     ``speed_ratio`` ν = V2/V1 extends the paper's equal-speed model: vehicle 2 flies at ν in
     units of vehicle 1's speed (the dispersal curves of ``dispersal`` hold for ν = 1 only).
 
-    Raises ``InvalidInputError`` for NaN, infinite or out-of-range input and
-    ``DivergingStartError`` when ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
+    Parameters
+    ----------
+    x, y : float
+        Vehicle 2's position in vehicle 1's body frame (x right, y ahead), in R1; the range
+        must be in (0, ``RANGE_MAX``].
+    theta : float
+        Relative heading θ0, rad, clockwise (any value; taken mod 2π).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max, in [``OMEGA_MIN``, ``OMEGA_MAX``].
+    tie_tol : float
+        Misses within this of the best (in R1) tie, and then the shortest time wins.
+    speed_ratio : float
+        ν = V2/V1, in [``SPEED_RATIO_MIN``, ``SPEED_RATIO_MAX``].
+
+    Returns
+    -------
+    Solution
+        The chosen strategy, its miss r_T (R1) and maneuver time T (1/ω1max), and every
+        strategy's outcome.
+
+    Raises
+    ------
+    InvalidInputError
+        NaN, infinite or out-of-range input.
+    DivergingStartError
+        ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
+    NoClosestApproachError
+        No strategy reaches a closest approach within ``T_MAX``.
     """
     x, y, theta, omega, tie_tol, nu = (float(v) for v in (x, y, theta, omega, tie_tol, speed_ratio))
     _check_scalar(x, y, theta, omega, tie_tol, nu)
@@ -222,7 +253,8 @@ def solve(
 
 @dataclass(frozen=True, slots=True)
 class BatchCandidate:
-    """One strategy over a batch: NaN where it is not admissible or the row is invalid."""
+    """One strategy over a batch: miss r_T (R1) and time T (1/ω1max), NaN where the strategy is
+    not admissible or the row is invalid."""
 
     miss: NDArray[np.float64]
     time: NDArray[np.float64]
@@ -248,7 +280,10 @@ class BatchSolution:
     error: NDArray[np.int8]
 
     def row(self, index: int | tuple[int, ...]) -> dict[str, Any]:
-        """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved)."""
+        """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved).
+
+        ``index`` is a flat index or a tuple into the broadcast shape.
+        """
         err = int(self.error[index])
         if err != E_OK:
             return {
@@ -290,9 +325,20 @@ def solve_batch(
 ) -> BatchSolution:
     """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised.
 
-    ``threads``: split the rows across numba's threads (all cores). Default: only for batches
-    of at least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
-    bitwise the same either way.
+    Parameters
+    ----------
+    x, y, theta, omega, tie_tol, speed_ratio : array_like
+        As in ``solve`` (R1, R1, rad, ω, R1, ν), broadcast against each other.
+    threads : bool, optional
+        Split the rows across numba's threads (all cores). Default: only for batches of at
+        least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
+        bitwise the same either way.
+
+    Returns
+    -------
+    BatchSolution
+        Every field in the broadcast shape; element by element bitwise equal to ``solve``
+        where ``error`` is 0 (``E_OK``), otherwise the ``E_*`` code of the reason.
     """
     xb, yb, thb, wb, tb, nb = np.broadcast_arrays(
         *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol, speed_ratio))
