@@ -111,6 +111,45 @@ def _trajectory(
     return Trajectory(strategy, label, t, x, y, float(np.hypot(x[-1], y[-1])), T)
 
 
+def _curves(rr_ll: DispersalCurve, extent: float) -> dict[Curve, DispersalCurve]:
+    """The RR-LL curve and, away from head-on, the two RL (LR for θ0 > π) curves.
+
+    The RL curves are traced far enough (in miss, R1) to cross a grid of half-width ``extent``.
+    """
+    theta, w, triple = rr_ll.theta, rr_ll.omega, rr_ll.triple
+    curves: dict[Curve, DispersalCurve] = {Curve.RR_LL: rr_ll}
+    if triple is None:
+        return curves
+    mirrored = (theta % (2 * math.pi)) > math.pi + 1e-9
+    opposite = Strategy.LR if mirrored else Strategy.RL
+    for other in (Strategy.LL, Strategy.RR):
+        c = Curve.from_strategies(opposite, other)
+        # far enough to cross the grid: the curves run roughly radially outwards
+        curves[c] = dispersal_curve(c, theta, w, miss_max=triple.miss + 2.0 * extent)
+    return curves
+
+
+def _reference_paths(
+    reference: DispersalPoint, extent: float
+) -> tuple[dict[Strategy, Line], list[Trajectory]]:
+    """The RR and LL trajectories from an RR-LL dispersal point and the lines (16) they end on.
+
+    ``extent``: the grid's half-width, in R1, to which the lines are drawn.
+    """
+    theta, w = reference.theta, reference.omega
+    th = theta % (2 * math.pi)
+    terminal: dict[Strategy, Line] = {}
+    trajectories: list[Trajectory] = []
+    for s in (Strategy.RR, Strategy.LL):
+        T = reference.times[s]
+        label = f"{s.value} from the RR-LL dispersal point"
+        trajectories.append(_trajectory(s, label, reference.x, reference.y, theta, w, T))
+        # (16): θ_T = θ0 + σ1(ω - 1)T, and the path ends on the line φ_T = θ_T/2 (mod π)
+        theta_T = th + s.sigma1 * (w - 1.0) * T
+        terminal[s] = _line(f"{s.value} terminal zero range rate", 0.5 * theta_T, extent)
+    return terminal, trajectories
+
+
 def synthesis_diagram(
     theta: float,
     omega: float,
@@ -149,19 +188,12 @@ def synthesis_diagram(
     rr_ll = dispersal_curve(Curve.RR_LL, theta, omega)
     triple = rr_ll.triple
     w = rr_ll.omega
-    mirrored = (theta % (2 * math.pi)) > math.pi + 1e-9
-    opposite = Strategy.LR if mirrored else Strategy.RL
-    curves: dict[Curve, DispersalCurve] = {Curve.RR_LL: rr_ll}
     if extent is None:
         ref = math.hypot(triple.x, triple.y) if triple is not None else 2.0
         extent = min(20.0, max(2.0, 1.5 * ref))
     if not (math.isfinite(extent) and extent > 0):
         raise InvalidInputError(f"extent must be a finite number > 0, got {extent!r}")
-    if triple is not None:
-        for other in (Strategy.LL, Strategy.RR):
-            c = Curve.from_strategies(opposite, other)
-            # far enough to cross the grid: the curves run roughly radially outwards
-            curves[c] = dispersal_curve(c, theta, w, miss_max=triple.miss + 2.0 * extent)
+    curves = _curves(rr_ll, extent)
 
     xs = np.linspace(-extent, extent, n)
     ys = np.linspace(-extent, extent, n)
@@ -179,22 +211,7 @@ def synthesis_diagram(
     trajectories: list[Trajectory] = []
     if triple is None or r_ref < triple.miss:
         reference = dispersal_point(Curve.RR_LL, theta, w, r_ref)
-        for s in (Strategy.RR, Strategy.LL):
-            T = reference.times[s]
-            trajectories.append(
-                _trajectory(
-                    s,
-                    f"{s.value} from the RR-LL dispersal point",
-                    reference.x,
-                    reference.y,
-                    theta,
-                    w,
-                    T,
-                )
-            )
-            # (16): θ_T = θ0 + σ1(ω - 1)T, and the path ends on the line φ_T = θ_T/2 (mod π)
-            theta_T = th + s.sigma1 * (w - 1.0) * T
-            terminal[s] = _line(f"{s.value} terminal zero range rate", 0.5 * theta_T, extent)
+        terminal, trajectories = _reference_paths(reference, extent)
     if triple is not None:
         for s, T in triple.times.items():
             trajectories.append(

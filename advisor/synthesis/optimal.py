@@ -313,6 +313,53 @@ class BatchSolution:
 _STRATEGY_NAMES = np.array([s.value for s in STRATEGIES] + [""])
 
 
+def _flat_columns(*arrays: ArrayLike) -> tuple[tuple[NDArray[np.float64], ...], tuple[int, ...]]:
+    """Broadcast the inputs, return them as flat contiguous float64 copies and the shape."""
+    broadcast = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in arrays))
+    shape = broadcast[0].shape
+    return tuple(np.array(a, dtype=np.float64).ravel() for a in broadcast), shape
+
+
+def _input_errors(xf, yf, thf, wf, tf, nf) -> NDArray[np.int8]:
+    """The ``E_*`` code of every row's input (0 where valid); later checks take precedence."""
+    error = np.zeros(xf.size, dtype=np.int8)
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = (
+            np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf) & np.isfinite(nf)
+        )
+        r = np.hypot(xf, yf)
+        error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
+        error[r > RANGE_MAX] = E_RANGE
+        error[~((nf >= SPEED_RATIO_MIN) & (nf <= SPEED_RATIO_MAX))] = E_SPEED_RATIO
+        error[r == 0.0] = E_ZERO_RANGE
+        error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
+        error[~finite] = E_NONFINITE
+    return error
+
+
+def _run_kernel(columns, valid: NDArray[np.bool_], threaded: bool) -> tuple[NDArray, ...]:
+    """``closest_approach.solve_many`` (or its threaded twin) on the valid rows.
+
+    Returns (miss, time, status, winner, tie, deficit, advantage), per row and per strategy.
+    """
+    xf, yf, thf, wf, tf, nf = columns
+    n = xf.size
+    miss = np.full((n, 4), np.nan)
+    time = np.full((n, 4), np.nan)
+    status = np.full((n, 4), -1, dtype=np.int64)
+    winner = np.full(n, -1, dtype=np.int64)
+    tie = np.zeros(n, dtype=np.bool_)
+    deficit = np.full(n, np.nan)
+    advantage = np.full(n, np.nan)
+    kernel = closest_approach.solve_many_threaded if threaded else closest_approach.solve_many
+    kernel(
+        T_MAX,
+        (xf, yf, thf, wf, nf, tf, valid),
+        (miss, time, status, winner, tie, deficit, advantage),
+    )
+    return miss, time, status, winner, tie, deficit, advantage
+
+
 def solve_batch(
     x: ArrayLike,
     y: ArrayLike,
@@ -340,41 +387,12 @@ def solve_batch(
         Every field in the broadcast shape; element by element bitwise equal to ``solve``
         where ``error`` is 0 (``E_OK``), otherwise the ``E_*`` code of the reason.
     """
-    xb, yb, thb, wb, tb, nb = np.broadcast_arrays(
-        *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol, speed_ratio))
-    )
-    shape = xb.shape
-    xf, yf, thf, wf, tf, nf = (
-        np.array(a, dtype=np.float64).ravel() for a in (xb, yb, thb, wb, tb, nb)
-    )
-    n = xf.size
-    error = np.zeros(n, dtype=np.int8)
-    with np.errstate(invalid="ignore", over="ignore"):
-        finite = (
-            np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf) & np.isfinite(nf)
-        )
-        r = np.hypot(xf, yf)
-        error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
-        error[r > RANGE_MAX] = E_RANGE
-        error[~((nf >= SPEED_RATIO_MIN) & (nf <= SPEED_RATIO_MAX))] = E_SPEED_RATIO
-        error[r == 0.0] = E_ZERO_RANGE
-        error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
-        error[~finite] = E_NONFINITE
+    columns, shape = _flat_columns(x, y, theta, omega, tie_tol, speed_ratio)
+    n = columns[0].size
+    error = _input_errors(*columns)
     valid = error == E_OK
-    miss = np.full((n, 4), np.nan)
-    time = np.full((n, 4), np.nan)
-    status = np.full((n, 4), -1, dtype=np.int64)
-    winner = np.full(n, -1, dtype=np.int64)
-    tie = np.zeros(n, dtype=np.bool_)
-    deficit = np.full(n, np.nan)
-    advantage = np.full(n, np.nan)
     threaded = n >= THREADED_MIN if threads is None else threads
-    kernel = closest_approach.solve_many_threaded if threaded else closest_approach.solve_many
-    kernel(
-        T_MAX,
-        (xf, yf, thf, wf, nf, tf, valid),
-        (miss, time, status, winner, tie, deficit, advantage),
-    )
+    miss, time, status, winner, tie, deficit, advantage = _run_kernel(columns, valid, threaded)
     diverging = valid & np.all(status == closest_approach.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT
