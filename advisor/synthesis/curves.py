@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InvalidInputError
 from .strategies import Strategy
 
 
@@ -153,3 +154,31 @@ class DispersalCurve:
             "omega": self.omega,
             "points": [p.to_dict() for p in self.points()],
         }
+
+
+def canonical_curve(curve: Curve, mirrored: bool) -> Curve:
+    """The curve's name in the canonical half 0 < θ0 ≤ π; refuses curves of the other half.
+
+    ``mirrored``: θ0 is in (π, 2π) and is handled by the mirror symmetry (x, θ) → (-x, 2π - θ).
+    """
+    valid = (
+        (Curve.RR_LL, Curve.LR_RR, Curve.LR_LL)
+        if mirrored
+        else (Curve.RR_LL, Curve.RL_LL, Curve.RL_RR)
+    )
+    if curve not in valid:
+        half = "(pi, 2 pi)" if mirrored else "(0, pi)"
+        raise InvalidInputError(
+            f"curve {curve.value} does not exist for theta in {half}: the curves there are "
+            + ", ".join(c.value for c in valid)
+        )
+    return curve.mirrored() if mirrored else curve
+
+
+def parse_curve(curve: Curve | str) -> Curve:
+    """The ``Curve`` named by ``curve`` (any case); ``InvalidInputError`` for other names."""
+    try:
+        return Curve(str(curve).lower())
+    except ValueError:
+        names = ", ".join(c.value for c in Curve)
+        raise InvalidInputError(f"unknown curve {curve!r}: expected one of {names}") from None

@@ -45,7 +45,14 @@ from .continuation import (
     trace_rr_ll_head_on,
     triple_canonical,
 )
-from .curves import Curve, DispersalCurve, DispersalPoint, TriplePoint
+from .curves import (
+    Curve,
+    DispersalCurve,
+    DispersalPoint,
+    TriplePoint,
+    canonical_curve,
+    parse_curve,
+)
 from .loci import rl_center, same_turn_start
 from .optimal import OMEGA_MAX, OMEGA_MIN, RANGE_MAX, solve_batch
 from .strategies import Strategy
@@ -85,30 +92,6 @@ def _check(theta: float, omega: float) -> tuple[float, float, bool]:
 
 def _mirror_times(times: dict[Strategy, float], mirrored: bool) -> dict[Strategy, float]:
     return {(s.mirrored() if mirrored else s): t for s, t in times.items()}
-
-
-def _canonical_curve(curve: Curve, mirrored: bool) -> Curve:
-    """The curve's name in the canonical half 0 < θ0 ≤ π; refuses curves of the other half."""
-    valid = (
-        (Curve.RR_LL, Curve.LR_RR, Curve.LR_LL)
-        if mirrored
-        else (Curve.RR_LL, Curve.RL_LL, Curve.RL_RR)
-    )
-    if curve not in valid:
-        half = "(pi, 2 pi)" if mirrored else "(0, pi)"
-        raise InvalidInputError(
-            f"curve {curve.value} does not exist for theta in {half}: the curves there are "
-            + ", ".join(c.value for c in valid)
-        )
-    return curve.mirrored() if mirrored else curve
-
-
-def _parse_curve(curve: Curve | str) -> Curve:
-    try:
-        return Curve(str(curve).lower())
-    except ValueError:
-        names = ", ".join(c.value for c in Curve)
-        raise InvalidInputError(f"unknown curve {curve!r}: expected one of {names}") from None
 
 
 # --- the direct cross-check ------------------------------------------------------------------
@@ -283,7 +266,7 @@ def _finish(
     triple_point: TriplePoint | None = None,
 ) -> DispersalCurve:
     """Trace, cross-check and map back to the requested half."""
-    canon = _canonical_curve(curve, mirrored)
+    canon = canonical_curve(curve, mirrored)
     q, times = _trace(canon, th, w, targets, triple)
     res = _cross_check(
         th, w, q, targets, times, f"{curve.value} for theta={theta:.6g}, omega={w:.6g}"
@@ -328,13 +311,13 @@ def dispersal_point(curve: Curve | str, theta: float, omega: float, miss: float)
     ContinuationError
         When the continuation stalls or its result fails the direct cross-check.
     """
-    curve = _parse_curve(curve)
+    curve = parse_curve(curve)
     if not (math.isfinite(miss) and miss > 0.0):
         raise InvalidInputError(f"miss must be a finite number > 0, got {miss!r}")
     if miss > RANGE_MAX:
         raise InvalidInputError(f"miss {miss:g} exceeds {RANGE_MAX:g} turn radii")
     th, w, mirrored = _check(float(theta), float(omega))
-    _canonical_curve(curve, mirrored)
+    canonical_curve(curve, mirrored)
     canon, _ = _triple_or_none(th, w, theta, mirrored)
     c = _finish(curve, theta, w, mirrored, th, np.array([float(miss)]), canon)
     return next(c.points())
@@ -401,11 +384,11 @@ def dispersal_curve(
     ContinuationError
         When the continuation stalls or a point fails the direct cross-check.
     """
-    curve = _parse_curve(curve)
+    curve = parse_curve(curve)
     if not (isinstance(points, int) and 2 <= points <= 100_000):
         raise InvalidInputError(f"points must be an integer in [2, 100000], got {points!r}")
     th, w, mirrored = _check(float(theta), float(omega))
-    canon_curve = _canonical_curve(curve, mirrored)
+    canon_curve = canonical_curve(curve, mirrored)
     canon, triple = _triple_or_none(th, w, theta, mirrored)
     targets = _targets(canon_curve, canon, points, miss_max)
     return _finish(curve, theta, w, mirrored, th, targets, canon, triple)
