@@ -153,10 +153,10 @@ def _checked_triple(
     q, _, _ = same_turn_start(-1.0, TL, r, th, w)
     _, T_rl = rl_center(th, w)
     times = {Strategy.RR: TR, Strategy.LL: TL, Strategy.RL: T_rl}
-    res = _cross_check(
+    miss_residual = _cross_check(
         th, w, np.array([q]), np.array([r]), {s: np.array([t]) for s, t in times.items()}, what
     )
-    return (TL, TR, r), q, times, float(res[0])
+    return (TL, TR, r), q, times, float(miss_residual[0])
 
 
 def triple_point(theta: float, omega: float) -> TriplePoint:
@@ -183,13 +183,13 @@ def triple_point(theta: float, omega: float) -> TriplePoint:
         When the continuation stalls or its result fails the direct cross-check.
     """
     th, w, mirrored = _check(float(theta), float(omega))
-    (_, _, r), q, times, res = _checked_triple(
+    (_, _, r), q, times, miss_residual = _checked_triple(
         th, w, f"triple point for theta={theta:.6g}, omega={omega:.6g}"
     )
-    return _public_triple(float(theta), w, mirrored, q, r, times, res)
+    return _public_triple(float(theta), w, mirrored, q, r, times, miss_residual)
 
 
-def _public_triple(theta, w, mirrored, q, r, times, res) -> TriplePoint:
+def _public_triple(theta, w, mirrored, q, r, times, miss_residual) -> TriplePoint:
     """Map a canonical triple point back to the requested half (mirror when θ0 > π)."""
     return TriplePoint(
         theta=theta,
@@ -198,7 +198,7 @@ def _public_triple(theta, w, mirrored, q, r, times, res) -> TriplePoint:
         y=q.real,
         miss=r,
         times=_mirror_times(times, mirrored),
-        residual=res,
+        residual=miss_residual,
     )
 
 
@@ -207,8 +207,8 @@ def _triple_or_none(th: float, w: float, theta: float, mirrored: bool):
     if head_on(th):
         return None, None
     what = f"triple point for theta={theta:.6g}, omega={w:.6g}"
-    canon, q, times, res = _checked_triple(th, w, what)
-    return canon, _public_triple(float(theta), w, mirrored, q, canon[2], times, res)
+    canon, q, times, miss_residual = _checked_triple(th, w, what)
+    return canon, _public_triple(float(theta), w, mirrored, q, canon[2], times, miss_residual)
 
 
 # --- the curves ------------------------------------------------------------------------------
@@ -268,7 +268,7 @@ def _finish(
     """Trace, cross-check and map back to the requested half."""
     canon = canonical_curve(curve, mirrored)
     q, times = _trace(canon, th, w, targets, triple)
-    res = _cross_check(
+    miss_residual = _cross_check(
         th, w, q, targets, times, f"{curve.value} for theta={theta:.6g}, omega={w:.6g}"
     )
     return DispersalCurve(
@@ -279,7 +279,7 @@ def _finish(
         x=-q.imag if mirrored else q.imag.copy(),
         y=q.real.copy(),
         times={(s.mirrored() if mirrored else s): t for s, t in times.items()},
-        residual=res,
+        residual=miss_residual,
         triple=triple_point,
     )
 
@@ -319,8 +319,8 @@ def dispersal_point(curve: Curve | str, theta: float, omega: float, miss: float)
     th, w, mirrored = _check(float(theta), float(omega))
     canonical_curve(curve, mirrored)
     canon, _ = _triple_or_none(th, w, theta, mirrored)
-    c = _finish(curve, theta, w, mirrored, th, np.array([float(miss)]), canon)
-    return next(c.points())
+    one = _finish(curve, theta, w, mirrored, th, np.array([float(miss)]), canon)
+    return next(one.points())
 
 
 def _targets(canon_curve: Curve, canon: Triple | None, points: int, miss_max: float | None):
