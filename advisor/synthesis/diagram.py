@@ -1,4 +1,4 @@
-"""Synthesis-of-optimal-control diagram data (the paper's Figures 2-7) as plain arrays.
+"""Synthesis-of-optimal-control diagram data (the paper's Figures 2-4, 6, 7) as plain arrays.
 
 For given θ0 and ω: the optimal strategy over a grid of initial positions, the zero range-rate
 line (Property 1), the dispersal curves and the triple point (Section V), and the optimal
@@ -8,6 +8,7 @@ logging layer draws these; nothing here draws or logs.
 
 Trajectories are in vehicle 1's body frame, as in the paper's figures: the path of vehicle 2
 relative to vehicle 1, which starts at the initial position and ends at the closest approach.
+Units are the paper's: lengths in R1 = V1/ω1max, times in 1/ω1max, angles in radians.
 """
 
 from __future__ import annotations
@@ -37,7 +38,11 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A relative path in vehicle 1's body frame for one strategy, from t = 0 to T."""
+    """A relative path in vehicle 1's body frame for one strategy, from t = 0 to T.
+
+    ``t`` in 1/ω1max (200 samples), ``x``, ``y`` in R1; ``miss`` the final range (R1) and
+    ``time`` the maneuver time T (1/ω1max).
+    """
 
     strategy: Strategy
     label: str
@@ -50,7 +55,10 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class Line:
-    """A line through the origin at bearing ``phi`` (clockwise from +y), clipped to the grid."""
+    """A line through the origin at bearing ``phi`` (rad, clockwise from +y), across the grid.
+
+    ``x``, ``y``: its two end points, in R1, at √2 times the grid's half-width from the origin.
+    """
 
     name: str
     phi: float
@@ -61,7 +69,13 @@ class Line:
 @dataclass(frozen=True)
 class SynthesisDiagram:
     """Everything in one synthesis diagram. ``region[j, i]`` is the strategy code (0 RR, 1 LL,
-    2 RL, 3 LR) at (x[i], y[j]), -1 where the start is diverging (ṙ(0) ≥ 0) or invalid."""
+    2 RL, 3 LR) at (x[i], y[j]), -1 where the start is diverging (ṙ(0) ≥ 0) or invalid.
+
+    ``x``, ``y``: the grid axes, in R1; ``miss``: the optimal miss r_T there, in R1 (NaN where
+    unsolved); ``tie_break``: where the maneuver time decided; ``terminal_lines``: the lines
+    (16) on which the reference point's RR and LL trajectories end; ``reference``: that RR-LL
+    dispersal point (None if the requested miss is beyond the triple point's).
+    """
 
     theta: float
     omega: float
@@ -79,6 +93,7 @@ class SynthesisDiagram:
 
     @property
     def extent(self) -> float:
+        """Half-width of the grid, in R1."""
         return float(self.x[-1])
 
 
@@ -96,6 +111,45 @@ def _trajectory(
     return Trajectory(strategy, label, t, x, y, float(np.hypot(x[-1], y[-1])), T)
 
 
+def _curves(rr_ll: DispersalCurve, extent: float) -> dict[Curve, DispersalCurve]:
+    """The RR-LL curve and, away from head-on, the two RL (LR for θ0 > π) curves.
+
+    The RL curves are traced far enough (in miss, R1) to cross a grid of half-width ``extent``.
+    """
+    theta, w, triple = rr_ll.theta, rr_ll.omega, rr_ll.triple
+    curves: dict[Curve, DispersalCurve] = {Curve.RR_LL: rr_ll}
+    if triple is None:
+        return curves
+    mirrored = (theta % (2 * math.pi)) > math.pi + 1e-9
+    opposite = Strategy.LR if mirrored else Strategy.RL
+    for other in (Strategy.LL, Strategy.RR):
+        c = Curve.from_strategies(opposite, other)
+        # far enough to cross the grid: the curves run roughly radially outwards
+        curves[c] = dispersal_curve(c, theta, w, miss_max=triple.miss + 2.0 * extent)
+    return curves
+
+
+def _reference_paths(
+    reference: DispersalPoint, extent: float
+) -> tuple[dict[Strategy, Line], list[Trajectory]]:
+    """The RR and LL trajectories from an RR-LL dispersal point and the lines (16) they end on.
+
+    ``extent``: the grid's half-width, in R1, to which the lines are drawn.
+    """
+    theta, w = reference.theta, reference.omega
+    th = theta % (2 * math.pi)
+    terminal: dict[Strategy, Line] = {}
+    trajectories: list[Trajectory] = []
+    for s in (Strategy.RR, Strategy.LL):
+        T = reference.times[s]
+        label = f"{s.value} from the RR-LL dispersal point"
+        trajectories.append(_trajectory(s, label, reference.x, reference.y, theta, w, T))
+        # (16): θ_T = θ0 + σ1(ω - 1)T, and the path ends on the line φ_T = θ_T/2 (mod π)
+        theta_T = th + s.sigma1 * (w - 1.0) * T
+        terminal[s] = _line(f"{s.value} terminal zero range rate", 0.5 * theta_T, extent)
+    return terminal, trajectories
+
+
 def synthesis_diagram(
     theta: float,
     omega: float,
@@ -108,26 +162,38 @@ def synthesis_diagram(
 
     ``extent`` defaults to 1.5 times the triple point's distance, within [2, 20] radii.
     ``reference_miss`` (default half the triple point's miss, or 1 head-on) picks the RR-LL
-    dispersal point whose trajectories and terminal lines are included.
+    dispersal point whose trajectories and terminal lines (16) are included.
+
+    Parameters
+    ----------
+    theta : float
+        Initial relative heading θ0, rad (clockwise).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max.
+    n : int
+        Grid points per side, 2 to 4000.
+    extent : float, optional
+        Half-width of the grid, in R1.
+    reference_miss : float, optional
+        Miss r_T of the reference RR-LL dispersal point, in R1 (below r_T^tp).
+
+    Returns
+    -------
+    SynthesisDiagram
+        The regions (``solve_batch`` over the grid), the zero range-rate line (Property 1), the
+        dispersal curves and triple point (Section V) and the trajectories.
     """
     if not (isinstance(n, int) and 2 <= n <= 4000):
         raise InvalidInputError(f"grid size n must be an integer in [2, 4000], got {n!r}")
     rr_ll = dispersal_curve(Curve.RR_LL, theta, omega)
     triple = rr_ll.triple
     w = rr_ll.omega
-    mirrored = (theta % (2 * math.pi)) > math.pi + 1e-9
-    opposite = Strategy.LR if mirrored else Strategy.RL
-    curves: dict[Curve, DispersalCurve] = {Curve.RR_LL: rr_ll}
     if extent is None:
         ref = math.hypot(triple.x, triple.y) if triple is not None else 2.0
         extent = min(20.0, max(2.0, 1.5 * ref))
     if not (math.isfinite(extent) and extent > 0):
         raise InvalidInputError(f"extent must be a finite number > 0, got {extent!r}")
-    if triple is not None:
-        for other in (Strategy.LL, Strategy.RR):
-            c = Curve.from_strategies(opposite, other)
-            # far enough to cross the grid: the curves run roughly radially outwards
-            curves[c] = dispersal_curve(c, theta, w, miss_max=triple.miss + 2.0 * extent)
+    curves = _curves(rr_ll, extent)
 
     xs = np.linspace(-extent, extent, n)
     ys = np.linspace(-extent, extent, n)
@@ -145,22 +211,7 @@ def synthesis_diagram(
     trajectories: list[Trajectory] = []
     if triple is None or r_ref < triple.miss:
         reference = dispersal_point(Curve.RR_LL, theta, w, r_ref)
-        for s in (Strategy.RR, Strategy.LL):
-            T = reference.times[s]
-            trajectories.append(
-                _trajectory(
-                    s,
-                    f"{s.value} from the RR-LL dispersal point",
-                    reference.x,
-                    reference.y,
-                    theta,
-                    w,
-                    T,
-                )
-            )
-            # (16): θ_T = θ0 + σ1(ω - 1)T, and the path ends on the line φ_T = θ_T/2 (mod π)
-            theta_T = th + s.sigma1 * (w - 1.0) * T
-            terminal[s] = _line(f"{s.value} terminal zero range rate", 0.5 * theta_T, extent)
+        terminal, trajectories = _reference_paths(reference, extent)
     if triple is not None:
         for s, T in triple.times.items():
             trajectories.append(

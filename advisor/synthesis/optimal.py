@@ -3,10 +3,13 @@
 ``solve`` evaluates the four constant strategies RR, LL, RL, LR exactly (closed-form arcs and a
 certified first-root search, ``closest_approach``), keeps the largest miss distance r_T and,
 among the strategies within ``tie_tol`` of it, the shortest maneuver time T (Section VI).
-``solve_batch`` is the same over arrays and is exactly equal to it element by element.
+Each strategy's maneuver ends at its first closest approach, (2), and is admissible only from a
+closing start, (3). ``solve_batch`` is the same over arrays and is bitwise equal to it element
+by element (both run ``closest_approach.evaluate_state`` and ``paper_rule``).
 
 States are non-dimensional, as in the paper: (x, y) is vehicle 2's position in vehicle 1's body
-frame in units of R1 = V/ω1max, θ the relative heading (radians, clockwise), ω = ω2max/ω1max.
+frame in units of R1 = V1/ω1max, θ the relative heading (radians, clockwise), ω = ω2max/ω1max;
+times are in units of 1/ω1max. The speed ratio ν = V2/V1 extends the paper's ν = 1.
 """
 
 from __future__ import annotations
@@ -20,7 +23,26 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DivergingStartError, InvalidInputError, NoClosestApproachError
-from . import closest_approach as _ca
+from . import closest_approach
+from .domain import (
+    E_DIVERGING,
+    E_NO_ROOT,
+    E_NONFINITE,
+    E_OK,
+    E_OMEGA,
+    E_RANGE,
+    E_SPEED_RATIO,
+    E_TIE_TOL,
+    E_ZERO_RANGE,
+    ERROR_MESSAGES,
+    OMEGA_MAX,
+    OMEGA_MIN,
+    RANGE_MAX,
+    SPEED_RATIO_MAX,
+    SPEED_RATIO_MESSAGE,
+    SPEED_RATIO_MIN,
+    T_MAX,
+)
 from .strategies import STRATEGIES, Strategy
 
 #: Default tie tolerance on the miss distance: numerical noise (the kernel resolves r_T to
@@ -28,55 +50,8 @@ from .strategies import STRATEGIES, Strategy
 #: dispersal curves and nowhere else. The physical layer sets a practical one.
 DEFAULT_TIE_TOL = 1e-9
 
-#: Supported ω range (relabeling maps ω to 1/ω, so the range is symmetric).
-OMEGA_MIN = 1e-3
-OMEGA_MAX = 1e3
-#: Largest supported initial range, in units of R1.
-RANGE_MAX = 1e6
-#: Horizon of the root search, non-dimensional time (never reached in the supported range).
-T_MAX = 1e7
-
 #: Batches this large use all cores by default (``solve_batch(threads=...)``).
 THREADED_MIN = 4096
-
-# Batch error codes (``BatchSolution.error``); 0 means solved.
-E_OK = 0
-E_NONFINITE = 1
-E_OMEGA = 2
-E_ZERO_RANGE = 3
-E_RANGE = 4
-E_DIVERGING = 5
-E_NO_ROOT = 6
-E_TIE_TOL = 7
-E_SPEED_RATIO = 8
-
-#: Speed ratios ν = V2/V1 for which the physical advisory is given. The paper proves constant
-#: max-rate turns optimal for equal speeds only; at ν ≠ 1 each strategy's miss is still exact
-#: for what is commanded, but a better control may exist. Measured by brute force
-#: (studies/speed_ratio_shortfall.py, tests/test_speed_ratio.py) on conflict geometries: inside
-#: this range the shortfall is confined to crossing angles below 90° — up to 44 % for nearly
-#: parallel, slowly closing (overtaking) starts, where a gentler turn reaches the closest approach
-#: farther apart, up to 15 % at 5-45° (ν = 0.9); at 90° and beyond none was found. At ν = 0.8 a
-#: switching control wins by 8.6 % at θ = 98°, so beyond this range ``solve`` refuses. The range
-#: is symmetric because relabeling maps ν to 1/ν.
-SPEED_RATIO_MIN = 0.9
-SPEED_RATIO_MAX = 1.0 / 0.9
-SPEED_RATIO_MESSAGE = (
-    "speed ratio {nu:.4g} is outside [0.9, 1.111]: constant max-rate turns are the paper's "
-    "optimum for equal speeds only, and beyond about 10 % speed difference better turns exist "
-    "even in ordinary crossing geometries (brute-force search), so no advisory is given"
-)
-
-ERROR_MESSAGES: dict[int, str] = {
-    E_NONFINITE: "an input is NaN or infinite",
-    E_OMEGA: f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}]",
-    E_ZERO_RANGE: "r = 0: the two vehicles are at the same point",
-    E_RANGE: f"range sqrt(x^2 + y^2) exceeds {RANGE_MAX:g} turn radii",
-    E_DIVERGING: "diverging start: the range rate at t = 0 is >= 0, no maneuver is needed",
-    E_NO_ROOT: "no closest approach found within the search horizon",
-    E_TIE_TOL: "tie tolerance must be finite and >= 0",
-    E_SPEED_RATIO: "speed ratio outside the supported range [0.9, 1.111]",
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,7 +69,9 @@ class Solution:
     ``tie_break`` is True when two or more strategies were within ``tie_tol`` of the best miss,
     so the maneuver time decided. ``miss_deficit`` is the best miss minus the chosen one (≥ 0,
     at most ``tie_tol``); ``time_advantage`` is how much sooner the chosen strategy ends than
-    the next tied one (None without a tie).
+    the next tied one (None without a tie). Misses are in R1, times in 1/ω1max; ``candidates``
+    holds None for a strategy that found no closest approach; ``x`` ... ``speed_ratio`` echo the
+    state solved (θ as given, not reduced mod 2π).
     """
 
     strategy: Strategy
@@ -177,35 +154,65 @@ def solve(
     ``speed_ratio`` ν = V2/V1 extends the paper's equal-speed model: vehicle 2 flies at ν in
     units of vehicle 1's speed (the dispersal curves of ``dispersal`` hold for ν = 1 only).
 
-    Raises ``InvalidInputError`` for NaN, infinite or out-of-range input and
-    ``DivergingStartError`` when ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
+    Parameters
+    ----------
+    x, y : float
+        Vehicle 2's position in vehicle 1's body frame (x right, y ahead), in R1; the range
+        must be in (0, ``RANGE_MAX``].
+    theta : float
+        Relative heading θ0, rad, clockwise (any value; taken mod 2π).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max, in [``OMEGA_MIN``, ``OMEGA_MAX``].
+    tie_tol : float
+        Misses within this of the best (in R1) tie, and then the shortest time wins.
+    speed_ratio : float
+        ν = V2/V1, in [``SPEED_RATIO_MIN``, ``SPEED_RATIO_MAX``].
+
+    Returns
+    -------
+    Solution
+        The chosen strategy, its miss r_T (R1) and maneuver time T (1/ω1max), and every
+        strategy's outcome.
+
+    Raises
+    ------
+    InvalidInputError
+        NaN, infinite or out-of-range input.
+    DivergingStartError
+        ṙ(0) ≥ 0 (condition (3): no maneuver starts there).
+    NoClosestApproachError
+        No strategy reaches a closest approach within ``T_MAX``.
     """
     x, y, theta, omega, tie_tol, nu = (float(v) for v in (x, y, theta, omega, tie_tol, speed_ratio))
     _check_scalar(x, y, theta, omega, tie_tol, nu)
-    out = _ca.solve_state(x, y, theta, omega, nu, T_MAX, tie_tol)
-    status = out[8:12]
-    if np.all(status == _ca.NOT_CONVERGING):
+    flat = closest_approach.solve_state(x, y, theta, omega, nu, T_MAX, tie_tol)
+    status = flat[8:12]
+    if np.all(status == closest_approach.NOT_CONVERGING):
         th = theta % (2.0 * math.pi)
         rdot = (x * nu * math.sin(th) + y * (nu * math.cos(th) - 1.0)) / math.hypot(x, y)
         raise DivergingStartError(
             f"diverging start: range rate at t = 0 is {rdot:+.6g} >= 0 "
             "(the pair is not closing, no maneuver is needed)"
         )
-    winner = int(out[12])
+    winner = int(flat[12])
     if winner < 0:
         raise NoClosestApproachError("no closest approach found within the search horizon")
     candidates = {
-        s: (Candidate(float(out[k]), float(out[4 + k])) if status[k] == _ca.OK else None)
+        s: (
+            Candidate(float(flat[k]), float(flat[4 + k]))
+            if status[k] == closest_approach.OK
+            else None
+        )
         for k, s in enumerate(STRATEGIES)
     }
-    tie = bool(out[13])
+    tie = bool(flat[13])
     return Solution(
         strategy=STRATEGIES[winner],
-        miss=float(out[winner]),
-        time=float(out[4 + winner]),
+        miss=float(flat[winner]),
+        time=float(flat[4 + winner]),
         tie_break=tie,
-        miss_deficit=float(out[14]),
-        time_advantage=float(out[15]) if tie else None,
+        miss_deficit=float(flat[14]),
+        time_advantage=float(flat[15]) if tie else None,
         candidates=candidates,
         x=x,
         y=y,
@@ -218,7 +225,8 @@ def solve(
 
 @dataclass(frozen=True, slots=True)
 class BatchCandidate:
-    """One strategy over a batch: NaN where it is not admissible or the row is invalid."""
+    """One strategy over a batch: miss r_T (R1) and time T (1/ω1max), NaN where the strategy is
+    not admissible or the row is invalid."""
 
     miss: NDArray[np.float64]
     time: NDArray[np.float64]
@@ -243,12 +251,11 @@ class BatchSolution:
     candidates: Mapping[Strategy, BatchCandidate]
     error: NDArray[np.int8]
 
-    @property
-    def ok(self) -> NDArray[np.bool_]:
-        return self.error == E_OK
-
     def row(self, index: int | tuple[int, ...]) -> dict[str, Any]:
-        """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved)."""
+        """One element in the JSON schema of ``solve`` (with an ``error`` field if unsolved).
+
+        ``index`` is a flat index or a tuple into the broadcast shape.
+        """
         err = int(self.error[index])
         if err != E_OK:
             return {
@@ -278,6 +285,53 @@ class BatchSolution:
 _STRATEGY_NAMES = np.array([s.value for s in STRATEGIES] + [""])
 
 
+def _flat_columns(*arrays: ArrayLike) -> tuple[tuple[NDArray[np.float64], ...], tuple[int, ...]]:
+    """Broadcast the inputs, return them as flat contiguous float64 copies and the shape."""
+    broadcast = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in arrays))
+    shape = broadcast[0].shape
+    return tuple(np.array(a, dtype=np.float64).ravel() for a in broadcast), shape
+
+
+def _input_errors(xf, yf, thf, wf, tf, nf) -> NDArray[np.int8]:
+    """The ``E_*`` code of every row's input (0 where valid); later checks take precedence."""
+    error = np.zeros(xf.size, dtype=np.int8)
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = (
+            np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf) & np.isfinite(nf)
+        )
+        r = np.hypot(xf, yf)
+        error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
+        error[r > RANGE_MAX] = E_RANGE
+        error[~((nf >= SPEED_RATIO_MIN) & (nf <= SPEED_RATIO_MAX))] = E_SPEED_RATIO
+        error[r == 0.0] = E_ZERO_RANGE
+        error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
+        error[~finite] = E_NONFINITE
+    return error
+
+
+def _run_kernel(columns, valid: NDArray[np.bool_], threaded: bool) -> tuple[NDArray, ...]:
+    """``closest_approach.solve_many`` (or its threaded twin) on the valid rows.
+
+    Returns (miss, time, status, winner, tie, deficit, advantage), per row and per strategy.
+    """
+    xf, yf, thf, wf, tf, nf = columns
+    n = xf.size
+    miss = np.full((n, 4), np.nan)
+    time = np.full((n, 4), np.nan)
+    status = np.full((n, 4), -1, dtype=np.int64)
+    winner = np.full(n, -1, dtype=np.int64)
+    tie = np.zeros(n, dtype=np.bool_)
+    deficit = np.full(n, np.nan)
+    advantage = np.full(n, np.nan)
+    kernel = closest_approach.solve_many_threaded if threaded else closest_approach.solve_many
+    kernel(
+        T_MAX,
+        (xf, yf, thf, wf, nf, tf, valid),
+        (miss, time, status, winner, tie, deficit, advantage),
+    )
+    return miss, time, status, winner, tie, deficit, advantage
+
+
 def solve_batch(
     x: ArrayLike,
     y: ArrayLike,
@@ -290,50 +344,32 @@ def solve_batch(
 ) -> BatchSolution:
     """``solve`` over broadcastable arrays; invalid rows are flagged in ``error``, not raised.
 
-    ``threads``: split the rows across numba's threads (all cores). Default: only for batches
-    of at least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
-    bitwise the same either way.
+    Parameters
+    ----------
+    x, y, theta, omega, tie_tol, speed_ratio : array_like
+        As in ``solve`` (R1, R1, rad, ω, R1, ν), broadcast against each other.
+    threads : bool, optional
+        Split the rows across numba's threads (all cores). Default: only for batches of at
+        least ``THREADED_MIN`` states, where it pays for starting the threads. Results are
+        bitwise the same either way.
+
+    Returns
+    -------
+    BatchSolution
+        Every field in the broadcast shape; element by element bitwise equal to ``solve``
+        where ``error`` is 0 (``E_OK``), otherwise the ``E_*`` code of the reason.
     """
-    xb, yb, thb, wb, tb, nb = np.broadcast_arrays(
-        *(np.asarray(v, dtype=np.float64) for v in (x, y, theta, omega, tie_tol, speed_ratio))
-    )
-    shape = xb.shape
-    xf, yf, thf, wf, tf, nf = (
-        np.array(a, dtype=np.float64).ravel() for a in (xb, yb, thb, wb, tb, nb)
-    )
-    n = xf.size
-    error = np.zeros(n, dtype=np.int8)
-    with np.errstate(invalid="ignore", over="ignore"):
-        finite = (
-            np.isfinite(xf) & np.isfinite(yf) & np.isfinite(thf) & np.isfinite(wf) & np.isfinite(nf)
-        )
-        r = np.hypot(xf, yf)
-        error[~((tf >= 0.0) & np.isfinite(tf))] = E_TIE_TOL
-        error[r > RANGE_MAX] = E_RANGE
-        error[~((nf >= SPEED_RATIO_MIN) & (nf <= SPEED_RATIO_MAX))] = E_SPEED_RATIO
-        error[r == 0.0] = E_ZERO_RANGE
-        error[~((wf >= OMEGA_MIN) & (wf <= OMEGA_MAX))] = E_OMEGA
-        error[~finite] = E_NONFINITE
+    columns, shape = _flat_columns(x, y, theta, omega, tie_tol, speed_ratio)
+    n = columns[0].size
+    error = _input_errors(*columns)
     valid = error == E_OK
-    miss = np.full((n, 4), np.nan)
-    time = np.full((n, 4), np.nan)
-    status = np.full((n, 4), -1, dtype=np.int64)
-    winner = np.full(n, -1, dtype=np.int64)
-    tie = np.zeros(n, dtype=np.bool_)
-    deficit = np.full(n, np.nan)
-    advantage = np.full(n, np.nan)
     threaded = n >= THREADED_MIN if threads is None else threads
-    kernel = _ca.solve_many_threaded if threaded else _ca.solve_many
-    kernel(
-        T_MAX,
-        (xf, yf, thf, wf, nf, tf, valid),
-        (miss, time, status, winner, tie, deficit, advantage),
-    )
-    diverging = valid & np.all(status == _ca.NOT_CONVERGING, axis=1)
+    miss, time, status, winner, tie, deficit, advantage = _run_kernel(columns, valid, threaded)
+    diverging = valid & np.all(status == closest_approach.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT
     solved = error == E_OK
-    admissible = status == _ca.OK
+    admissible = status == closest_approach.OK
     miss[~admissible] = np.nan
     time[~admissible] = np.nan
     code = np.where(solved, winner, -1)
