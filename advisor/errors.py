@@ -25,3 +25,7 @@ class ContinuationError(AdvisorError):
 
 class ConfigError(AdvisorError):
     """The airframe file is missing, unreadable or holds an invalid value."""
+
+
+class FormatError(AdvisorError):
+    """A file is not in the format it should be in, or a value cannot be written in it."""

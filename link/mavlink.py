@@ -20,15 +20,12 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from . import modes
 from .errors import EndpointError
 
 __all__ = [
     "Endpoint",
     "EndpointError",
     "Identity",
-    "auto_mode",
-    "guided_mode",
     "mavlink",
     "mavutil",
     "open_endpoint",
@@ -37,24 +34,6 @@ __all__ = [
 ]
 
 _ENDPOINT = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):([^:]+):(\d{1,5})$")
-
-
-def guided_mode(fixed_wing: bool) -> int:
-    """GUIDED's custom mode number from a fixed-wing flag (kept for ``sim/``; see ``link.modes``).
-
-    :param fixed_wing: True for ArduPlane, False for ArduCopter.
-    :returns: 15 (Plane) or 4 (Copter).
-    """
-    return modes.guided_mode(modes.kind_of(fixed_wing))
-
-
-def auto_mode(fixed_wing: bool) -> int:
-    """AUTO's custom mode number from a fixed-wing flag (kept for ``sim/``; see ``link.modes``).
-
-    :param fixed_wing: True for ArduPlane, False for ArduCopter.
-    :returns: 10 (Plane) or 3 (Copter).
-    """
-    return modes.auto_mode(modes.kind_of(fixed_wing))
 
 
 class Endpoint:

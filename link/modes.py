@@ -8,6 +8,8 @@ ArduPlane is ACRO. The number is therefore chosen from the configured airframe's
 
 from __future__ import annotations
 
+from .errors import LinkError
+
 #: ArduPlane custom mode numbers (ArduPilot sources, ``Plane::Mode::Number``).
 PLANE_MODES = {
     "MANUAL": 0,
@@ -32,12 +34,12 @@ def modes_of(kind: str) -> dict[str, int]:
 
     :param kind: the airframe kind, "fixed_wing" (ArduPlane) or "multirotor" (ArduCopter).
     :returns: mode name → custom mode number.
-    :raises ValueError: for any other kind.
+    :raises LinkError: for any other kind.
     """
     try:
         return _TABLES[kind]
     except KeyError:
-        raise ValueError(f"airframe kind {kind!r}: expected 'fixed_wing' or 'multirotor'") from None
+        raise LinkError(f"airframe kind {kind!r}: expected 'fixed_wing' or 'multirotor'") from None
 
 
 def guided_mode(kind: str) -> int:

@@ -45,6 +45,11 @@ def _default_config(found: dict[int, str]) -> Config:
 def replay(
     path: str | Path, *, config: Config | None, out: str | Path, progress: TextIO | None = None
 ) -> ReplayResult:
+    """Rerun the advisor over the tlog at ``path`` and write its recording to ``out`` (.rrd).
+
+    ``config`` is the airframe file's content (None: the packaged defaults by vehicle kind);
+    ``progress`` (e.g. stderr) gets a progress bar. Raises ``RunError`` for a missing file, a
+    log with fewer than two vehicles, or an airframe file that does not map exactly two."""
     path = Path(path)
     if not path.exists():
         raise RunError(f"{path}: no such file")
@@ -56,100 +61,116 @@ def replay(
     sysids = sorted(config.vehicles)
     if len(sysids) != 2:
         raise RunError(f"the airframe file must map exactly two system ids, has {sysids}")
-    vehicles = {s: LinkVehicle(s) for s in sysids}
-    advisor = Advisor(config)
-    recorder = Recorder(out, recording_name=f"replay of {path.name}")
     log = TlogMessages(path)
-    al = config.alerting
-    advisories: list[Advisory] = []
-    live = {"commands": 0, "statustext": [], "first_command_s": None}
-    ticked = False
-    last_ts1 = None
-    updated = False
-    next_cycle = None
-    cycle = 0
-    n = 0
-    now = math.nan
-    foreign = 0
-
-    def run_cycle(t: float) -> None:
-        nonlocal cycle, updated
-        states = [vehicle_state(vehicles[s]) for s in sysids]
-        if any(s is None for s in states):
-            return
-        adv = advisor.update(states, t)
-        updated = True
-        advisories.append(adv)
-        stats = LinkStats({k: v.rate_hz(t) for k, v in vehicles.items()}, 0, foreign)
-        recorder.cycle(t, cycle, adv, states, al.required_miss_m, al.latency_s, stats)
-        cycle += 1
-
+    run = _Replay(config, sysids, Recorder(out, recording_name=f"replay of {path.name}"))
     try:
-        for entry in log:
-            n += 1
+        for n, entry in enumerate(log, start=1):
             if progress is not None and n % 20000 == 0:
                 done = log.fraction
                 progress.write(f"\rreplay [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
                 progress.flush()
-            src, kind, msg, stamp = entry.sysid, entry.kind, entry.msg, entry.time_s
-            if src == OWN_SYSID:  # what the live advisor sent
-                if kind in COMMAND_KINDS:
-                    live["commands"] += 1
-                    if live["first_command_s"] is None:
-                        live["first_command_s"] = stamp
-                elif kind == "STATUSTEXT":
-                    live["statustext"].append(statustext(msg))
-                continue
-            v = vehicles.get(src)
-            if v is None:
-                foreign += 1
-                continue
-            ts1 = tick_ns(msg)
-            if ts1 is not None:
-                ticked = True
-                t = ts1 * 1e-9
-                if not updated or ts1 != last_ts1:
-                    now = t
-                    run_cycle(t)
-                last_ts1 = ts1
-                continue
-            clock = now if ticked else stamp
-            if not math.isfinite(clock):
-                clock = stamp
-            decode(v, msg, clock)
-            if not ticked:
-                if next_cycle is None:
-                    next_cycle = stamp
-                while stamp >= next_cycle:
-                    run_cycle(next_cycle)
-                    next_cycle += CYCLE_S
+            run.feed(entry)
     finally:
-        recorder.close()
+        run.recorder.close()
         if progress is not None:
             progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
-    n = log.counts.packets  # every packet framed in the log, decodable or not
-    engaged = [a for a in advisories if "engage" in a.events]
-    first = engaged[0] if engaged else None
-    sent = sum(len(a.commands) for a in advisories)
-    return ReplayResult(
-        log=str(path),
-        vehicles=sysids,
-        clock="lockstep ticks" if ticked else f"every {CYCLE_S:g} s of log time",
-        cycles=cycle,
-        messages=n,
-        states=_state_sequence(advisories),
-        strategy=None if first is None else first.strategy.value,
-        tie_break=None if first is None else first.tie_break,
-        engage_time_s=None if first is None else first.time_s,
-        predicted_miss_m=None if first is None else first.predicted_miss_m,
-        ideal_miss_m=None if first is None else first.ideal_miss_m,
-        commands=sent,
-        live=live,
-        recording=str(out),
-    )
+    # every packet framed in the log, decodable or not
+    return run.result(path, out, messages=log.counts.packets)
+
+
+class _Replay:
+    """The replay's state between log entries: the vehicles as the link would decode them, the
+    advisor, the clock (lockstep ticks or log time) and what the live advisor sent."""
+
+    def __init__(self, config: Config, sysids: list[int], recorder: Recorder):
+        self.config, self.sysids, self.recorder = config, sysids, recorder
+        self.vehicles = {s: LinkVehicle(s) for s in sysids}
+        self.advisor = Advisor(config)
+        self.advisories: list[Advisory] = []
+        self.live = {"commands": 0, "statustext": [], "first_command_s": None}
+        self.ticked = False  # the log carries lockstep ticks: cycle at them
+        self.last_ts1: int | None = None
+        self.updated = False
+        self.next_cycle: float | None = None
+        self.cycles = 0
+        self.now = math.nan
+        self.foreign = 0
+
+    def feed(self, entry) -> None:
+        """One decoded log entry (``link.logread.LogEntry``)."""
+        if entry.sysid == OWN_SYSID:
+            self._live(entry)
+            return
+        v = self.vehicles.get(entry.sysid)
+        if v is None:
+            self.foreign += 1
+            return
+        ts1 = tick_ns(entry.msg)
+        if ts1 is not None:
+            self._tick(ts1)
+            return
+        clock = self.now if self.ticked else entry.time_s
+        decode(v, entry.msg, clock if math.isfinite(clock) else entry.time_s)
+        if not self.ticked:
+            if self.next_cycle is None:
+                self.next_cycle = entry.time_s
+            while entry.time_s >= self.next_cycle:
+                self._cycle(self.next_cycle)
+                self.next_cycle += CYCLE_S
+
+    def _live(self, entry) -> None:
+        """What the live advisor (system 250) sent: its commands and STATUSTEXT."""
+        if entry.kind in COMMAND_KINDS:
+            self.live["commands"] += 1
+            if self.live["first_command_s"] is None:
+                self.live["first_command_s"] = entry.time_s
+        elif entry.kind == "STATUSTEXT":
+            self.live["statustext"].append(statustext(entry.msg))
+
+    def _tick(self, ts1: int) -> None:
+        """A lockstep tick (simulator time in ns): the live advisor cycled here."""
+        self.ticked = True
+        if not self.updated or ts1 != self.last_ts1:
+            self.now = ts1 * 1e-9
+            self._cycle(self.now)
+        self.last_ts1 = ts1
+
+    def _cycle(self, t: float) -> None:
+        states = [vehicle_state(self.vehicles[s]) for s in self.sysids]
+        if any(s is None for s in states):
+            return
+        adv = self.advisor.update(states, t)
+        self.updated = True
+        self.advisories.append(adv)
+        stats = LinkStats({k: v.rate_hz(t) for k, v in self.vehicles.items()}, 0, self.foreign)
+        al = self.config.alerting
+        self.recorder.cycle(t, self.cycles, adv, states, al.required_miss_m, al.latency_s, stats)
+        self.cycles += 1
+
+    def result(self, path: Path, out: str | Path, *, messages: int) -> ReplayResult:
+        """The summary of the replay of ``path`` recorded to ``out``, ``messages`` framed."""
+        engaged = [a for a in self.advisories if "engage" in a.events]
+        first = engaged[0] if engaged else None
+        return ReplayResult(
+            log=str(path),
+            vehicles=self.sysids,
+            clock="lockstep ticks" if self.ticked else f"every {CYCLE_S:g} s of log time",
+            cycles=self.cycles,
+            messages=messages,
+            states=_state_sequence(self.advisories),
+            strategy=None if first is None else first.strategy.value,
+            tie_break=None if first is None else first.tie_break,
+            engage_time_s=None if first is None else first.time_s,
+            predicted_miss_m=None if first is None else first.predicted_miss_m,
+            ideal_miss_m=None if first is None else first.ideal_miss_m,
+            commands=sum(len(a.commands) for a in self.advisories),
+            live=self.live,
+            recording=str(out),
+        )
 
 
 def _state_sequence(advisories: list[Advisory]) -> list[str]:
+    """The distinct alerting states in the order they came."""
     out: list[str] = []
     for a in advisories:
         if not out or out[-1] != a.state.value:

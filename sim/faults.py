@@ -16,9 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-
-class FaultSpecError(ValueError):
-    """A ``--faults`` string that cannot be parsed (names the item)."""
+from .errors import FaultSpecError
 
 
 @dataclass(frozen=True)

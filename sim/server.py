@@ -26,6 +26,7 @@ from pathlib import Path
 
 from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 
+from .errors import SimError
 from .faults import FaultSpecError, FaultyDownlink, parse_faults
 from .options import NAMES
 from .scenarios import Scenario, get
@@ -35,10 +36,6 @@ PHYSICS_DT = 0.01
 TICK_S = 0.1
 FAST_EPOCH = 1_700_000_000.0  # unix time at simulator time 0 in lockstep runs (deterministic)
 ACK_TIMEOUT_S = 30.0  # wall seconds to wait for the advisor in lockstep before giving up
-
-
-class SimError(RuntimeError):
-    """The simulator cannot run as asked (bad options, endpoints, no advisor in lockstep)."""
 
 
 @dataclass

@@ -26,7 +26,8 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from link.mavlink import Identity, auto_mode, guided_mode, mavlink
+from link.mavlink import Identity, mavlink
+from link.modes import auto_mode, guided_mode
 
 from .dynamics import VehicleModel
 
@@ -75,7 +76,7 @@ class SimVehicle:
         self.sysid = self.model.sysid
         self.fixed_wing = self.model.spec.is_fixed_wing
         if self.mode < 0:
-            self.mode = auto_mode(self.fixed_wing)
+            self.mode = auto_mode(self.model.spec.kind)
         self.identity = Identity(self.sysid, 1)
         self._next_due = {k: 0.0 for k in self.intervals}
         self._target: tuple[float, ...] | None = None  # (value[, vn, ve], time received)
@@ -162,12 +163,12 @@ class SimVehicle:
     @property
     def in_guided(self) -> bool:
         """True in the GUIDED mode of the vehicle's kind."""
-        return self.mode == guided_mode(self.fixed_wing)
+        return self.mode == guided_mode(self.model.spec.kind)
 
     @property
     def in_auto(self) -> bool:
         """True in the AUTO mode of the vehicle's kind."""
-        return self.mode == auto_mode(self.fixed_wing)
+        return self.mode == auto_mode(self.model.spec.kind)
 
     def control(self, now_s: float) -> None:
         """Set the model's control target from the mode (called before each physics step)."""

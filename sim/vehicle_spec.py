@@ -27,15 +27,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import VehicleSpecError
+
 #: Standard gravity (m/s²), the simulator's own.
 G_MPS2 = 9.80665
 
 FIXED_WING = "fixed_wing"
 MULTIROTOR = "multirotor"
-
-
-class VehicleSpecError(ValueError):
-    """An airframe table the simulator cannot fly (names the airframe and the key)."""
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 Every import of every product module is read with ``ast`` (relative imports resolved), so a
 forbidden dependency fails here however it is spelled, including imports inside functions.
 The sizes keep the rooms small: no module over ``MODULE_LINES`` lines, no function over
-``FUNCTION_LINES`` lines except the certified root-search loop of the compiled kernel.
+``FUNCTION_LINES`` lines (docstrings not counted) except the certified root-search loop of the compiled kernel.
 """
 
 from __future__ import annotations
@@ -103,6 +103,15 @@ def test_the_checker_sees_a_forbidden_import(tmp_path):
     assert "advisor.physical" in found and "rerun" in found
 
 
+def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines of the function's docstring (documentation is not what makes a function long)."""
+    first = node.body[0]
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+        if isinstance(first.value.value, str):
+            return first.end_lineno - first.lineno + 1
+    return 0
+
+
 @pytest.mark.parametrize(("name", "path"), MODULES, ids=[m for m, _ in MODULES])
 def test_rooms_are_small(name, path):
     text = path.read_text(encoding="utf-8")
@@ -111,7 +120,7 @@ def test_rooms_are_small(name, path):
     long = []
     for node in ast.walk(ast.parse(text)):
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-            n = node.end_lineno - node.lineno + 1
+            n = node.end_lineno - node.lineno + 1 - _docstring_lines(node)
             if n > FUNCTION_LINES and f"{name}.{node.name}" not in LONG_FUNCTIONS:
                 long.append(f"{node.name} ({n} lines)")
     assert not long, f"{name}: functions over {FUNCTION_LINES} lines: {', '.join(long)}"

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from advisor.errors import FormatError
 from advisor.formats.tlog import (
     TlogReader,
     TlogWriter,
@@ -59,7 +60,7 @@ def test_mode_numbers_come_from_the_airframe_kind():
     assert guided_mode("fixed_wing") == 15 and guided_mode("multirotor") == 4
     assert auto_mode("fixed_wing") == 10 and auto_mode("multirotor") == 3
     assert PLANE_MODES["ACRO"] == 4  # Copter's GUIDED number would put a plane in ACRO
-    with pytest.raises(ValueError, match="glider"):
+    with pytest.raises(LinkError, match="glider"):
         guided_mode("glider")
 
 
@@ -268,7 +269,7 @@ def test_round_trip_of_v1_v2_and_signed_packets(tmp_path):
 def test_the_writer_refuses_times_it_cannot_store():
     w = TlogWriter(io.BytesIO())
     for bad in (-1.0, float("nan"), float("inf")):
-        with pytest.raises(ValueError):
+        with pytest.raises(FormatError):
             w.write(bad, b"\xfd")
 
 

@@ -28,6 +28,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO, NamedTuple
 
+from ..errors import FormatError
+
 STAMP = struct.Struct(">Q")
 STAMP_LEN = STAMP.size  # 8
 MAGIC_V1 = 0xFE
@@ -107,7 +109,7 @@ class TlogWriter:
         :raises ValueError: for a negative or non-finite time.
         """
         if not (math.isfinite(time_s) and time_s >= 0):
-            raise ValueError(f"tlog record time must be a finite time >= 0 s, got {time_s!r}")
+            raise FormatError(f"tlog record time must be a finite time >= 0 s, got {time_s!r}")
         self.f.write(STAMP.pack(int(time_s * 1e6)) + bytes(packet))
 
 
