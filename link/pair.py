@@ -346,6 +346,16 @@ class PairLink:
             )
         )
 
+    def listening(self) -> list[str]:
+        """The UDP endpoints this link listens on, as ``udpin:HOST:PORT`` with the port the OS
+        chose where 0 was asked for (so a peer can be pointed at it)."""
+        out = []
+        for conn in self.conns:
+            if getattr(conn, "udp_server", False):
+                host, port = conn.port.getsockname()[:2]
+                out.append(f"udpin:{host}:{port}")
+        return out
+
     def close(self) -> None:
         """Close every connection (errors on closing are ignored)."""
         for c in self.conns:

@@ -29,6 +29,9 @@ from link.pair import PairLink
 
 from .recorder import LinkStats
 
+#: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
+FIRST_TICK_S = 30.0
+
 
 @dataclass
 class LoopSummary:
@@ -297,8 +300,10 @@ class AdvisoryLoop:
     ) -> LoopSummary:
         """Cycle until ``duration_s`` (advisor clock), until ``stop_after_clear_s`` after a
         release, until ``stop()`` is true, or (lockstep) until the simulator stops ticking
-        for ``idle_timeout_s``."""
+        for ``idle_timeout_s`` (before its first tick: for ``FIRST_TICK_S`` at least,
+        so a simulator or router that starts after the advisor is waited for)."""
         start = None
+        ticked = False
         next_cycle = self.clock()
         last_tick_wall = time.monotonic()
         released_at = None
@@ -309,9 +314,11 @@ class AdvisoryLoop:
                 if self.fast:
                     ticks = self.link.poll(0.05)
                     if not ticks:
-                        if time.monotonic() - last_tick_wall > idle_timeout_s:
+                        limit = idle_timeout_s if ticked else max(idle_timeout_s, FIRST_TICK_S)
+                        if time.monotonic() - last_tick_wall > limit:
                             break
                         continue
+                    ticked = True
                     last_tick_wall = time.monotonic()
                     done = self._lockstep_cycle(ticks)
                 else:

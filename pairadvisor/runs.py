@@ -70,21 +70,21 @@ def recording_paths(
     return stem.with_suffix(".rrd"), stem.with_suffix(".tlog")
 
 
-def _sim_command(
-    scenario: str, port: int, fast: bool, faults: str | None, seed: int, duration: float | None
+def sim_command(
+    scenario: str,
+    out: str,
+    *,
+    fast: bool = False,
+    faults: str | None = None,
+    seed: int = 0,
+    duration: float | None = None,
 ) -> list[str]:
-    cmd = [
-        sys.executable,
-        "-m",
-        "sim",
-        "--scenario",
-        scenario,
-        "--out",
-        f"udpout:127.0.0.1:{port}",
-        "--json",
-        "--seed",
-        str(seed),
-    ]
+    """The command that starts the simulated pair in its own process (``python -m sim``, run
+    from the project's root): ``scenario`` on the MAVLink endpoint ``out``, in lockstep if
+    ``fast``, with the ``faults`` string and its ``seed``, for ``duration`` simulated seconds
+    (None: the scenario's own). It prints its truth as JSON at the end."""
+    cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--out", out, "--json"]
+    cmd += ["--seed", str(seed)]
     if fast:
         cmd.append("--fast")
     if faults:
@@ -92,6 +92,10 @@ def _sim_command(
     if duration is not None:
         cmd += ["--duration", str(duration)]
     return cmd
+
+
+#: Where ``sim_command`` must run (``python -m sim`` finds the package there).
+SIM_CWD = Path(__file__).resolve().parents[1]
 
 
 def simulate(
@@ -129,17 +133,24 @@ def simulate(
         recorder = (viewer or Viewer()).recorder(rrd, f"{scenario.name}: {scenario.description}")
         tlog = tlog_path.open("wb")
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
-    port = loop.link.conns[0].port.getsockname()[1]
+    port = int(loop.link.listening()[0].rsplit(":", 1)[1])
     if progress is not None:
         loop.on_event = _event_printer(progress)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
-        _sim_command(scenario.name, port, fast, faults, seed, duration),
+        sim_command(
+            scenario.name,
+            f"udpout:127.0.0.1:{port}",
+            fast=fast,
+            faults=faults,
+            seed=seed,
+            duration=duration,
+        ),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env=env,
-        cwd=str(Path(__file__).resolve().parents[1]),
+        cwd=SIM_CWD,
     )
     sim_duration = scenario.duration_s if duration is None else duration
     try:
@@ -270,12 +281,14 @@ def run_advisor(
     record: bool = True,
     logs: Path = LOGS,
     viewer: Viewer | None = None,
+    listen: TextIO | None = None,
 ) -> EncounterResult:
     """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
     ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
     interrupted or, with ``fast``, until the lockstep clock stops for 5 s), recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False. Returns what the advisor
-    did (times of its clock)."""
+    did (times of its clock). The UDP endpoints it listens on are told on ``listen`` (e.g.
+    stderr), with the port the OS chose for ``udpin:HOST:0``."""
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -284,6 +297,10 @@ def run_advisor(
         tlog = tlog_path.open("wb")
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog)
+        if listen is not None:
+            for where in loop.link.listening():
+                listen.write(f"pairadvisor: listening on {where}\n")
+            listen.flush()
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
     finally:
         if recorder is not None:

@@ -1,31 +1,116 @@
-"""Process rigs shared by the integration tests: free UDP ports and the
-sim → MAVProxy → ``pairadvisor run`` chain over real sockets."""
+"""Process rigs shared by the integration tests, each in one place: the ``pairadvisor``
+executable (``cli``), the simulator process (``start_sim``, built by the product's own
+``runs.sim_command``), the port a process chose for ``udpin:127.0.0.1:0`` (``listening_port``:
+no test picks a "free" port by binding and closing it), and the sim → MAVProxy →
+``pairadvisor run`` chain over real sockets."""
 
 from __future__ import annotations
 
+import queue
+import re
 import shutil
-import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from pairadvisor.runs import SIM_CWD, sim_command
+
 ROOT = Path(__file__).resolve().parents[1]
 EXE = Path(sys.executable).with_name("pairadvisor")
+#: Let the OS choose the port; the process says which (``listening_port``).
+ANY_PORT = "udpin:127.0.0.1:0"
 
 needs_mavproxy = pytest.mark.skipif(
     shutil.which("mavproxy.py", path=str(EXE.parent)) is None, reason="MAVProxy is a test extra"
 )
 
+_LISTENING = re.compile(r"listening on udpin:[^:\s]+:(\d+)")
 
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+
+def cli(
+    *args: str, stdin: str | None = None, timeout: float = 120.0, cwd: Path | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Run the installed ``pairadvisor`` executable with ``args`` (text in and out)."""
+    return subprocess.run(
+        [str(EXE), *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=cwd,
+    )
+
+
+def cli_process(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:
+    """Start the ``pairadvisor`` executable with ``args`` in the background (pipes for the
+    three streams, text)."""
+    return subprocess.Popen(
+        [str(EXE), *args],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd,
+    )
+
+
+def start_sim(
+    scenario: str,
+    out: str,
+    *extra: str,
+    fast: bool = True,
+    duration: float | None = None,
+    faults: str | None = None,
+) -> subprocess.Popen[str]:
+    """The simulated pair in its own process (the product's ``runs.sim_command``), ``scenario``
+    on the endpoint ``out`` with ``extra`` options; stdout (its truth, JSON) and stderr piped."""
+    cmd = sim_command(scenario, out, fast=fast, duration=duration, faults=faults)
+    return subprocess.Popen(
+        [*cmd, *extra],
+        cwd=SIM_CWD,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def link_port(loop) -> int:
+    """The port an in-process ``AdvisoryLoop`` on ``ANY_PORT`` listens on (its link says)."""
+    return int(loop.link.listening()[0].rsplit(":", 1)[1])
+
+
+def listening_port(proc: subprocess.Popen[str], timeout_s: float = 60.0) -> int:
+    """The UDP port ``proc`` (the simulator or ``pairadvisor run``, started on ``ANY_PORT``)
+    says it listens on, read from its stderr; the rest of stderr is left to the caller."""
+    lines: queue.Queue[str] = queue.Queue()
+
+    def read() -> None:
+        for line in iter(proc.stderr.readline, ""):
+            lines.put(line)
+            if _LISTENING.search(line):
+                return
+        lines.put("")
+
+    threading.Thread(target=read, daemon=True).start()
+    deadline = time.monotonic() + timeout_s
+    seen = []
+    while time.monotonic() < deadline:
+        try:
+            line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            break
+        m = _LISTENING.search(line)
+        if m:
+            return int(m.group(1))
+        if line == "":
+            break
+        seen.append(line)
+    raise AssertionError(f"no 'listening on' line from {proc.args[:4]}: {''.join(seen)!r}")
 
 
 def run_through_mavproxy(
@@ -39,42 +124,41 @@ def run_through_mavproxy(
     timeout_s: float = 180.0,
 ) -> tuple[subprocess.CompletedProcess[str], str]:
     """The simulator (lockstep) → MAVProxy (headless router, writing ``tlog``) →
-    ``pairadvisor run --fast --json``; returns the run and the simulator's stdout."""
-    a, b = free_udp_port(), free_udp_port()
-    mp = subprocess.Popen(
-        [
-            str(EXE.parent / "mavproxy.py"),
-            f"--master=udpin:127.0.0.1:{a}",
-            f"--out=udpout:127.0.0.1:{b}",
-            "--daemon",
-            f"--state-basedir={tmp_path}",
-            f"--logfile={tlog}",
-            "--streamrate=-1",
-            "--default-modules=",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+    ``pairadvisor run --fast --json``; returns the run and the simulator's stdout.
+
+    Both ends listen on ports the OS chose and say which; MAVProxy sends to both (its
+    heartbeats tell the simulator where MAVProxy is)."""
+    run = cli_process(
+        "run",
+        *("--airframes", str(airframes), "--fast", "--json", "--connect", ANY_PORT),
+        *run_args,
         cwd=tmp_path,
     )
+    sim = start_sim(scenario, ANY_PORT, *sim_args)
+    mp = None
     try:
-        time.sleep(2.0)
-        sim_cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--fast", "--json"]
-        sim = subprocess.Popen(
-            [*sim_cmd, "--out", f"udpout:127.0.0.1:{a}", *sim_args],
-            cwd=ROOT,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        run_cmd = [str(EXE), "run", "--airframes", str(airframes), "--fast", "--json"]
-        run = subprocess.run(
-            [*run_cmd, "--connect", f"udpin:127.0.0.1:{b}", *run_args],
+        run_port, sim_port = listening_port(run), listening_port(sim)
+        mp = subprocess.Popen(
+            [
+                str(EXE.parent / "mavproxy.py"),
+                f"--master=udpout:127.0.0.1:{sim_port}",
+                f"--out=udpout:127.0.0.1:{run_port}",
+                "--daemon",
+                f"--state-basedir={tmp_path}",
+                f"--logfile={tlog}",
+                "--streamrate=-1",
+                "--default-modules=",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
             cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=timeout_s,
         )
+        out, err = run.communicate(timeout=timeout_s)
         sim_out, _ = sim.communicate(timeout=60)
     finally:
-        mp.terminate()
-        mp.wait(timeout=10)
-    return run, sim_out
+        for p in (run, sim, mp):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                p.wait(timeout=10)
+    done = subprocess.CompletedProcess(run.args, run.returncode, out, err)
+    return done, sim_out

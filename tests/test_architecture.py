@@ -3,7 +3,8 @@
 Every import of every product module is read with ``ast`` (relative imports resolved), so a
 forbidden dependency fails here however it is spelled, including imports inside functions.
 The sizes keep the rooms small: no module over ``MODULE_LINES`` lines, no function over
-``FUNCTION_LINES`` lines (docstrings not counted) except the certified root-search loop of the compiled kernel.
+``FUNCTION_LINES`` lines (docstrings not counted) except the certified root-search loop of the
+compiled kernel.
 """
 
 from __future__ import annotations
@@ -106,9 +107,9 @@ def test_the_checker_sees_a_forbidden_import(tmp_path):
 def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
     """Lines of the function's docstring (documentation is not what makes a function long)."""
     first = node.body[0]
-    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
-        if isinstance(first.value.value, str):
-            return first.end_lineno - first.lineno + 1
+    doc = isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+    if doc and isinstance(first.value.value, str):
+        return first.end_lineno - first.lineno + 1
     return 0
 
 

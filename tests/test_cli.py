@@ -7,19 +7,13 @@ import math
 import subprocess
 import sys
 import threading
-from pathlib import Path
 
 import pytest
 
 from advisor import dispersal_point, solve, triple_point
 
-EXE = Path(sys.executable).with_name("pairadvisor")
-
-
-def run(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [str(EXE), *args], input=stdin, capture_output=True, text=True, timeout=120
-    )
+from rig import EXE
+from rig import cli as run
 
 
 def test_console_script_is_installed():

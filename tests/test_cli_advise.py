@@ -5,15 +5,13 @@ from __future__ import annotations
 import copy
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 import scene
+from rig import cli
 
-EXE = Path(sys.executable).with_name("pairadvisor")
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "airframes.toml"
 
 
@@ -33,8 +31,7 @@ def _run(tmp_path, snap, airframes=scene.CONFIG_TEXT, *extra):
     s.write_text(json.dumps(snap))
     a = tmp_path / "af.toml"
     a.write_text(airframes)
-    return subprocess.run([str(EXE), "advise", str(s), "--airframes", str(a), *extra],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    return cli("advise", str(s), "--airframes", str(a), *extra)
 
 
 def test_json_contract(tmp_path):

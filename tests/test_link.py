@@ -92,7 +92,7 @@ def test_engaging_before_any_heartbeat_sends_planes_guided_to_a_fixed_wing():
     vehicle = _udp()
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"])
     try:
-        advisor_port = loop.link.conns[0].port.getsockname()[1]
+        advisor_port = int(loop.link.listening()[0].rsplit(":", 1)[1])
         for sim in sims:
             for name, packet in sim.due(0.0):
                 if name != "HEARTBEAT":
@@ -138,7 +138,7 @@ def test_mutated_datagrams_are_counted_never_raised():
     link = PairLink(["udpin:127.0.0.1:0"], [1, 2], clock=time.time)
     sender = _udp()
     try:
-        port = link.conns[0].port.getsockname()[1]
+        port = int(link.listening()[0].rsplit(":", 1)[1])
         sent_bad = 0
         for _ in range(300):
             d = bytearray(rng.choice(good))
@@ -182,7 +182,7 @@ def test_a_programming_error_while_handling_is_not_a_malformed_datagram():
     link = PairLink(["udpin:127.0.0.1:0"], [1, 2], clock=clock)
     sender = _udp()
     try:
-        port = link.conns[0].port.getsockname()[1]
+        port = int(link.listening()[0].rsplit(":", 1)[1])
         link.poll(0.0)  # the first clock call (mode service)
         sender.sendto(_packets()[1], ("127.0.0.1", port))
         time.sleep(0.1)

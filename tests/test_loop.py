@@ -6,22 +6,29 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import socket
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
 
 import pytest
-from rig import EXE, ROOT, free_udp_port, needs_mavproxy, run_through_mavproxy
 
 from link.mavlink import mavutil
 from pairadvisor import runs
 from pairadvisor.loop import AdvisoryLoop
 from sim.options import NAMES
 from sim.scenarios import get
+
+from rig import (
+    ANY_PORT,
+    ROOT,
+    cli,
+    link_port,
+    listening_port,
+    needs_mavproxy,
+    run_through_mavproxy,
+    start_sim,
+)
 
 
 @pytest.fixture(scope="module")
@@ -105,25 +112,8 @@ def test_faults_loss_latency_and_a_dropout_mid_maneuver(tmp_path):
 def test_malformed_and_foreign_datagrams_never_stop_the_loop(tmp_path):
     scenario = get("head_on")
     loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True)
-    port = loop.link.conns[0].port.getsockname()[1]
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sim",
-            "--scenario",
-            "head_on",
-            "--out",
-            f"udpout:127.0.0.1:{port}",
-            "--fast",
-            "--json",
-            "--faults",
-            "garbage=0.05",
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+    port = link_port(loop)
+    proc = start_sim("head_on", f"udpout:127.0.0.1:{port}", faults="garbage=0.05")
     stop = threading.Event()
 
     def hostile():
@@ -181,27 +171,11 @@ def test_mavsdk_sees_both_simulated_vehicles():
     from mavsdk.mavsdk import ComponentType, Configuration
     from mavsdk.plugins.telemetry import Telemetry
 
-    port = free_udp_port()
-    sim = subprocess.Popen(
-        [
-            str(EXE),
-            "sim",
-            "--scenario",
-            "crossing_90",
-            "--out",
-            f"udpout:127.0.0.1:{port}",
-            "--duration",
-            "12",
-            "--json",
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
+    sim = start_sim("crossing_90", ANY_PORT, fast=False, duration=12.0)
+    port = listening_port(sim)  # MAVSDK sends to it; its heartbeats tell the sim where it is
     m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
-        m.add_any_connection(f"udpin://127.0.0.1:{port}")
+        m.add_any_connection(f"udpout://127.0.0.1:{port}")
         t0 = time.monotonic()
         while len(m.get_systems()) < 2 and time.monotonic() - t0 < 10:
             time.sleep(0.1)
@@ -230,13 +204,7 @@ def test_mavsdk_sees_both_simulated_vehicles():
 
 
 def test_eval_runs_random_encounters():
-    p = subprocess.run(
-        [str(EXE), "eval", "--n", "2", "--seed", "11", "--json"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    p = cli("eval", "--n", "2", "--seed", "11", "--json", cwd=ROOT, timeout=300)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert d["n"] == 2 and d["below_required"] == 0 and d["stale_commands"] == 0
@@ -244,17 +212,9 @@ def test_eval_runs_random_encounters():
 
 
 def test_demo_cli(tmp_path):
-    env = dict(os.environ)
-    p = subprocess.run([str(EXE), "demo", "--list"], capture_output=True, text=True)
+    p = cli("demo", "--list")
     assert p.stdout.split() == list(NAMES)
-    p = subprocess.run(
-        [str(EXE), "demo", "--scenario", "tie_break", "--fast", "--json"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-    )
+    p = cli("demo", "--scenario", "tie_break", "--fast", "--json", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     for k in (
@@ -274,20 +234,9 @@ def test_demo_cli(tmp_path):
     ):
         assert k in d
     assert d["recording"].startswith("logs/") and (tmp_path / d["recording"]).exists()
-    bad = subprocess.run(
-        [str(EXE), "demo", "--scenario", "nowhere", "--fast"], capture_output=True, text=True
-    )
+    bad = cli("demo", "--scenario", "nowhere", "--fast")
     assert bad.returncode != 0 and "unknown scenario" in bad.stderr
-    bad = subprocess.run(
-        [
-            str(EXE),
-            "run",
-            "--airframes",
-            str(ROOT / "examples/airframes.toml"),
-            "--connect",
-            "serial:/dev/null",
-        ],
-        capture_output=True,
-        text=True,
+    bad = cli(
+        "run", "--airframes", str(ROOT / "examples/airframes.toml"), "--connect", "serial:/dev/null"
     )
     assert bad.returncode != 0 and len(bad.stderr.strip().splitlines()) == 1

@@ -8,19 +8,19 @@ import math
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 from collections import defaultdict
 
 import numpy as np
 import pytest
 import rerun.chunk as rc
-from rig import EXE, ROOT, needs_mavproxy, run_through_mavproxy
 
 from advisor import solve_batch, triple_point
 from pairadvisor.loop import AdvisoryLoop
 from pairadvisor.recorder import Recorder
 from sim.scenarios import get
+
+from rig import EXE, link_port, needs_mavproxy, run_through_mavproxy, start_sim
 
 
 def read_rrd(path) -> dict[str, list[dict]]:
@@ -56,25 +56,7 @@ def live(tmp_path_factory):
     rec = Recorder(rrd)
     loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True, recorder=rec)
     loop.keep_advisories = True
-    port = loop.link.conns[0].port.getsockname()[1]
-    sim = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sim",
-            "--scenario",
-            "tie_break",
-            "--out",
-            f"udpout:127.0.0.1:{port}",
-            "--fast",
-            "--json",
-            "--duration",
-            "20",
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+    sim = start_sim("tie_break", f"udpout:127.0.0.1:{link_port(loop)}", duration=20.0)
     try:
         loop.run(idle_timeout_s=30.0, stop=lambda: sim.poll() is not None)
     finally:

@@ -167,7 +167,12 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         raise AdvisorError("give --connect once (both vehicles) or twice (one each)")
     try:
         r = runs.run_advisor(
-            config, args.connect, duration=args.duration, fast=args.fast, viewer=_viewer(args)
+            config,
+            args.connect,
+            duration=args.duration,
+            fast=args.fast,
+            viewer=_viewer(args),
+            listen=sys.stderr,
         )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None
