@@ -67,7 +67,11 @@ class VehicleModel:
         return control
 
     def command(self, value: float) -> None:
-        """Set the control target (bank rad or yaw rate rad/s), clamped to the limit."""
+        """Set the control target (bank rad or yaw rate rad/s), clamped to the limit.
+
+        ``value``: the commanded bank (rad, fixed wing) or yaw rate (rad/s, multirotor),
+        clamped to ±``spec.max_control``; the flown ``control`` follows it from the next
+        ``step`` on (rate limit or lag)."""
         lim = self.spec.max_control
         self.target = max(-lim, min(lim, value))
 

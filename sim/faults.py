@@ -44,7 +44,14 @@ _KEYS = {
 
 
 def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
-    """Per-vehicle fault specs from the ``--faults`` string."""
+    """Per-vehicle fault specs from the ``--faults`` string.
+
+    ``text``: the comma-separated ``KEY=VALUE`` items (module docstring; probabilities in
+    [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m), or
+    ``None``/empty for no faults. ``sysids``: the system ids of the simulated vehicles; an
+    unprefixed key applies to all of them, a prefixed one only to that id. Returns a
+    ``FaultSpec`` for every id in ``sysids``. Raises ``FaultSpecError`` for a malformed item,
+    an unknown key or system id, or a value out of range."""
     specs = {s: FaultSpec() for s in sysids}
     if not text:
         return specs

@@ -204,7 +204,11 @@ def scenarios() -> dict[str, Scenario]:
 
 def random_scenario(seed: int) -> Scenario:
     """A seeded random encounter: airframes, crossing angle, speeds within the supported ratio,
-    straight-line miss below the required one, meeting 35-50 s after the start."""
+    straight-line miss below the required one, meeting 35-50 s after the start.
+
+    ``seed``: the seed of numpy's generator (the same seed, the same scenario); the scenario
+    is named ``random_SEED``. Speeds are 15.5-19 m/s (the second within ±8 % of the first),
+    the crossing angle 60-300°, the straight-line miss within ±40 m."""
     rng = np.random.default_rng(seed)
     pairs = [
         ("trainer", "surveyor"),

@@ -48,7 +48,11 @@ class Truth:
     bins: list[float] = field(default_factory=list)
 
     def update(self, t: float, a: SimVehicle, b: SimVehicle) -> None:
-        """Record the pair's horizontal separation (m) at simulator time ``t`` (s)."""
+        """Record the pair's horizontal separation (m) at simulator time ``t`` (s).
+
+        ``a`` and ``b``: the two ``SimVehicle``; their models' (truth) north and east
+        positions (m) give the separation, kept as the overall minimum and in ``t``'s 0.1 s
+        bin."""
         ma, mb = a.model, b.model
         d = math.hypot(ma.north_m - mb.north_m, ma.east_m - mb.east_m)
         if d < self.min_separation_m:

@@ -92,7 +92,12 @@ class SimVehicle:
         return target is None or target in (0, self.sysid)
 
     def handle(self, msg, now_s: float) -> list[bytes]:
-        """React to one decoded message; returns the packed replies."""
+        """React to one decoded message; returns the packed replies.
+
+        ``msg``: a decoded MAVLink message (pymavlink); messages addressed to another system
+        are counted and ignored. ``now_s``: simulator time (s), stamping a GUIDED target and
+        answering TIMESYNC (unix time ``epoch_s + now_s``). Returns the packed MAVLink 2
+        replies (COMMAND_ACK and the requested messages), possibly none."""
         if not self.addressed(msg):
             self.counts["foreign"] += 1
             return []
@@ -171,7 +176,12 @@ class SimVehicle:
         return self.mode == auto_mode(self.model.spec.kind)
 
     def control(self, now_s: float) -> None:
-        """Set the model's control target from the mode (called before each physics step)."""
+        """Set the model's control target from the mode (called before each physics step).
+
+        ``now_s``: simulator time (s), against which a GUIDED target lapses after
+        ``GUIDED_TIMEOUT_S`` and a multirotor's commanded course is advanced at its yaw rate.
+        In AUTO it steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course
+        error, limited to the maximum turn rate); other modes fly straight. Returns nothing."""
         m = self.model
         if (
             self.in_guided

@@ -98,7 +98,10 @@ class VehicleSpec:
 
     def turn_rate_of(self, control: float, speed_mps: float) -> float:
         """Course rate (rad/s) for a bank angle (rad, coordinated turn g tan φ / V) or a yaw
-        rate (rad/s, multirotor), at ground speed ``speed_mps`` (m/s)."""
+        rate (rad/s, multirotor), at ground speed ``speed_mps`` (m/s).
+
+        ``control``: the bank φ (rad) for a fixed wing, the yaw rate (rad/s) for a multirotor
+        (returned unchanged)."""
         if self.is_fixed_wing:
             return G_MPS2 * math.tan(control) / speed_mps
         return control
@@ -128,7 +131,12 @@ def _number(name: str, key: str, value: Any) -> float:
 
 def spec_from_table(name: str, table: Mapping[str, Any]) -> VehicleSpec:
     """One ``[airframes.NAME]`` table (units in the key names, degrees) as a ``VehicleSpec``
-    (radians, seconds)."""
+    (radians, seconds).
+
+    ``name``: the airframe's name (NAME), used in the spec and in error messages. ``table``:
+    its keys; ``*_deg``, ``*_dps`` and ``*_dps2`` are converted to rad, rad/s and rad/s², the
+    ``*_time_constant_s`` kept in s, ``kind`` read as text, others ignored. Raises
+    ``VehicleSpecError`` for a non-numeric value or an inconsistent spec."""
     fields: dict[str, float] = {}
     for key, field in (_FIXED_WING_KEYS | _MULTIROTOR_KEYS).items():
         if key in table:

@@ -63,7 +63,14 @@ def engagement_choice(
     by_strategy: Mapping[Strategy, Outcome], tie_tol_m: float, switch_margin_m: float
 ) -> tuple[Strategy | None, bool]:
     """The strategy to engage with (``None`` when none is admissible), and whether the
-    tie-break decided. Tolerance and margin in metres (see the module docstring)."""
+    tie-break decided. Tolerance and margin in metres (see the module docstring).
+
+    ``by_strategy``: every strategy's ``Outcome`` (ideal and predicted misses in m, times in s)
+    if commanded now. ``tie_tol_m``: misses within this of the best (m) are tied, the shortest
+    maneuver then wins (the paper's tie-break on a dispersal curve, Section VI).
+    ``switch_margin_m``: how much (m) the predicted miss of the paper's choice on the predicted
+    misses must beat the predicted miss of its choice on the ideal misses for the former to be
+    engaged. Returns (strategy or ``None``, whether the tie-break decided that choice)."""
     by_ideal, tie = paper_choice(ideal(by_strategy), tie_tol_m)
     by_predicted, ptie = paper_choice(predicted(by_strategy), tie_tol_m)
     if by_predicted is None:
@@ -84,7 +91,13 @@ def committed_choice(
 ) -> Switch | None:
     """The switch away from the committed ``current`` strategy, or ``None`` to hold it:
     when it is no longer admissible, or the paper's rule on the predicted misses prefers
-    another by more than ``switch_margin_m`` (m)."""
+    another by more than ``switch_margin_m`` (m).
+
+    ``by_strategy``: every strategy's ``Outcome`` (predicted misses in m, times in s) if
+    commanded now; only the predicted misses count here. ``tie_tol_m``: misses within this of
+    the best (m) are tied in the paper's rule (the shortest maneuver wins, Section VI). Returns
+    a ``Switch`` to the paper's choice with the advisory's reason, or ``None`` (also when no
+    strategy is admissible)."""
     best, _ = paper_choice(predicted(by_strategy), tie_tol_m)
     if best is None or best is current:
         return None

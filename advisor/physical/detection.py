@@ -34,7 +34,12 @@ class Detection:
 
 def detect(ref: Track, other: Track, settings: AlertSettings) -> Detection:
     """The conflict test for two tracks at the same instant, with ``settings``'
-    ``required_miss_m``, ``vertical_separation_m``, ``look_ahead_s`` and ``alert_range_m``."""
+    ``required_miss_m``, ``vertical_separation_m``, ``look_ahead_s`` and ``alert_range_m``.
+
+    ``ref`` and ``other``: the two vehicles' ``Track`` (tangent plane, m, rad, s) at that
+    instant; the range, the time to the straight-line closest approach and its miss are
+    measured from ``ref`` to ``other`` (the test itself is symmetric). Returns the
+    ``Detection`` (metres, seconds from that instant) with its ``conflict`` verdict."""
     rng = math.hypot(other.north_m - ref.north_m, other.east_m - ref.east_m)
     t_cpa, unresolved = straight_line_cpa(ref, other)
     separated = vertically_separated(ref, other, max(t_cpa, 0.0), settings.vertical_separation_m)

@@ -136,7 +136,11 @@ class Track:
 
 def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
     """Both tracks dead-reckoned to time ``t`` (s) along their current turns (``Track.at``),
-    in one call of the propagator (``kinematics.advance``)."""
+    in one call of the propagator (``kinematics.advance``).
+
+    ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s), each at its own
+    ``time_s``. Returns the pair (``a`` at ``t``, ``b`` at ``t``), altitudes at their climb
+    rates."""
     p, c = advance(
         (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)),
         (a.course, b.course),
@@ -216,7 +220,12 @@ class Nondimensional:
 def nondimensional(ref: Track, other: Track) -> Nondimensional:
     """The paper's (x, y, θ, ω) and ν for two tracks at the same instant, ``ref`` as vehicle 1.
 
-    Raises ``InvalidInputError`` when the tracks are not at the same instant."""
+    ``ref``: the reference vehicle's ``Track`` (m, rad, s), whose speed V1 and maximum turn
+    rate ω1max set the scales (R1 = V1/ω1max in m, 1/ω1max in s). ``other``: the other
+    vehicle's ``Track`` (vehicle 2) at the same instant. Returns the ``Nondimensional`` pair:
+    ``other``'s position (x right, y ahead) in ``ref``'s body frame in R1, θ = the course of
+    ``other`` minus that of ``ref`` (rad, in [0, 2π)), ω = ω2max/ω1max, ν = V2/V1, and the
+    scales. Raises ``InvalidInputError`` when the tracks are not at the same instant."""
     if abs(ref.time_s - other.time_s) > 1e-9:
         raise InvalidInputError("tracks must be at the same instant")
     w1 = ref.max_turn_rate
@@ -244,8 +253,11 @@ def nondimensional(ref: Track, other: Track) -> Nondimensional:
 def straight_line_cpa(a: Track, b: Track) -> tuple[float, float]:
     """Time from ``a.time_s`` to the closest approach flying straight, and its horizontal miss.
 
-    Returns (seconds, metres). A time ≤ 0 means the range is already opening. Raises
-    ``InvalidInputError`` when the tracks are not at the same instant."""
+    ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s) at the same
+    instant, each flying straight on its course at its speed (the current turns are ignored).
+    Returns (seconds, metres). A time ≤ 0 means the range is already opening; the miss is then
+    the current range. Raises ``InvalidInputError`` when the tracks are not at the same
+    instant."""
     if abs(a.time_s - b.time_s) > 1e-9:
         raise InvalidInputError("tracks must be at the same instant")
     dn, de = b.north_m - a.north_m, b.east_m - a.east_m
@@ -260,7 +272,10 @@ def straight_line_cpa(a: Track, b: Track) -> tuple[float, float]:
 def vertically_separated(a: Track, b: Track, horizon_s: float, threshold_m: float) -> bool:
     """True when the altitude difference of two tracks at the same instant stays
     ≥ ``threshold_m`` (m) over the next ``horizon_s`` seconds (altitudes extrapolated at the
-    current climb rates) without changing sign."""
+    current climb rates) without changing sign.
+
+    ``a`` and ``b``: the two vehicles' ``Track`` (altitude ``alt_m`` in m, ``climb_mps`` in
+    m/s); the order does not matter. A negative ``horizon_s`` counts as 0 (now only)."""
     dz = b.alt_m - a.alt_m
     dvz = b.climb_mps - a.climb_mps
     end = dz + dvz * max(horizon_s, 0.0)
@@ -271,7 +286,10 @@ def vertically_separated(a: Track, b: Track, horizon_s: float, threshold_m: floa
 
 def range_rate_mps(a: Track, b: Track) -> float:
     """Rate of change of the horizontal range (m/s, > 0 opening) of two tracks at the same
-    instant; 0 when they coincide."""
+    instant; 0 when they coincide.
+
+    ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s), each taken at its
+    course and speed (symmetric in ``a`` and ``b``)."""
     dn, de = b.north_m - a.north_m, b.east_m - a.east_m
     vn = b.speed_mps * math.cos(b.course) - a.speed_mps * math.cos(a.course)
     ve = b.speed_mps * math.sin(b.course) - a.speed_mps * math.sin(a.course)

@@ -31,7 +31,12 @@ def stale_sysids(
 def stale_reason(
     states: Sequence[VehicleState], stale: Sequence[int], now_s: float, max_state_age_s: float
 ) -> str:
-    """The advisory's reason on stale data: who, every state's age (s) and the limit (s)."""
+    """The advisory's reason on stale data: who, every state's age (s) and the limit (s).
+
+    ``states``: every vehicle's latest ``VehicleState``, each age being ``now_s`` minus its
+    ``time_s`` (s; negative for one stamped ahead). ``stale``: the system ids found stale
+    (``stale_sysids``). ``now_s``: the advisor's clock (s). ``max_state_age_s``: the age limit
+    (s), quoted in the text. Returns the reason as one line of text."""
     ages = ", ".join(f"{s.sysid}: {now_s - s.time_s:.2f} s" for s in states)
     return (
         f"stale state of {', '.join(map(str, stale))}, no command to it "

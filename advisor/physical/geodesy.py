@@ -31,7 +31,11 @@ B = A * (1.0 - F)
 
 
 def geodetic_to_ecef(lat: float, lon: float, h: float) -> np.ndarray:
-    """ECEF position (m) of geodetic latitude, longitude (rad) and ellipsoidal height (m)."""
+    """ECEF position (m) of geodetic latitude, longitude (rad) and ellipsoidal height (m).
+
+    ``lat``: geodetic latitude (rad); ``lon``: longitude (rad, east positive); ``h``: height
+    above the WGS-84 ellipsoid (m). Returns the array (x, y, z) in metres, exact (closed form
+    with the prime-vertical radius of curvature)."""
     s, c = math.sin(lat), math.cos(lat)
     n = A / math.sqrt(1.0 - E2 * s * s)
     return np.array(

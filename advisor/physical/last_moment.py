@@ -38,7 +38,12 @@ def commanded_at(
 ) -> tuple[Nondimensional, dict[Strategy, Outcome], float]:
     """The pair, every strategy's outcome and the largest predicted (roll-in) miss (m; 0 when
     no strategy is admissible) when the command takes effect at ``t_eff`` (s, the advisor's
-    clock)."""
+    clock).
+
+    ``ref`` (the paper's vehicle 1) and ``other``: the two vehicles' ``Track`` (m, rad, s),
+    dead-reckoned along their current turns to ``t_eff`` (``pair_at``) before
+    ``outcomes.outcomes`` is evaluated. Raises ``InvalidInputError`` where ``outcomes``
+    does."""
     pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
     best = max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
     return pair, by_strategy, best
@@ -47,7 +52,13 @@ def commanded_at(
 def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings) -> LastMoment:
     """The last moment to act for two tracks at ``now_s`` (s), commands taking effect
     ``settings.latency_s`` after they are sent; the miss needed is ``required_miss_m +
-    engage_margin_m``. Raises ``InvalidInputError`` where ``outcomes`` does."""
+    engage_margin_m``. Raises ``InvalidInputError`` where ``outcomes`` does.
+
+    ``ref`` (the paper's vehicle 1) and ``other``: the two vehicles' ``Track`` (m, rad, s).
+    The waits scanned run up to the straight-line closest approach of the tracks as given
+    (``straight_line_cpa``, from ``ref.time_s``). Returns the ``LastMoment``: the wait (s,
+    within ``TOLERANCE_S``; 0 when commanding now already falls short) and the pair and
+    outcomes if commanded now."""
     need = settings.required_miss_m + settings.engage_margin_m
 
     def enough(wait: float) -> bool:

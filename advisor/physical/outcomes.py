@@ -45,9 +45,14 @@ class Outcome:
 def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
     """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
 
-    ``ref`` is the paper's vehicle 1. Returns the pair in the paper's units and, by strategy,
-    its ``Outcome`` (times from that instant). Raises ``InvalidInputError`` outside the
-    supported speed ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``)."""
+    ``ref`` is the paper's vehicle 1 and ``other`` vehicle 2, both ``Track`` (m, rad, s) at
+    the same instant; the ideal outcome is ``first_cpa`` at the constant rates (σ1, ω σ2) of
+    the equations of motion (1) with the terminal conditions (2)-(3), the predicted one
+    ``first_cpa_piecewise`` on both roll-in profiles (from the current turn rates, no delay).
+    Returns the pair in the paper's units and, by strategy, its ``Outcome`` (misses in m,
+    times in s from that instant). Raises ``InvalidInputError`` outside the supported speed
+    ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``) or when the tracks are not at the same
+    instant."""
     pair = nondimensional(ref, other)
     if not SPEED_RATIO_MIN <= pair.speed_ratio <= SPEED_RATIO_MAX:
         raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=pair.speed_ratio))
@@ -81,7 +86,10 @@ def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, O
 
 
 def speed_ratio_note(pair: Nondimensional) -> str:
-    """The advisory's note for unequal speeds (``EQUAL_SPEED_NOTE``), empty at ν = 1."""
+    """The advisory's note for unequal speeds (``EQUAL_SPEED_NOTE``), empty at ν = 1.
+
+    ``pair``: the encounter in the paper's units (``Nondimensional``), of which only the speed
+    ratio ν = V2/V1 (dimensionless) is read; within 1e-9 of 1 counts as equal."""
     if abs(pair.speed_ratio - 1.0) < 1e-9:
         return ""
     return EQUAL_SPEED_NOTE.format(nu=pair.speed_ratio)

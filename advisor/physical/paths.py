@@ -40,8 +40,11 @@ def strategy_paths(
 ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """Both vehicles' predicted paths under ``strategy``, with roll-in, from the tracks' time.
 
-    ``duration_s``: seconds to cover, in ``samples`` equal steps. Returns, by system id,
-    (north, east) arrays in metres."""
+    ``ref`` and ``other``: the two vehicles' ``Track`` (m, rad, s); ``ref`` flies the
+    strategy's σ1 and ``other`` its σ2, each commanded at once (no delay) from its current turn
+    rate with its airframe's roll-in (``roll_in.profile``). ``duration_s``: seconds to cover,
+    in ``samples`` equal steps (``samples`` points from 0 to ``duration_s`` inclusive; a
+    negative duration counts as 0). Returns, by system id, (north, east) arrays in metres."""
     t = np.linspace(0.0, max(duration_s, 0.0), samples)
     paths = {}
     for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):

@@ -41,7 +41,13 @@ def recovery_miss_m(
 
     Sampled over the return and ``RECOVERY_HORIZON_S`` beyond at ``RECOVERY_STEP_S`` along
     exact arcs (``kinematics.advance``); the range only grows after the last turn ends and the
-    pair is opening (straight flight)."""
+    pair is opening (straight flight).
+
+    ``ref`` and ``other``: the two vehicles' ``Track`` (m, rad, s) now. ``engaged_courses``:
+    by system id, the course (rad, clockwise from north) each flew at engagement; a vehicle
+    missing from it holds its current course. ``recovery``: the configured ``Recovery``
+    (``stay`` has no way back). Each vehicle turns the shorter way at its ``max_turn_rate``
+    (rad/s)."""
     if recovery is Recovery.STAY or not engaged_courses:
         return math.inf
     t = np.arange(0.0, RECOVERY_HORIZON_S, RECOVERY_STEP_S)
@@ -67,7 +73,13 @@ def release_check(
     engaged_courses: Mapping[int, float],
 ) -> Release:
     """The release criteria (module docstring) for two tracks at one instant, with the
-    conflict test ``seen`` at that instant."""
+    conflict test ``seen`` at that instant.
+
+    ``ref`` and ``other``: the two vehicles' ``Track`` (m, rad, s) at that instant.
+    ``settings``: the alerting settings; ``required_miss_m`` (m) and ``recovery`` are read.
+    ``engaged_courses``: by system id, the courses (rad) flown when the advisory engaged, for
+    the way back (``recovery_miss_m``). Returns the ``Release``, with a ``hold_note`` when only
+    the way back holds it."""
     if not (
         range_rate_mps(ref, other) > 0.0
         and seen.time_to_cpa_s <= 0.0

@@ -61,7 +61,11 @@ def profile(
     """Turn-rate profile when, after ``delay_s`` (s) at ``current_rate`` (rad/s), the vehicle
     flying at ``speed_mps`` (m/s) is commanded to its maximum turn in ``sense`` (+1 right,
     -1 left, 0 wings level / no yaw). Returns the pieces (module docstring), the last one
-    lasting for ever at the final rate."""
+    lasting for ever at the final rate.
+
+    ``airframe``: the vehicle's ``Airframe``, whose kind (fixed wing or multirotor), limit
+    (``max_bank`` rad or ``max_yaw_rate`` rad/s) and response (rate limit or time constant)
+    shape the ramp, which starts from the current turn clamped to that limit."""
     durs: list[float] = []
     rates: list[float] = []
     if delay_s > 0.0:
@@ -135,7 +139,12 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
     """Both vehicles' profiles on common breakpoints, non-dimensional (durations in units of
     ``time_unit_s``, rates in units of ``rate_unit`` rad/s), as arrays for the kernel. The
     infinite last piece becomes a long finite one. Returns (durations, rates of vehicle 1,
-    rates of vehicle 2)."""
+    rates of vehicle 2).
+
+    ``p1``, ``p2``: the ``RateProfile`` of vehicle 1 (the reference) and vehicle 2 (s,
+    rad/s), from the same instant; ``time_unit_s`` is 1/ω1max (s) and ``rate_unit`` ω1max
+    (rad/s) of the reference, so the result is in the paper's units for
+    ``closest_approach.first_cpa_piecewise``. The last piece lasts 1e7 (in 1/ω1max)."""
     edges = sorted(
         {0.0}
         | {float(e) for e in np.cumsum(p1.durations[:-1])}

@@ -236,6 +236,22 @@ def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
     (x, y) in R1, θ in rad, ω the turn-rate ratio, ν = V2/V1, ``t_max`` in 1/ω1max; each
     strategy is ``first_cpa`` at rates (σ1, ω σ2). A start with ṙ(0) ≥ 0 (the first row of
     (1)) marks all four NOT_CONVERGING with T = 0 and r_T the initial range.
+
+    Parameters
+    ----------
+    x, y : float
+        Vehicle 2's position in vehicle 1's body frame (x right, y ahead), in R1.
+    theta : float
+        Relative heading θ, rad (any value; reduced modulo 2π).
+    omega : float
+        Turn-rate ratio ω = ω2max/ω1max (dimensionless, in units of ω1max).
+    nu : float
+        Speed ratio ν = V2/V1.
+    t_max : float
+        Search horizon, in 1/ω1max.
+    miss, time, status : arrays of length 4
+        Filled in place: each strategy's r_T (R1), T (1/ω1max; the first ṙ = 0, (2), from
+        ṙ(0) < 0, (3)) and status code (OK, NOT_CONVERGING, NO_ROOT). Nothing is returned.
     """
     th = theta % TWO_PI
     # r ṙ(0) is the same for every strategy: ν x sin θ + y (ν cos θ - 1)
@@ -258,6 +274,11 @@ def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
 
     Arguments as in ``evaluate_state``, ``tie_tol`` as in ``paper_rule``. Layout: miss[0:4]
     (R1), time[4:8] (1/ω1max), status[8:12], winner, tie_break, deficit, advantage.
+
+    ``x``, ``y`` (R1), ``theta`` (rad), ``omega`` (ω2max/ω1max), ``nu`` (V2/V1) and ``t_max``
+    (1/ω1max) as in ``evaluate_state``; ``tie_tol`` (R1) as in ``paper_rule`` (the Section VI
+    tie-break). Returns the 16 floats above: winner -1 when no strategy is admissible,
+    tie_break 1.0 or 0.0, deficit in R1, advantage in 1/ω1max (NaN without a tie).
     """
     flat = np.empty(16)
     miss = flat[0:4]
@@ -295,6 +316,13 @@ def solve_many(t_max, inputs, outputs):
     winner, tie, deficit, advantage), filled in place. ``solve_many_threaded`` is the same with
     the rows split across threads; both run the same per-row code (``_solve_row``), so their
     results are bitwise identical.
+
+    ``t_max``: the search horizon of every row, in 1/ω1max. ``inputs``: arrays of one length N,
+    in the units of ``solve_state`` (x, y and ``tie_tol`` in R1, theta in rad, omega and nu
+    dimensionless ratios, valid bool). ``outputs``: miss, time, status of shape (N, 4) (R1,
+    1/ω1max, status codes) and winner, tie, deficit (R1), advantage (1/ω1max) of length N;
+    a skipped row only gets winner -1, its other entries are left as they were. Returns
+    nothing.
     """
     for i in range(inputs[0].shape[0]):
         _solve_row(i, t_max, inputs, outputs)
@@ -302,7 +330,11 @@ def solve_many(t_max, inputs, outputs):
 
 @njit(cache=True, parallel=True)
 def solve_many_threaded(t_max, inputs, outputs):
-    """:func:`solve_many` with the rows split across numba's threads."""
+    """:func:`solve_many` with the rows split across numba's threads.
+
+    ``t_max`` (1/ω1max), ``inputs`` and ``outputs`` as in ``solve_many``; the outputs are
+    filled in place, bitwise identical to ``solve_many``'s. Returns nothing.
+    """
     for i in prange(inputs[0].shape[0]):
         _solve_row(i, t_max, inputs, outputs)
 
@@ -313,6 +345,14 @@ def propagate(x0, y0, theta0, s1, s2, nu, T):
 
     (x0, y0) and the result's (x, y) in R1, θ in rad, rates s1, s2 in ω1max, ν = V2/V1, T in
     1/ω1max. The same map as ``kinematics.relative_state``, inside numba (via ``_turn``).
+
+    ``x0``, ``y0``: vehicle 2's position in vehicle 1's body frame (x right, y ahead), R1.
+    ``theta0``: the relative heading at the start, rad. ``s1``, ``s2``: the constant turn rates
+    of vehicles 1 and 2, in units of ω1max (0 for straight flight). ``nu``: the speed ratio
+    ν = V2/V1. ``T``: the time flown, 1/ω1max. Returns (x, y, θ) at T: the closed-form
+    solution, at constant rates, of the equations of motion (1) (in the Cartesian form of the
+    forward equations (9), see ``kinematics``); θ = θ0 + (s2 - s1) T is not reduced modulo
+    2π.
     """
     e1, a1 = _turn(s1, T)
     _, a2 = _turn(s2, T)
@@ -331,6 +371,14 @@ def first_cpa_piecewise(x0, y0, theta0, nu, durations, rates1, rates2):
     across breakpoints (positions and velocities are), so a segment that starts with ṙ ≥ 0
     means the closest approach is at that breakpoint. Units as in ``first_cpa`` (durations in
     1/ω1max, rates in ω1max). Returns ``(T, r_T, status)`` as ``first_cpa`` does.
+
+    ``x0``, ``y0``: vehicle 2's initial position in vehicle 1's body frame (x right, y ahead),
+    in R1. ``theta0``: the initial relative heading θ0, rad. ``nu``: the speed ratio
+    ν = V2/V1 (constant over the segments). ``durations``, ``rates1``, ``rates2``: arrays of
+    one length, the segments' durations (1/ω1max) and both vehicles' turn rates (ω1max) over
+    them. NOT_CONVERGING is returned only when the first segment already opens (ṙ(0) ≥ 0,
+    condition (3) fails); NO_ROOT, with T the sum of the durations and r_T the range there,
+    when no segment holds a closest approach.
     """
     x, y, th = x0, y0, theta0
     t0 = 0.0
