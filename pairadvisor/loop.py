@@ -197,11 +197,11 @@ class AdvisoryLoop:
             s = self.summary
             limit = self.config.alerting.max_state_age_s
             for sysid, cmd in adv.commands.items():
-                st = by_id[sysid]
-                if now - st.time_s > limit:  # never from stale data (the advisor's rule too)
+                state = by_id[sysid]
+                if now - state.time_s > limit:  # never from stale data (the advisor's rule too)
                     s.stale_commands += 1
                     continue
-                self.link.send_command(cmd, st, now)
+                self.link.send_command(cmd, state, now)
                 s.commands_sent += 1
 
     def _engage(self, adv: Advisory, now: float, by_id) -> None:

@@ -226,17 +226,17 @@ class Recorder:
                 )
 
     def _relative(self, adv: Advisory, now: float) -> None:
-        nd = adv.nondimensional
-        if nd is None:
+        pair = adv.nondimensional
+        if pair is None:
             return
         rec = self.rec
         rec.log(
             "relative/pair",
             rr.Points2D(
-                [[nd.x, -nd.y]], labels=["vehicle 2"], radii=[0.06], colors=[(255, 255, 255)]
+                [[pair.x, -pair.y]], labels=["vehicle 2"], radii=[0.06], colors=[(255, 255, 255)]
             ),
         )
-        key = (nd.theta, nd.omega)
+        key = (pair.theta, pair.omega)
         old = self._diagram_key
         moved = (
             old is None or abs(key[0] - old[0]) > DIAGRAM_DTHETA or abs(key[1] / old[1] - 1) > 0.02
@@ -244,7 +244,7 @@ class Recorder:
         if not moved or now - self._diagram_time < DIAGRAM_EVERY_S:
             return
         self._diagram_key, self._diagram_time = key, now
-        log_diagram(rec, nd.theta, nd.omega, around=(nd.x, nd.y), n=DIAGRAM_GRID)
+        log_diagram(rec, pair.theta, pair.omega, around=(pair.x, pair.y), n=DIAGRAM_GRID)
 
     def _advisory(self, adv: Advisory) -> None:
         rec = self.rec

@@ -158,7 +158,7 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     MAVLink endpoints. Returns the exit status."""
     from advisor import AdvisorError
     from advisor.formats.airframe_file import load_config
-    from link.mavlink import EndpointError
+    from link.errors import EndpointError
 
     from .. import runs
 
