@@ -8,9 +8,10 @@ what the advisor decided: SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_
 velocity + yaw rate (multirotor), mode changes with COMMAND_ACK and retries, COLLISION and
 STATUSTEXT to the ground station. It never chooses a strategy.
 
-Time: a state carries the vehicle's time mapped onto the advisor's clock, from SYSTEM_TIME
-(unix time against time_boot_ms) when the vehicle sends it, otherwise from the earliest
-receipt. A malformed datagram or a message from a system that is not one of the two vehicles
+Time: a state carries the vehicle's time mapped onto the advisor's clock, from its receipts
+(the least-delayed of the last few seconds), or from SYSTEM_TIME (unix time against
+time_boot_ms) while that agrees with them (``link.telemetry``); a disagreeing vehicle clock is
+said once in ``events``. A malformed datagram or a message from a system that is not one of the two vehicles
 is counted and dropped, never fatal. Every datagram in and out goes to the tlog if one is
 given, through ``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet], the format
 MAVProxy and Mission Planner write).
@@ -151,6 +152,9 @@ class PairLink:
         v.conn = conn
         v.counts[kind] = v.counts.get(kind, 0) + 1
         decode(v, msg, now)
+        if v.events:  # the clock notes, once per onset (see link.telemetry)
+            self.events.extend(v.events)
+            v.events.clear()
         if (
             kind == "HEARTBEAT"
             and v.last_heartbeat == now

@@ -1,9 +1,20 @@
 """Decoding two vehicles' telemetry into typed states: shared by the live link and replay.
 
 GLOBAL_POSITION_INT (degE7, mm, cm/s, cdeg), ATTITUDE (rad) and SYSTEM_TIME become SI-unit
-``VehicleState`` with the vehicle's own timestamp mapped onto the advisor's clock: through
-SYSTEM_TIME (unix time against time_boot_ms) when the vehicle sends it, else through the
-earliest receipt (the smallest receipt-minus-boot offset seen).
+``VehicleState`` with the vehicle's own timestamp (time_boot_ms) mapped onto the advisor's clock.
+
+Time: the mapping is *advisor time = boot time + offset*. The receipt offset is the minimum of
+receipt − boot time over the last ``RECEIPT_WINDOW_S`` of receipts (the least-delayed message),
+restarted when the vehicle's boot time goes backwards (a reboot), so a clock that jumps
+re-anchors instead of poisoning the mapping. SYSTEM_TIME (unix time against time_boot_ms) is
+used only while it agrees with the receipt offset: at most ``CLOCK_LAG_TOL_S`` behind it (link
+latency looks the same) and ``CLOCK_LEAD_TOL_S`` ahead (a lockstep tick). A vehicle clock that
+lags or leads more (ArduPlane SITL ran ~3 s behind its host; MAVProxy's logs are ~1e5 s off)
+is not believed: its states are timed by their receipt, so they are neither stale on arrival
+nor stamped in the future. Until the receipts span ``CLOCK_JUDGE_S`` (the first second, or
+after a reboot or the host's clock going back) SYSTEM_TIME is used if sent, not yet judged: a
+lockstep run's first tick comes with the telemetry received before it. ``LinkVehicle.clock_source`` says which is used and
+``clock_offset_error_s`` by how much SYSTEM_TIME disagrees.
 """
 
 from __future__ import annotations
@@ -15,6 +26,17 @@ from dataclasses import dataclass, field
 from advisor.physical.encounter import VehicleState
 
 from .mavlink import mavlink
+
+#: The receipt offset is the minimum of receipt − boot time over this much receipt time, s.
+RECEIPT_WINDOW_S = 5.0
+#: SYSTEM_TIME may put a message this much earlier than the receipt offset (latency), s.
+CLOCK_LAG_TOL_S = 0.5
+#: ... and this much later (lockstep stamps a message with the previous tick, 0.1 s), s.
+CLOCK_LEAD_TOL_S = 0.15
+#: SYSTEM_TIME is judged once the receipts span this long (before: used if sent), s.
+CLOCK_JUDGE_S = 1.0
+#: A boot time this much below the last one is a reboot: the receipt offset restarts, s.
+REBOOT_BACKSTEP_S = 1.0
 
 
 @dataclass
@@ -31,18 +53,86 @@ class LinkVehicle:
     fixed_wing: bool | None = None
     custom_mode: int | None = None
     last_heartbeat: float = -math.inf
-    boot_offset: float | None = None  # advisor time = boot time + this (SYSTEM_TIME)
-    recv_offset: float | None = None  # fallback: min over messages of (receipt - boot time)
+    boot_offset: float | None = None  # SYSTEM_TIME's unix time - boot time, s
+    receipts: deque = field(default_factory=deque)  # (receipt s, receipt - boot s), min first
+    last_boot_s: float = -math.inf
+    last_receipt_s: float = -math.inf
+    first_receipt_s: float = -math.inf  # when the receipt window (re)started, s
+    clock_disagrees: bool = False  # SYSTEM_TIME judged and found to disagree
+    clock_judged: bool = False  # the receipts span CLOCK_JUDGE_S: SYSTEM_TIME can be judged
+    clock_source: str = "none"  # "system_time", "receipt" or "none" (no mapping yet)
+    clock_offset_error_s: float | None = None  # SYSTEM_TIME offset - receipt offset, s
+    events: list[str] = field(default_factory=list)  # clock notes, once per onset
     gpi: tuple | None = None
     att: tuple | None = None
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
     streams_requested_at: float = -math.inf
 
+    @property
+    def recv_offset(self) -> float | None:
+        """The receipt offset (s): the windowed minimum of receipt − boot time, or None."""
+        return self.receipts[0][1] if self.receipts else None
+
+    def offset(self) -> float | None:
+        """Advisor time − boot time (s) now: SYSTEM_TIME's while it agrees with the receipts,
+        else the receipts'; None before any receipt."""
+        return self.boot_offset if self.clock_source == "system_time" else self.recv_offset
+
     def to_clock(self, boot_s: float) -> float | None:
         """The advisor's time (s) of a vehicle boot time ``boot_s`` (s); None before a mapping."""
-        off = self.boot_offset if self.boot_offset is not None else self.recv_offset
+        off = self.offset()
         return None if off is None else boot_s + off
+
+    def note_receipt(self, boot_s: float, now: float) -> None:
+        """Add one timestamped message's receipt to the receipt offset's window.
+
+        :param boot_s: the message's time_boot_ms, s.
+        :param now: the advisor's clock at receipt, s.
+        """
+        q = self.receipts
+        if boot_s < self.last_boot_s - REBOOT_BACKSTEP_S:  # a reboot: a new vehicle clock
+            q.clear()
+            self.boot_offset = None
+            self.clock_judged = False
+        elif q and now < self.last_receipt_s - REBOOT_BACKSTEP_S:  # the host's clock went back
+            q.clear()
+        self.last_boot_s, self.last_receipt_s = boot_s, now
+        if not q:
+            self.first_receipt_s = now
+        off = now - boot_s
+        while q and q[-1][1] >= off:
+            q.pop()
+        q.append((now, off))
+        while q[0][0] < now - RECEIPT_WINDOW_S:
+            q.popleft()
+        if now - self.first_receipt_s >= CLOCK_JUDGE_S:
+            self.clock_judged = True
+
+    def choose_clock(self) -> None:
+        """Trust SYSTEM_TIME only while it agrees with the receipts (before they span
+        ``CLOCK_JUDGE_S`` it is not yet judged); note each onset of a disagreement once."""
+        recv = self.recv_offset
+        if recv is None:
+            return
+        if self.boot_offset is None:
+            self.clock_offset_error_s = None
+            self.clock_source = "receipt"
+            return
+        err = self.boot_offset - recv
+        self.clock_offset_error_s = err
+        if not self.clock_judged:
+            self.clock_source = "system_time"  # too few receipts to judge it yet
+            return
+        agree = -CLOCK_LAG_TOL_S <= err <= CLOCK_LEAD_TOL_S
+        if not agree and not self.clock_disagrees:
+            side = "behind" if err < 0 else "ahead of"
+            self.events.append(
+                f"vehicle {self.sysid}: its clock is {abs(err):.1f} s {side} the host's;"
+                " using receive time"
+            )
+        self.clock_disagrees = not agree
+        self.clock_source = "system_time" if agree else "receipt"
 
     def rate_hz(self, now: float, window: float = 2.0) -> float:
         """GLOBAL_POSITION_INT arrivals per second over the last ``window`` s before ``now`` (s)."""
@@ -77,12 +167,15 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
         v.custom_mode = int(msg.custom_mode)
         v.last_heartbeat = now
     elif kind == "SYSTEM_TIME":
-        if msg.time_unix_usec > 0:
+        v.note_receipt(msg.time_boot_ms * 1e-3, now)
+        v.boot_offset = None
+        if msg.time_unix_usec > 0:  # 0 until the vehicle knows the time (GPS)
             v.boot_offset = msg.time_unix_usec * 1e-6 - msg.time_boot_ms * 1e-3
+        v.choose_clock()
     elif kind == "GLOBAL_POSITION_INT":
         t_boot = msg.time_boot_ms * 1e-3
-        off = now - t_boot
-        v.recv_offset = off if v.recv_offset is None else min(v.recv_offset, off)
+        v.note_receipt(t_boot, now)
+        v.choose_clock()
         v.gpi = (
             t_boot,
             msg.lat * 1e-7,
@@ -96,6 +189,8 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
         v.gpi_receipts.append(now)
     elif kind == "ATTITUDE":
         v.att = (msg.time_boot_ms * 1e-3, float(msg.roll), float(msg.yawspeed))
+        v.note_receipt(v.att[0], now)
+        v.choose_clock()
 
 
 def vehicle_state(v: LinkVehicle) -> VehicleState | None:

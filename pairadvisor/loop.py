@@ -343,7 +343,12 @@ class AdvisoryLoop:
         finally:
             self.summary.link = dict(self.link.counts)
             self.summary.link["vehicles"] = {
-                str(k): {"messages": sum(v.counts.values()), "mode": v.custom_mode}
+                str(k): {
+                    "messages": sum(v.counts.values()),
+                    "mode": v.custom_mode,
+                    "clock": v.clock_source,
+                    "clock_offset_error_s": v.clock_offset_error_s,
+                }
                 for k, v in self.link.vehicles.items()
             }
             self.summary.link["events"] = list(self.link.events)

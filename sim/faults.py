@@ -6,6 +6,11 @@ A key applies to every vehicle, or to one when prefixed by its system id (``2.dr
 ``dropout=START:DURATION`` silences the vehicle's telemetry over that span of simulator time;
 ``garbage=P`` sends a malformed datagram with probability P per telemetry message. Faults act
 on what the vehicle sends (telemetry, acknowledgements); the lockstep clock is exempt.
+
+Not of the link but of the vehicle: ``clock=S`` puts its SYSTEM_TIME S seconds off real time
+(negative: behind, as ArduPlane SITL's ran ~3 s behind its host); ``mode=NAME`` starts it in
+that mode of its kind (``MANUAL``, ``STABILIZE``…: a pilot's mode); ``disarmed=1`` has it
+disarmed (HEARTBEAT without MAV_MODE_FLAG_SAFETY_ARMED).
 """
 
 from __future__ import annotations
@@ -31,6 +36,9 @@ class FaultSpec:
     dropout: tuple[float, float] | None = None
     gps_sigma_m: float = 0.0
     garbage: float = 0.0
+    clock_s: float = 0.0  # SYSTEM_TIME's error, s (negative: behind real time)
+    mode: str | None = None  # the mode it starts in (a name of its kind's table), or AUTO
+    disarmed: bool = False
 
 
 _KEYS = {
@@ -40,6 +48,9 @@ _KEYS = {
     "dropout": "dropout",
     "gps": "gps_sigma_m",
     "garbage": "garbage",
+    "clock": "clock_s",
+    "mode": "mode",
+    "disarmed": "disarmed",
 }
 
 
@@ -47,7 +58,8 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
     """Per-vehicle fault specs from the ``--faults`` string.
 
     ``text``: the comma-separated ``KEY=VALUE`` items (module docstring; probabilities in
-    [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m), or
+    [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m, clock in
+    s (either sign), mode a mode name, disarmed 0 or 1), or
     ``None``/empty for no faults. ``sysids``: the system ids of the simulated vehicles; an
     unprefixed key applies to all of them, a prefixed one only to that id. Returns a
     ``FaultSpec`` for every id in ``sysids``. Raises ``FaultSpecError`` for a malformed item,
@@ -74,11 +86,23 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
         if key not in _KEYS:
             raise FaultSpecError(f"fault {item!r}: unknown key (known: {', '.join(_KEYS)})")
         try:
-            if key == "dropout":
+            if key == "mode":
+                parsed: object = value.upper()
+                if not parsed.isidentifier():
+                    raise ValueError
+            elif key == "disarmed":
+                if value not in ("0", "1"):
+                    raise ValueError
+                parsed = value == "1"
+            elif key == "clock":
+                parsed = float(value)
+                if not (math.isfinite(parsed) and abs(parsed) <= 1e7):
+                    raise ValueError
+            elif key == "dropout":
                 a, b = (float(v) for v in value.split(":"))
                 if not (a >= 0 and b > 0):
                     raise ValueError
-                parsed: object = (a, b)
+                parsed = (a, b)
             else:
                 parsed = float(value)
                 lim = 1.0 if key in ("loss", "reorder", "garbage") else 1e4

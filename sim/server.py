@@ -25,9 +25,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from link.mavlink import EndpointError, mavlink, open_endpoint, receive
+from link.modes import modes_of
 
 from .errors import SimError
-from .faults import FaultSpecError, FaultyDownlink, parse_faults
+from .faults import FaultSpec, FaultSpecError, FaultyDownlink, parse_faults
 from .options import NAMES
 from .scenarios import Scenario, get
 from .vehicle import SimVehicle
@@ -63,6 +64,23 @@ class Truth:
         self.bins[k] = min(self.bins[k], d)
 
 
+def _vehicle_faults(v: SimVehicle, sp: FaultSpec, downlink: FaultyDownlink) -> None:
+    """The faults of the vehicle itself: GPS noise (drawn from ``downlink``'s generator), a
+    clock error, disarmed, a starting mode. ``v``: the vehicle; ``sp``: its ``FaultSpec``;
+    ``downlink``: its seeded downlink. Raises ``FaultSpecError`` for a mode its kind has not."""
+    if sp.gps_sigma_m > 0:
+        v.gps_noise = downlink.gps_noise
+    v.clock_error_s, v.armed = sp.clock_s, not sp.disarmed
+    if sp.mode is not None:
+        table = modes_of(v.model.spec.kind)
+        if sp.mode not in table:
+            raise FaultSpecError(
+                f"fault mode={sp.mode}: not a mode of a {v.model.spec.kind} "
+                f"(known: {', '.join(table)})"
+            )
+        v.mode = table[sp.mode]
+
+
 class SimServer:
     """The pair of ``scenario`` on one endpoint (both vehicles) or two (one each), with
     seeded ``faults`` (``sim.faults`` syntax); ``fast`` runs in lockstep with the advisor,
@@ -90,8 +108,7 @@ class SimServer:
             v.sysid: FaultyDownlink(specs[v.sysid], seed * 1000 + v.sysid) for v in self.vehicles
         }
         for v in self.vehicles:
-            if specs[v.sysid].gps_sigma_m > 0:
-                v.gps_noise = self.downlinks[v.sysid].gps_noise
+            _vehicle_faults(v, specs[v.sysid], self.downlinks[v.sysid])
         self.conns = [
             open_endpoint(o, source_system=self.vehicles[0].sysid, source_component=1) for o in outs
         ]

@@ -70,6 +70,8 @@ class SimVehicle:
     boot_time_s: float = 0.0  # on the simulator's clock
     epoch_s: float = 0.0  # unix time at simulator time 0 (SYSTEM_TIME maps boot time to it)
     gps_noise: object = None  # callable() -> (dn, de) metres, from faults
+    clock_error_s: float = 0.0  # SYSTEM_TIME's error (fault ``clock``), s
+    armed: bool = True  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED (fault ``disarmed``)
     intervals: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_INTERVALS_S))
 
     def __post_init__(self) -> None:
@@ -245,7 +247,7 @@ class SimVehicle:
             msg = mavlink.MAVLink_heartbeat_message(
                 kind,
                 mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                217,
+                217 if self.armed else 217 & ~mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
                 self.mode,
                 mavlink.MAV_STATE_ACTIVE,
                 3,
@@ -281,7 +283,7 @@ class SimVehicle:
             )
         elif name == "SYSTEM_TIME":
             msg = mavlink.MAVLink_system_time_message(
-                round((self.epoch_s + now_s) * 1e6), self.boot_ms(now_s)
+                round((self.epoch_s + now_s + self.clock_error_s) * 1e6), self.boot_ms(now_s)
             )
         elif name == "SYS_STATUS":
             sensors = 0b1111111
