@@ -11,10 +11,10 @@ STATUSTEXT to the ground station. It never chooses a strategy.
 Time: a state carries the vehicle's time mapped onto the advisor's clock, from its receipts
 (the least-delayed of the last few seconds), or from SYSTEM_TIME (unix time against
 time_boot_ms) while that agrees with them (``link.telemetry``); a disagreeing vehicle clock is
-said once in ``events``. A malformed datagram or a message from a system that is not one of the two vehicles
-is counted and dropped, never fatal. Every datagram in and out goes to the tlog if one is
-given, through ``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet], the format
-MAVProxy and Mission Planner write).
+said once in ``events``. A malformed datagram or a message from a system that is not one of
+the two vehicles is counted and dropped, never fatal. Every datagram in and out goes to the
+tlog if one is given, through ``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet],
+the format MAVProxy and Mission Planner write).
 """
 
 from __future__ import annotations

@@ -13,8 +13,9 @@ lags or leads more (ArduPlane SITL ran ~3 s behind its host; MAVProxy's logs are
 is not believed: its states are timed by their receipt, so they are neither stale on arrival
 nor stamped in the future. Until the receipts span ``CLOCK_JUDGE_S`` (the first second, or
 after a reboot or the host's clock going back) SYSTEM_TIME is used if sent, not yet judged: a
-lockstep run's first tick comes with the telemetry received before it. ``LinkVehicle.clock_source`` says which is used and
-``clock_offset_error_s`` by how much SYSTEM_TIME disagrees.
+lockstep run's first tick comes with the telemetry received before it.
+``LinkVehicle.clock_source`` says which is used and ``clock_offset_error_s`` by how much
+SYSTEM_TIME disagrees.
 """
 
 from __future__ import annotations
