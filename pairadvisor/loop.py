@@ -35,7 +35,8 @@ FIRST_TICK_S = 30.0
 
 @dataclass
 class LoopSummary:
-    """What the run looked like from the advisor's side."""
+    """What the run looked like from the advisor's side. ``stale_cycles``: by system id, the
+    cycles in which that vehicle's state was too old (or too far ahead) to act on."""
 
     strategy: str | None = None
     tie_break: bool | None = None
@@ -48,6 +49,7 @@ class LoopSummary:
     switches: int = 0
     engagements: int = 0
     stale_commands: int = 0
+    stale_cycles: dict[int, int] = field(default_factory=dict)  # by system id
     commands_sent: int = 0
     cycles: int = 0
     cycle_ms: list[float] = field(default_factory=list)
@@ -71,6 +73,7 @@ class LoopSummary:
             "switches": self.switches,
             "engagements": self.engagements,
             "stale_commands": self.stale_commands,
+            "stale_cycles": {str(k): n for k, n in sorted(self.stale_cycles.items())},
             "commands_sent": self.commands_sent,
             "cycles": self.cycles,
             "cycle_ms_p50": float(np.percentile(ms, 50)),
@@ -147,6 +150,8 @@ class AdvisoryLoop:
         adv = self.advisor.update(present, now)
         if adv.error and (not self.summary.errors or self.summary.errors[-1] != adv.error):
             self.summary.errors.append(adv.error)
+        for sysid in adv.stale:
+            self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1
         self._act(adv, now, present)
         if self.recorder is not None:
             stats = LinkStats(

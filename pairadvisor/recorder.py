@@ -174,9 +174,9 @@ class Recorder:
             rec.log("link/malformed", rr.Scalars(link.malformed))
             rec.log("link/foreign", rr.Scalars(link.foreign))
         for e in adv.events:
-            level = "WARN" if e in ("engage", "switch", "tie-break") else "INFO"
+            level = "WARN" if e in ("engage", "switch", "tie-break", "stale") else "INFO"
             rec.log("events", rr.TextLog(f"{e}: {adv.reason}", level=level))
-        if adv.stale and not self._stale:
+        if adv.stale and not self._stale and "stale" not in adv.events:
             rec.log("events", rr.TextLog(f"stale data: {adv.reason}", level="WARN"))
         if adv.error:
             rec.log("events", rr.TextLog(f"error: {adv.error}", level="ERROR"))

@@ -4,7 +4,7 @@ milliseconds; times are seconds of the run's clock (of the simulator's epoch for
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 #: ``demo --json``'s top level, in order; every other field of a simulated encounter goes
@@ -42,6 +42,7 @@ _DEMO_ALL = (
     "switches",
     "engagements",
     "stale_commands",
+    "stale_cycles",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -66,6 +67,7 @@ _RUN = (
     "maneuver_time_s",
     "switches",
     "stale_commands",
+    "stale_cycles",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -99,7 +101,8 @@ class EncounterResult:
     the misses of the first engagement (``unresolved_miss_m`` straight on, ``predicted_miss_m``
     with roll-in, ``ideal_miss_m`` of the paper's model, m), ``maneuver_time_s`` and
     ``engage_time_s``/``release_time_s`` (s; of the simulator's epoch in a demo), counts of
-    ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, the cycle time
+    ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, ``stale_cycles``
+    (by system id: the cycles its state was too old to act on), the cycle time
     percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
     ``states`` in order, the ``link`` counters, ``errors`` (at most 20), and the ``recording``
     (.rrd) and ``tlog`` paths (None when not recorded). ``min_believed_range_m`` (m, None when
@@ -139,6 +142,7 @@ class EncounterResult:
     expected_strategy: str | None = None
     required_miss_m: float | None = None
     sim: dict[str, Any] | None = None
+    stale_cycles: dict[str, int] = field(default_factory=dict)
 
     @property
     def simulated(self) -> bool:

@@ -247,6 +247,7 @@ def _loop_fields(d: dict) -> dict:
         "switches",
         "engagements",
         "stale_commands",
+        "stale_cycles",
         "commands_sent",
         "cycle_ms_p50",
         "cycle_ms_p99",

@@ -6,8 +6,8 @@
    dead-reckoned along its current turn to *now* (``encounter``); bad input gives no command
    and says why.
 2. Freshness (``freshness``): a state older than ``max_state_age_s`` or stamped in the future
-   gives no command to its vehicle, and the alerting state is held (never released on stale
-   data).
+   gives no command to its vehicle; never released on stale data, at least ``traffic`` when
+   the dead-reckoned pair could be in conflict, else held, and said (``stale``, an event).
 3. Detection (``detection``): not vertically separated, and the straight-line closest approach
    comes within ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the
    *unresolved* miss).
@@ -33,7 +33,6 @@ vehicle is the reference (tests swap them).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -43,15 +42,16 @@ from ..errors import AdvisorError, InvalidInputError
 from ..synthesis.strategies import Strategy
 from .airframes import Config, Recovery
 from .choice import committed_choice, engagement_choice
+from .commands import Command, strategy_commands
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
-from .freshness import stale_reason, stale_sysids
+from .freshness import stale_conflict, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
 from .outcomes import Outcome, outcomes, speed_ratio_note
 from .release import release_check
 
-#: ``Outcome`` and ``outcomes`` are re-exported: other packages import them from here.
+#: ``Command``, ``Outcome`` and ``outcomes`` are re-exported: other packages import them from here.
 __all__ = [
     "Advisor",
     "Advisory",
@@ -72,21 +72,6 @@ class AlertState(StrEnum):
 
 
 @dataclass(frozen=True)
-class Command:
-    """One vehicle's half of a strategy: signed bank (rad) or yaw rate (rad/s), + right."""
-
-    sysid: int
-    kind: str  # "bank" | "yaw_rate"
-    value: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """The command in ``advise --json``: ``bank_deg`` or ``yaw_rate_dps`` (degrees)."""
-        if self.kind == "bank":
-            return {"kind": "bank", "bank_deg": math.degrees(self.value)}
-        return {"kind": "yaw_rate", "yaw_rate_dps": math.degrees(self.value)}
-
-
-@dataclass(frozen=True)
 class Advisory:
     """The advisor's answer at ``time_s`` (s, its clock). ``commands`` (by system id) is empty
     unless in ``resolution``; on stale data only the fresh vehicle keeps its command.
@@ -94,7 +79,7 @@ class Advisory:
     Misses in metres; ``time_to_cpa_s`` and ``last_moment_s`` from ``time_s``, and
     ``maneuver_time_s`` from ``time_s`` including the latency; ``outcomes`` every strategy's
     ``Outcome``; ``reason`` one line on why; ``events`` what changed at this update
-    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``release``, ``clear``)."""
+    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``release``, ``clear``, ``stale``)."""
 
     time_s: float
     state: AlertState
@@ -162,16 +147,6 @@ class Advisory:
 Pair = tuple[Track, Track]
 
 
-def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
-    """Both vehicles' halves of ``strategy`` (``ref`` flies σ1, ``other`` σ2), each at its
-    airframe's limit (bank in rad or yaw rate in rad/s), by system id."""
-    cmds = {}
-    for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
-        af = track.airframe
-        cmds[track.sysid] = Command(track.sysid, af.command, sigma * af.max_control)
-    return cmds
-
-
 def _reference_first(a: Track, b: Track, reference: int | None) -> Pair:
     ref = min(a.sysid, b.sysid) if reference is None else reference
     return (a, b) if a.sysid == ref else (b, a)
@@ -194,6 +169,7 @@ class Advisor:
         self.released_at: float | None = None
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
+        self.stale_onset = False  # the last update was on stale data
 
     def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
         """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's
@@ -205,6 +181,7 @@ class Advisor:
         stale = stale_sysids(states, now_s, self.settings.max_state_age_s)
         if stale:
             return self._on_stale(states, stale, tracks, now_s)
+        self.stale_onset = False
         seen = detect(*tracks, self.settings)
         if self.state is AlertState.RESOLUTION:
             return self._in_resolution(tracks, seen, now_s)
@@ -232,15 +209,30 @@ class Advisor:
     def _on_stale(
         self, states: Sequence[VehicleState], stale: tuple[int, ...], tracks: Pair, now_s: float
     ) -> Advisory:
-        """Step 2: hold the state; the vehicle with fresh data keeps flying its half of the
-        committed strategy (its command depends on nothing stale), the stale one gets none."""
-        cmds: dict[int, Command] = {}
+        """Step 2: never released; at least ``traffic`` if a conflict is possible; the vehicle
+        with fresh data keeps flying its half of the committed strategy (its command depends on
+        nothing stale), the stale one gets none. ``stale`` once per onset."""
+        settings, cmds = self.settings, {}
         if self.state is AlertState.RESOLUTION and self.strategy is not None:
             cmds = {
                 k: c for k, c in strategy_commands(self.strategy, *tracks).items() if k not in stale
             }
-        reason = stale_reason(states, stale, now_s, self.settings.max_state_age_s)
-        return self._answer(now_s, tracks=tracks, stale=stale, commands=cmds, reason=reason)
+        possible, seen = stale_conflict(tracks, states, stale, now_s, settings)
+        events = () if self.stale_onset else ("stale",)
+        self.stale_onset = True
+        if possible and self.state in (AlertState.CLEAR, AlertState.CLEAR_OF_CONFLICT):
+            self.state, events = AlertState.TRAFFIC, (*events, "traffic")
+        why = "; a conflict is possible" if possible else f"; holding {self.state.value}"
+        reason = stale_reason(states, stale, now_s, settings.max_state_age_s) + why
+        return self._answer(
+            now_s,
+            tracks=tracks,
+            seen=seen,
+            stale=stale,
+            commands=cmds,
+            reason=reason,
+            events=events,
+        )
 
     def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else

@@ -2,14 +2,19 @@
 
 A state older than ``max_state_age_s`` or stamped more than ``FUTURE_TOL_S`` ahead of the
 advisor's clock (a clock mismatch) is stale. On stale data the advisor gives no command to the
-stale vehicle and holds its alerting state (never releasing on stale data).
+stale vehicle and never releases; stale is never shown as ``clear``: when the last known
+states, dead-reckoned to now, show a conflict — or could, the stale vehicle having flown
+``speed × age`` metres unseen (``stale_conflict``) — the state is at least ``traffic``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
-from .encounter import VehicleState
+from .airframes import AlertSettings
+from .detection import Detection, detect
+from .encounter import Track, VehicleState
 
 #: A state stamped further than this ahead of the advisor's clock is treated as stale (a clock
 #: mismatch), like one that is too old.
@@ -36,9 +41,43 @@ def stale_reason(
     ``states``: every vehicle's latest ``VehicleState``, each age being ``now_s`` minus its
     ``time_s`` (s; negative for one stamped ahead). ``stale``: the system ids found stale
     (``stale_sysids``). ``now_s``: the advisor's clock (s). ``max_state_age_s``: the age limit
-    (s), quoted in the text. Returns the reason as one line of text."""
-    ages = ", ".join(f"{s.sysid}: {now_s - s.time_s:.2f} s" for s in states)
-    return (
-        f"stale state of {', '.join(map(str, stale))}, no command to it "
-        f"(ages {ages}; limit {max_state_age_s:g} s)"
+    (s), quoted in the text. Returns the reason as one line of text, e.g. "stale data of
+    vehicle 2 (age 1.4 s), no command to it (limit 1 s)"."""
+
+    def age(s: VehicleState) -> str:
+        a = now_s - s.time_s
+        return f"age {a:.1f} s" if a >= 0 else f"stamped {-a:.1f} s ahead"
+
+    who = "; ".join(f"vehicle {s.sysid} ({age(s)})" for s in states if s.sysid in stale)
+    return f"stale data of {who}, no command to it (limit {max_state_age_s:g} s)"
+
+
+def stale_conflict(
+    tracks: tuple[Track, Track],
+    states: Sequence[VehicleState],
+    stale: Sequence[int],
+    now_s: float,
+    settings: AlertSettings,
+) -> tuple[bool, Detection]:
+    """Whether a conflict is possible for all the advisor knows, on stale data.
+
+    ``tracks``: both vehicles' last known states dead-reckoned to ``now_s`` (tangent plane, m,
+    s); ``states``: those states (their ``time_s`` and velocity, s and m/s); ``stale``: the
+    stale system ids;
+    ``now_s``: the advisor's clock (s); ``settings``: the alerting settings (required miss m,
+    look-ahead s, vertical separation m). A stale vehicle may be anywhere within
+    ``speed × age`` (m) of where it is reckoned. Returns (possible, the ``Detection`` of the
+    dead-reckoned pair): possible when that detection is a conflict, or when, not vertically
+    separated, the range or (closest approach ahead within the look-ahead) the straight-line
+    miss less that uncertainty is below the required miss."""
+    seen = detect(*tracks, settings)
+    blind_m = sum(
+        math.hypot(s.vn_mps, s.ve_mps) * max(0.0, now_s - s.time_s)
+        for s in states
+        if s.sysid in stale
     )
+    near = 0.0 < seen.time_to_cpa_s <= settings.look_ahead_s
+    could = (seen.range_m - blind_m < settings.required_miss_m) or (
+        near and seen.unresolved_miss_m - blind_m < settings.required_miss_m
+    )
+    return seen.conflict or (could and not seen.vertically_separated), seen
