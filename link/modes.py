@@ -15,16 +15,61 @@ PLANE_MODES = {
     "MANUAL": 0,
     "CIRCLE": 1,
     "STABILIZE": 2,
+    "TRAINING": 3,
     "ACRO": 4,
     "FBWA": 5,
+    "FBWB": 6,
     "CRUISE": 7,
+    "AUTOTUNE": 8,
     "AUTO": 10,
     "RTL": 11,
     "LOITER": 12,
+    "TAKEOFF": 13,
     "GUIDED": 15,
+    "QSTABILIZE": 17,
+    "QHOVER": 18,
+    "QLOITER": 19,
+    "QLAND": 20,
+    "QRTL": 21,
+    "QAUTOTUNE": 22,
+    "QACRO": 23,
 }
 #: ArduCopter custom mode numbers (ArduPilot sources, ``Mode::Number``).
-COPTER_MODES = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6}
+COPTER_MODES = {
+    "STABILIZE": 0,
+    "ACRO": 1,
+    "ALT_HOLD": 2,
+    "AUTO": 3,
+    "GUIDED": 4,
+    "LOITER": 5,
+    "RTL": 6,
+    "CIRCLE": 7,
+    "LAND": 9,
+    "DRIFT": 11,
+    "SPORT": 13,
+    "FLIP": 14,
+    "AUTOTUNE": 15,
+    "POSHOLD": 16,
+    "BRAKE": 17,
+    "SMART_RTL": 21,
+    "FLOWHOLD": 22,
+    "ZIGZAG": 24,
+    "SYSTEMID": 25,
+    "TURTLE": 28,
+}
+
+#: The modes in which the pilot's sticks fly the vehicle (ArduPilot's manual and assisted
+#: modes): the advisor does not take such a vehicle away from its pilot unless configured to.
+PILOT_MODES = {
+    "fixed_wing": frozenset(
+        {"MANUAL", "STABILIZE", "TRAINING", "ACRO", "FBWA", "FBWB", "CRUISE", "AUTOTUNE"}
+        | {"QSTABILIZE", "QHOVER", "QLOITER", "QAUTOTUNE", "QACRO"}
+    ),
+    "multirotor": frozenset(
+        {"STABILIZE", "ACRO", "ALT_HOLD", "LOITER", "DRIFT", "SPORT", "FLIP", "AUTOTUNE"}
+        | {"POSHOLD", "FLOWHOLD", "ZIGZAG", "SYSTEMID", "TURTLE"}
+    ),
+}
 
 _TABLES = {"fixed_wing": PLANE_MODES, "multirotor": COPTER_MODES}
 
@@ -67,3 +112,23 @@ def kind_of(fixed_wing: bool) -> str:
     :returns: "fixed_wing" or "multirotor".
     """
     return "fixed_wing" if fixed_wing else "multirotor"
+
+
+def mode_name(kind: str, custom_mode: int) -> str:
+    """The name of a custom mode number on an airframe kind, or ``MODE n`` when unknown.
+
+    :param kind: "fixed_wing" or "multirotor".
+    :param custom_mode: the HEARTBEAT's custom mode number.
+    :returns: the mode's name.
+    """
+    names = {n: k for k, n in modes_of(kind).items()}
+    return names.get(custom_mode, f"MODE {custom_mode}")
+
+
+def pilot_owned(kind: str, custom_mode: int) -> bool:
+    """True when the mode is one the pilot flies (``PILOT_MODES``).
+
+    :param kind: "fixed_wing" or "multirotor".
+    :param custom_mode: the HEARTBEAT's custom mode number.
+    """
+    return mode_name(kind, custom_mode) in PILOT_MODES[kind]

@@ -53,6 +53,8 @@ class LinkVehicle:
     conn: object = None  # the connection it was last heard on
     fixed_wing: bool | None = None
     custom_mode: int | None = None
+    armed: bool | None = None  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED; None before one
+    landed: bool | None = None  # EXTENDED_SYS_STATE on the ground; None when not sent
     last_heartbeat: float = -math.inf
     boot_offset: float | None = None  # SYSTEM_TIME's unix time - boot time, s
     receipts: deque = field(default_factory=deque)  # (receipt s, receipt - boot s), min first
@@ -156,8 +158,8 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
     """Update ``v`` from one of its messages.
 
     :param v: the vehicle the message came from.
-    :param msg: a decoded pymavlink message (HEARTBEAT, SYSTEM_TIME, GLOBAL_POSITION_INT and
-        ATTITUDE are used, anything else is ignored).
+    :param msg: a decoded pymavlink message (HEARTBEAT, EXTENDED_SYS_STATE, SYSTEM_TIME,
+        GLOBAL_POSITION_INT and ATTITUDE are used, anything else is ignored).
     :param now: the advisor's clock at receipt, s.
     """
     kind = msg.get_type()
@@ -166,7 +168,11 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
             return  # a GCS or companion sharing the id: not the vehicle
         v.fixed_wing = msg.type == mavlink.MAV_TYPE_FIXED_WING
         v.custom_mode = int(msg.custom_mode)
+        v.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         v.last_heartbeat = now
+    elif kind == "EXTENDED_SYS_STATE":
+        if msg.landed_state != mavlink.MAV_LANDED_STATE_UNDEFINED:
+            v.landed = msg.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
     elif kind == "SYSTEM_TIME":
         v.note_receipt(msg.time_boot_ms * 1e-3, now)
         v.boot_offset = None

@@ -24,7 +24,7 @@ import numpy as np
 from advisor.physical.advisory import Advisor, Advisory, AlertState
 from advisor.physical.airframes import Config, Recovery
 from link.announce import Severity, ThreatLevel
-from link.modes import auto_mode, guided_mode
+from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
 from link.pair import PairLink
 
 from .recorder import LinkStats
@@ -122,6 +122,9 @@ class AdvisoryLoop:
         self.recorder = recorder
         self.summary = LoopSummary()
         self.previous_modes: dict[int, int] = {}
+        self.switched: set[int] = set()  # the vehicles switched to GUIDED at engagement
+        self.refused: dict[int, str | None] = {}  # why a vehicle is not commanded, by id
+        self.withheld: dict[int, int] = {}  # commands not sent to it for that reason, by id
         self._last_state: AlertState | None = None
         self._seen_both = False
         self.keep_advisories = False
@@ -206,6 +209,9 @@ class AdvisoryLoop:
                 if now - state.time_s > limit:  # never from stale data (the advisor's rule too)
                     s.stale_commands += 1
                     continue
+                if self._refusal(sysid) is not None:
+                    self.withheld[sysid] = self.withheld.get(sysid, 0) + 1
+                    continue
                 self.link.send_command(cmd, state, now)
                 s.commands_sent += 1
 
@@ -223,9 +229,12 @@ class AdvisoryLoop:
             s.engage_time_s = now
         for sysid in by_id:
             v = link.vehicles[sysid]
+            if self._refusal(sysid) is not None:
+                continue  # the other vehicle still flies its half
             if v.custom_mode is not None:
                 self.previous_modes[sysid] = v.custom_mode
             link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
+            self.switched.add(sysid)
         why = " tie-break" if adv.tie_break else ""
         link.announce(
             f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
@@ -257,11 +266,35 @@ class AdvisoryLoop:
             self.summary.release_time_s = now
         rec = adv.recovery or Recovery.PREVIOUS_MODE
         for sysid in by_id:
+            if sysid not in self.switched:
+                continue  # never taken: nothing to give back
             if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
                 self.link.set_mode(sysid, self.previous_modes[sysid])
             elif rec is Recovery.RESUME_MISSION:
                 self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
+        self.switched.clear()
         self.link.announce(f"PA release: {rec.value}")
+
+    def _refusal(self, sysid: int) -> str | None:
+        """Why vehicle ``sysid`` must not be commanded now, or None: disarmed, landed, or in a
+        mode its pilot flies (unless ``command_pilot_modes``), as its HEARTBEAT and
+        EXTENDED_SYS_STATE say; each new reason is said once in the link's events."""
+        v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
+        why = None
+        if v.armed is False:
+            why = "is disarmed"
+        elif v.landed:
+            why = "is landed"
+        elif (
+            v.custom_mode is not None
+            and not self.config.alerting.command_pilot_modes
+            and pilot_owned(kind, v.custom_mode)
+        ):
+            why = f"is in {mode_name(kind, v.custom_mode)}: the pilot owns it"
+        if why is not None and self.refused.get(sysid) != why:
+            self.link.events.append(f"vehicle {sysid} {why}, not commanded")
+        self.refused[sysid] = why
+        return why
 
     # --- the run -----------------------------------------------------------------------
 
@@ -346,16 +379,22 @@ class AdvisoryLoop:
                 ):
                     break
         finally:
-            self.summary.link = dict(self.link.counts)
-            self.summary.link["vehicles"] = {
-                str(k): {
-                    "messages": sum(v.counts.values()),
-                    "mode": v.custom_mode,
-                    "clock": v.clock_source,
-                    "clock_offset_error_s": v.clock_offset_error_s,
-                }
-                for k, v in self.link.vehicles.items()
-            }
-            self.summary.link["events"] = list(self.link.events)
-            self.link.close()
+            self._finish()
         return self.summary
+
+    def _finish(self) -> None:
+        """The link's counters, each vehicle's messages, mode, clock and withheld commands,
+        and the link's events into the summary; the link closed."""
+        self.summary.link = dict(self.link.counts)
+        self.summary.link["vehicles"] = {
+            str(k): {
+                "messages": sum(v.counts.values()),
+                "mode": v.custom_mode,
+                "clock": v.clock_source,
+                "clock_offset_error_s": v.clock_offset_error_s,
+                "withheld_commands": self.withheld.get(k, 0),
+            }
+            for k, v in self.link.vehicles.items()
+        }
+        self.summary.link["events"] = list(self.link.events)
+        self.link.close()

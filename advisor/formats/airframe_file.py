@@ -26,6 +26,7 @@ hold SI units and radians.
     required_miss_m = 50.0
     vertical_separation_m = 30.0
     look_ahead_s = 30.0
+    command_pilot_modes = false     # true: command a vehicle even in MANUAL, FBWA, ALT_HOLD…
 
 Every field is validated; an error names the file, the table and the key.
 """
@@ -183,7 +184,7 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
         raise rd.fail(
             "[alerting]", "required: required_miss_m, vertical_separation_m, look_ahead_s"
         )
-    rd.unknown(at, "[alerting]", set(_ALERTING_KEYS) | {"recovery"})
+    rd.unknown(at, "[alerting]", set(_ALERTING_KEYS) | {"recovery", "command_pilot_modes"})
     values = {
         k: rd.number(at, "[alerting]", k, lo, hi, dflt)
         for k, (lo, hi, dflt) in _ALERTING_KEYS.items()
@@ -194,7 +195,11 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     except ValueError:
         allowed = ", ".join(r.value for r in Recovery)
         raise rd.fail("[alerting]", f"recovery must be one of {allowed}, got {rec!r}") from None
-    return Config(airframes, vehicles, AlertSettings(**values, recovery=recovery), source)
+    pilot = at.get("command_pilot_modes", False)
+    if not isinstance(pilot, bool):
+        raise rd.fail("[alerting]", f"command_pilot_modes must be true or false, got {pilot!r}")
+    settings = AlertSettings(**values, recovery=recovery, command_pilot_modes=pilot)
+    return Config(airframes, vehicles, settings, source)
 
 
 def load_config(path: str | Path) -> Config:

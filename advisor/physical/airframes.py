@@ -99,6 +99,7 @@ class AlertSettings:
     max_state_age_s: float = 1.0
     release_hold_s: float = 3.0
     recovery: Recovery = Recovery.PREVIOUS_MODE
+    command_pilot_modes: bool = False  # command a vehicle in a mode its pilot flies
 
 
 @dataclass(frozen=True)

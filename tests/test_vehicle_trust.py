@@ -1,0 +1,84 @@
+"""The closed loop against vehicles that do what real ones do: a clock that lags or leads the
+host's (as ArduPlane SITL's did, ~3 s behind), a telemetry dropout long enough to go stale, a
+vehicle its pilot flies (MANUAL) or that is disarmed. Real UDP between real processes, in
+lockstep (the simulator's SYSTEM_TIME then disagrees with the tick clock as SITL's did with
+the host's); what was sent is read back from the tlog."""
+
+from __future__ import annotations
+
+from link.mavlink import mavlink, mavutil
+from pairadvisor import runs
+
+
+def _sent_to(tlog: str) -> dict[int, dict[str, int]]:
+    """Per target system: the commands and mode changes the advisor (system 250) sent."""
+    m = mavutil.mavlink_connection(tlog)
+    out: dict[int, dict[str, int]] = {}
+    while (msg := m.recv_match()) is not None:
+        if msg.get_srcSystem() != 250:
+            continue
+        kind = msg.get_type()
+        if kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
+            key = "targets"
+        elif kind == "COMMAND_LONG" and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
+            key = "mode_changes"
+        else:
+            continue
+        d = out.setdefault(msg.target_system, {"targets": 0, "mode_changes": 0})
+        d[key] += 1
+    return out
+
+
+def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
+    """With SYSTEM_TIME 3 s behind on vehicle 1 and 2 s ahead on vehicle 2, the code that
+    trusted SYSTEM_TIME saw every state stale and stayed clear (the pair passed 12 m apart);
+    timed by receipt, the encounter resolves as without the fault."""
+    r = runs.simulate("head_on", fast=True, faults="1.clock=-3,2.clock=+2", logs=tmp_path)
+    assert "resolution" in r.states and r.commands_sent > 0
+    assert r.achieved_miss_m >= r.required_miss_m
+    assert r.stale_commands == 0
+    # the first tick's telemetry arrives before the lockstep clock exists: SYSTEM_TIME is used,
+    # not yet judged, for that one cycle (in real time: until the receipts span 1 s)
+    assert r.stale_cycles == {"1": 1, "2": 1}
+    v = r.link["vehicles"]
+    assert v["1"]["clock"] == v["2"]["clock"] == "receipt"
+    assert -3.2 < v["1"]["clock_offset_error_s"] < -2.8
+    assert 1.8 < v["2"]["clock_offset_error_s"] < 2.2
+    assert r.link["events"] == [
+        "vehicle 1: its clock is 3.0 s behind the host's; using receive time",
+        "vehicle 2: its clock is 2.0 s ahead of the host's; using receive time",
+    ]
+    sent = _sent_to(r.tlog)
+    assert sent[1]["targets"] > 0 and sent[2]["targets"] > 0
+
+
+def test_an_agreeing_clock_is_trusted_and_the_summary_counts_stale_cycles(tmp_path):
+    """No clock fault: SYSTEM_TIME agrees with the lockstep clock and is used. Vehicle 2 silent
+    for 3 s before the encounter: the summary counts its stale cycles (3 s less the 1 s age
+    limit, at 10 cycles/s) and the states never show clear while it is stale."""
+    r = runs.simulate("head_on", fast=True, faults="2.dropout=20:3", logs=tmp_path)
+    v = r.link["vehicles"]
+    assert v["1"]["clock"] == v["2"]["clock"] == "system_time"
+    assert not r.link["events"]
+    assert set(r.stale_cycles) == {"2"} and 18 <= r.stale_cycles["2"] <= 22
+    assert "resolution" in r.states and r.achieved_miss_m >= r.required_miss_m
+
+
+def test_a_vehicle_in_manual_is_never_commanded(tmp_path):
+    """Vehicle 2 flown by its pilot (MANUAL): no GUIDED and no target goes to it, the reason is
+    in the events once; vehicle 1 still gets its half of the strategy."""
+    r = runs.simulate("head_on", fast=True, faults="2.mode=MANUAL", logs=tmp_path)
+    assert "resolution" in r.states
+    sent = _sent_to(r.tlog)
+    assert 2 not in sent
+    assert sent[1]["targets"] > 0 and sent[1]["mode_changes"] > 0
+    assert r.link["events"].count("vehicle 2 is in MANUAL: the pilot owns it, not commanded") == 1
+    assert r.link["vehicles"]["2"]["withheld_commands"] > 0
+    assert r.link["vehicles"]["2"]["mode"] == 0  # still MANUAL at the end
+
+
+def test_a_disarmed_vehicle_is_never_commanded(tmp_path):
+    r = runs.simulate("crossing_90", fast=True, faults="1.disarmed=1", logs=tmp_path)
+    sent = _sent_to(r.tlog)
+    assert 1 not in sent and sent[2]["targets"] > 0
+    assert "vehicle 1 is disarmed, not commanded" in r.link["events"]
