@@ -6,8 +6,17 @@ the host's); what was sent is read back from the tlog."""
 
 from __future__ import annotations
 
+import tomllib
+
+import pytest
+
+from advisor.errors import ConfigError
+from advisor.formats.airframe_file import parse_config
 from link.mavlink import mavlink, mavutil
+from link.telemetry import decode
 from pairadvisor import runs
+from pairadvisor.loop import AdvisoryLoop
+from sim.scenarios import get
 
 
 def _sent_to(tlog: str) -> dict[int, dict[str, int]]:
@@ -82,3 +91,59 @@ def test_a_disarmed_vehicle_is_never_commanded(tmp_path):
     sent = _sent_to(r.tlog)
     assert 1 not in sent and sent[2]["targets"] > 0
     assert "vehicle 1 is disarmed, not commanded" in r.link["events"]
+
+
+def _loop_after(messages, **alerting):
+    """An advisory loop (on a real UDP socket) whose link has decoded ``messages`` of system 2
+    (pymavlink's own, packed and parsed), with ``alerting`` keys in its airframe file."""
+    data = tomllib.loads(get("fixed_wing_quad").airframe_toml())
+    data["alerting"].update(alerting)
+    loop = AdvisoryLoop(parse_config(data, "t.toml"), ["udpin:127.0.0.1:0"], fast=True)
+    mav = mavlink.MAVLink(None, srcSystem=2, srcComponent=1)
+    for msg in messages:
+        (wire,) = mavlink.MAVLink(None).parse_buffer(msg.pack(mav))
+        decode(loop.link.vehicles[2], wire, 0.0)
+    return loop
+
+
+def _heartbeat(base_mode: int, custom_mode: int):
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_QUADROTOR,
+        mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode,
+        custom_mode,
+        4,
+        3,
+    )
+
+
+def test_who_is_not_commanded_and_the_key_that_allows_pilot_modes():
+    """Vehicle 2 of fixed_wing_quad is a copter: ALT_HOLD (2) is its pilot's, AUTO (3) not;
+    disarmed (base_mode without 128) or landed (EXTENDED_SYS_STATE) is never commanded."""
+    alt_hold = _heartbeat(217, 2)
+    loop = _loop_after([alt_hold])
+    assert loop._refusal(2) == "is in ALT_HOLD: the pilot owns it"
+    assert loop._refusal(2) == "is in ALT_HOLD: the pilot owns it"
+    assert loop.link.events == ["vehicle 2 is in ALT_HOLD: the pilot owns it, not commanded"]
+    loop.link.close()
+    loop = _loop_after([alt_hold], command_pilot_modes=True)
+    assert loop._refusal(2) is None
+    loop.link.close()
+    loop = _loop_after([_heartbeat(217, 3)])
+    assert loop._refusal(2) is None
+    loop.link.close()
+    loop = _loop_after([_heartbeat(217 & ~128, 3)])
+    assert loop._refusal(2) == "is disarmed"
+    loop.link.close()
+    on_ground = mavlink.MAVLink_extended_sys_state_message(0, mavlink.MAV_LANDED_STATE_ON_GROUND)
+    loop = _loop_after([_heartbeat(217, 3), on_ground], command_pilot_modes=True)
+    assert loop._refusal(2) == "is landed"
+    loop.link.close()
+
+
+def test_the_airframe_file_key_is_a_boolean():
+    data = tomllib.loads(get("head_on").airframe_toml())
+    assert parse_config(data).alerting.command_pilot_modes is False
+    data["alerting"]["command_pilot_modes"] = "yes"
+    with pytest.raises(ConfigError, match="command_pilot_modes must be true or false"):
+        parse_config(data)
