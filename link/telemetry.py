@@ -11,7 +11,7 @@ used only while it agrees with the receipt offset: at most ``CLOCK_LAG_TOL_S`` b
 latency looks the same) and ``CLOCK_LEAD_TOL_S`` ahead (a lockstep tick). A vehicle clock that
 lags or leads more (ArduPlane SITL ran ~3 s behind its host; MAVProxy's logs are ~1e5 s off)
 is not believed: its states are timed by their receipt, so they are neither stale on arrival
-nor stamped in the future. Until the receipts span ``CLOCK_JUDGE_S`` (the first second, or
+nor stamped in the future. Until the receipts span ``CLOCK_JUDGE_S`` (the first 0.1 s, or
 after a reboot or the host's clock going back) SYSTEM_TIME is used if sent, not yet judged: a
 lockstep run's first tick comes with the telemetry received before it.
 ``LinkVehicle.clock_source`` says which is used and ``clock_offset_error_s`` by how much
@@ -34,8 +34,9 @@ RECEIPT_WINDOW_S = 5.0
 CLOCK_LAG_TOL_S = 0.5
 #: ... and this much later (lockstep stamps a message with the previous tick, 0.1 s), s.
 CLOCK_LEAD_TOL_S = 0.15
-#: SYSTEM_TIME is judged once the receipts span this long (before: used if sent), s.
-CLOCK_JUDGE_S = 1.0
+#: SYSTEM_TIME is judged once the receipts span this long (before: used if sent), s: a
+#: lockstep run stamps what arrives before its first tick all alike (no clock yet).
+CLOCK_JUDGE_S = 0.1
 #: A boot time this much below the last one is a reboot: the receipt offset restarts, s.
 REBOOT_BACKSTEP_S = 1.0
 

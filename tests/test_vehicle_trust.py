@@ -47,7 +47,7 @@ def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
     assert r.achieved_miss_m >= r.required_miss_m
     assert r.stale_commands == 0
     # the first tick's telemetry arrives before the lockstep clock exists: SYSTEM_TIME is used,
-    # not yet judged, for that one cycle (in real time: until the receipts span 1 s)
+    # not yet judged, for that one cycle (in real time: until the receipts span 0.1 s)
     assert r.stale_cycles == {"1": 1, "2": 1}
     v = r.link["vehicles"]
     assert v["1"]["clock"] == v["2"]["clock"] == "receipt"
@@ -59,6 +59,20 @@ def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
     ]
     sent = _sent_to(r.tlog)
     assert sent[1]["targets"] > 0 and sent[2]["targets"] > 0
+
+
+def test_in_real_time_too(tmp_path):
+    """The same clocks in real time (the host's clock is the wall): the tie-break encounter,
+    which starts at its last moment, is still resolved by the paper's rule; only the first
+    cycle (SYSTEM_TIME not yet judged, 0.1 s) is stale."""
+    r = runs.simulate(
+        "tie_break", fast=False, faults="1.clock=-3,2.clock=+2", duration=10.0, logs=tmp_path
+    )
+    assert r.strategy == "LL" and r.tie_break is True and r.commands_sent > 0
+    assert r.achieved_miss_m >= r.required_miss_m
+    assert all(n <= 2 for n in r.stale_cycles.values()), r.stale_cycles
+    assert r.link["vehicles"]["1"]["clock"] == "receipt"
+    assert len(r.link["events"]) == 2
 
 
 def test_an_agreeing_clock_is_trusted_and_the_summary_counts_stale_cycles(tmp_path):
