@@ -72,7 +72,9 @@ def parse_endpoint(text: str) -> Endpoint:
 
 
 def open_endpoint(text: str, source_system: int = 255, source_component: int = 0):
-    """A pymavlink connection for an endpoint string (MAVLink 2, robust parsing).
+    """A connection for an endpoint string (MAVLink 2, robust parsing): pymavlink's, or for
+    ``tcp:`` a ``link.tcp.TcpClient``, which connects in the background and reconnects (an
+    autopilot that is not up yet is no error).
 
     :param text: the endpoint string (see ``parse_endpoint``).
     :param source_system: the system id this side sends as (1..255).
@@ -81,6 +83,10 @@ def open_endpoint(text: str, source_system: int = 255, source_component: int = 0
     :raises EndpointError: when the string is malformed or the socket cannot be opened.
     """
     ep = parse_endpoint(text)
+    if ep.kind == "tcp":
+        from .tcp import TcpClient  # it builds on this module
+
+        return TcpClient(ep.host, ep.port, source_system, source_component)
     try:
         conn = mavutil.mavlink_connection(
             str(ep),
@@ -98,20 +104,33 @@ def open_endpoint(text: str, source_system: int = 255, source_component: int = 0
 class Identity:
     """Packs messages as one (system, component): ``Identity(1, 1).pack(msg)`` → bytes.
 
+    Each packet carries the next sequence number (0, 1, …, 255, 0, …) of this identity on
+    the link it is sent over, as a MAVLink channel does (ArduPilot counts per channel), so a
+    receiver counting gaps per (system, component), as pymavlink and MAVProxy do, sees none.
+
     :param system: the sending system id (1..255).
     :param component: the sending component id (0..255).
     """
 
     def __init__(self, system: int, component: int = 1):
         self.mav = mavlink.MAVLink(None, srcSystem=system, srcComponent=component)
+        self._seq: dict[int, int] = {}  # link (id of its connection, 0: the only one) → next
 
-    def pack(self, msg) -> bytes:
-        """One MAVLink 2 packet of ``msg`` from this identity (sequence numbers advance).
+    def pack(self, msg, link: object = None) -> bytes:
+        """One MAVLink 2 packet of ``msg`` from this identity, with the link's next sequence
+        number.
 
         :param msg: a pymavlink message object.
+        :param link: the connection the packet goes out on (each has its own sequence), or
+            None where this identity uses one link only.
         :returns: the packet's bytes.
         """
-        return msg.pack(self.mav)
+        key = 0 if link is None else id(link)
+        seq = self._seq.get(key, 0)
+        self.mav.seq = seq
+        data = msg.pack(self.mav)
+        self._seq[key] = (seq + 1) % 256
+        return data
 
 
 def receive(conn) -> tuple[list, int]:
@@ -126,6 +145,8 @@ def receive(conn) -> tuple[list, int]:
     :param conn: a connection from ``open_endpoint``.
     :returns: the decoded messages and the number of malformed packets or datagrams.
     """
+    if hasattr(conn, "receive"):  # a TcpClient frames its own stream
+        return conn.receive()
     msgs: list = []
     bad = 0
     mav = conn.mav

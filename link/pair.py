@@ -33,13 +33,14 @@ from advisor.physical.encounter import VehicleState
 from .announce import Severity, ThreatLevel
 from .errors import LinkError
 from .mavlink import Identity, mavlink, open_endpoint, receive
+from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 MODE_ACK_TIMEOUT_S = 1.0
 MODE_RETRIES = 3
-STREAM_REQUEST_PERIOD_S = 5.0  # re-request streams until they arrive at the asked rate
+SYSTEM_TIME_HZ = 1.0
 
 _ATT_TYPE_MASK = 0b0100_0111  # ignore body rates and thrust: attitude (roll) only
 _VEL_TYPE_MASK = 0b0000_0111 | 0b0001_1100_0000 | 0b0100_0000_0000  # velocity + yaw rate
@@ -83,8 +84,11 @@ class PairLink:
     :param endpoints: endpoint strings (see ``link.mavlink.parse_endpoint``), at least one.
     :param vehicles: the two vehicles' system ids.
     :param clock: the advisor's clock, s.
-    :param stream_hz: the GLOBAL_POSITION_INT and ATTITUDE rate to request, Hz.
+    :param stream_hz: the GLOBAL_POSITION_INT and ATTITUDE rate to ask first, Hz (lower
+        rates follow on refusal, ``link.streams``).
     :param tlog: a binary file every datagram in and out is logged to, or None.
+    :param gcs: a ground station's endpoint, or None: announcements (STATUSTEXT, COLLISION)
+        go there too, commands never.
     :raises LinkError: without endpoints; ``EndpointError`` (a ``LinkError``) for a bad one.
     """
 
@@ -94,12 +98,15 @@ class PairLink:
         vehicles: Iterable[int],
         *,
         clock: Callable[[], float],
-        stream_hz: float = 50.0,
+        stream_hz: float = 25.0,
         tlog: BinaryIO | None = None,
+        gcs: str | None = None,
     ):
-        self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
-        if not self.conns:
+        endpoints = list(endpoints)
+        if not endpoints:
             raise LinkError("need at least one endpoint")
+        self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
+        self.gcs = None if gcs is None else open_endpoint(gcs, OWN_SYSID, OWN_COMPID)
         self.vehicles = {s: LinkVehicle(s) for s in vehicles}
         self.clock = clock
         self.stream_hz = stream_hz
@@ -109,6 +116,15 @@ class PairLink:
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
         self.busy_s = 0.0  # time spent reading and decoding (not waiting)
         self.events: list[str] = []
+        self.streams = StreamNegotiation(
+            self._to,
+            [
+                (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, stream_hz),
+                (mavlink.MAVLINK_MSG_ID_ATTITUDE, stream_hz),
+                (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, SYSTEM_TIME_HZ),
+            ],
+            self.events,
+        )
 
     # --- reading -----------------------------------------------------------------------
 
@@ -122,7 +138,7 @@ class PairLink:
         :param timeout: how long to wait for the first datagram, s (0: do not wait).
         :returns: the TIMESYNC requests (lockstep ticks) that arrived.
         """
-        socks = [c.port for c in self.conns if hasattr(c, "port")]
+        socks = [p for c in self.conns if (p := getattr(c, "port", None)) is not None]
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
         t0 = time.perf_counter()
@@ -132,6 +148,8 @@ class PairLink:
             self.counts["malformed"] += bad
             for msg in msgs:
                 self._handle(conn, msg, ticks)
+        if self.gcs is not None:
+            self.counts["gcs_in"] = self.counts.get("gcs_in", 0) + len(receive(self.gcs)[0])
         self._service_modes()
         self.busy_s += time.perf_counter() - t0
         return ticks
@@ -151,17 +169,17 @@ class PairLink:
         v.conn = conn
         v.counts[kind] = v.counts.get(kind, 0) + 1
         decode(v, msg, now)
-        if (
-            kind == "HEARTBEAT"
-            and v.last_heartbeat == now
-            and now - v.streams_requested_at > STREAM_REQUEST_PERIOD_S
-            and v.rate_hz(now) < 0.6 * self.stream_hz
-        ):
-            self.request_streams(src)
+        if kind == "HEARTBEAT" and v.last_heartbeat == now:
+            self.request_streams(src)  # once per vehicle, at its autopilot's first HEARTBEAT
         if kind == "COMMAND_ACK":
             self.counts["acks"] += 1
             req = self.modes.get(src)
-            if (
+            if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and msg.target_system in (
+                0,
+                OWN_SYSID,
+            ):
+                self.streams.on_ack(src, msg.result)
+            elif (
                 req is not None
                 and msg.command == mavlink.MAV_CMD_DO_SET_MODE
                 and msg.result == mavlink.MAV_RESULT_ACCEPTED
@@ -180,15 +198,21 @@ class PairLink:
 
     # --- writing -----------------------------------------------------------------------
 
-    def _send(self, data: bytes, conn=None) -> None:
-        for c in [conn] if conn is not None else self.conns:
+    def _send(self, msg, conn=None, *, gcs: bool = False) -> None:
+        """``msg`` packed for each link it goes out on (each has its own sequence numbers):
+        ``conn``, or every vehicle connection, and the ground station's if ``gcs``."""
+        targets = [conn] if conn is not None else list(self.conns)
+        if gcs and self.gcs is not None:
+            targets.append(self.gcs)
+        for c in targets:
+            data = self.me.pack(msg, c)
             c.write(data)
+            self._log(data)
         self.counts["sent"] += 1
-        self._log(data)
 
     def _to(self, sysid: int, msg) -> None:
         v = self.vehicles[sysid]
-        self._send(self.me.pack(msg), v.conn)
+        self._send(msg, v.conn)
 
     def answer_tick(self, tick: Tick, now: float) -> None:
         """Answer a TIMESYNC request (releases the simulator's next step in lockstep).
@@ -196,30 +220,19 @@ class PairLink:
         :param tick: the request.
         :param now: the advisor's clock, s (sent as tc1 in ns).
         """
-        self._send(
-            self.me.pack(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1)),
-            tick.conn,
-        )
+        self._send(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1), tick.conn)
 
     def request_streams(self, sysid: int) -> None:
-        """Ask a vehicle for GLOBAL_POSITION_INT and ATTITUDE at ``stream_hz``, SYSTEM_TIME at 1 Hz.
+        """Begin negotiating a vehicle's streams (once; ``link.streams``): GLOBAL_POSITION_INT
+        and ATTITUDE from ``stream_hz`` down until accepted, SYSTEM_TIME at 1 Hz.
 
         :param sysid: the vehicle.
         """
-        v = self.vehicles[sysid]
-        v.streams_requested_at = self.clock()
-        us = 1e6 / self.stream_hz
-        for mid, interval in (
-            (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, us),
-            (mavlink.MAVLINK_MSG_ID_ATTITUDE, us),
-            (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, 1e6),
-        ):
-            self._to(
-                sysid,
-                mavlink.MAVLink_command_long_message(
-                    sysid, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mid, interval, 0, 0, 0, 0, 0
-                ),
-            )
+        self.streams.start(sysid)
+
+    def stream_report(self) -> dict:
+        """The rates each vehicle settled on (``StreamNegotiation.report``)."""
+        return self.streams.report()
 
     def set_mode(self, sysid: int, mode: int) -> None:
         """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried.
@@ -249,7 +262,9 @@ class PairLink:
         )
 
     def _service_modes(self) -> None:
+        """Retry unacknowledged mode changes and stream requests."""
         now = self.clock()
+        self.streams.service()
         for req in self.modes.values():
             if req.done or req.failed:
                 continue
@@ -314,11 +329,8 @@ class PairLink:
         :param severity: the STATUSTEXT severity.
         """
         self._send(
-            self.me.pack(
-                mavlink.MAVLink_statustext_message(
-                    int(severity), text[:50].encode("ascii", "replace")
-                )
-            )
+            mavlink.MAVLink_statustext_message(int(severity), text[:50].encode("ascii", "replace")),
+            gcs=True,
         )
 
     def collision(
@@ -333,17 +345,16 @@ class PairLink:
         :param d_horiz: the horizontal miss, m.
         """
         self._send(
-            self.me.pack(
-                mavlink.MAVLink_collision_message(
-                    mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
-                    threat_id,
-                    mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
-                    int(threat),
-                    float(t_min),
-                    float(d_alt),
-                    float(d_horiz),
-                )
-            )
+            mavlink.MAVLink_collision_message(
+                mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
+                threat_id,
+                mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
+                int(threat),
+                float(t_min),
+                float(d_alt),
+                float(d_horiz),
+            ),
+            gcs=True,
         )
 
     def listening(self) -> list[str]:
@@ -358,6 +369,6 @@ class PairLink:
 
     def close(self) -> None:
         """Close every connection (errors on closing are ignored)."""
-        for c in self.conns:
+        for c in [*self.conns, *([self.gcs] if self.gcs is not None else [])]:
             with contextlib.suppress(OSError):
                 c.close()

@@ -27,6 +27,7 @@ from link.announce import Severity, ThreatLevel
 from link.modes import auto_mode, guided_mode
 from link.pair import PairLink
 
+from .announcements import engage_text, release_text, switch_text
 from .recorder import LinkStats
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
@@ -88,10 +89,12 @@ class AdvisoryLoop:
     :param endpoints: MAVLink endpoint strings (see ``link.mavlink.parse_endpoint``).
     :param fast: lockstep: a cycle per TIMESYNC tick of the simulator.
     :param cycle_hz: real-time cycle rate, Hz.
-    :param stream_hz: telemetry rate to request, Hz.
+    :param stream_hz: telemetry rate to ask first, Hz (lower ones on refusal).
     :param recorder: a ``Recorder`` fed every cycle, or None.
     :param tlog: a binary file for the raw MAVLink traffic, or None.
     :param wall: the wall clock, unix s.
+    :param gcs: a ground station's endpoint for the announcements (STATUSTEXT, COLLISION),
+        or None.
     """
 
     def __init__(
@@ -101,10 +104,11 @@ class AdvisoryLoop:
         *,
         fast: bool = False,
         cycle_hz: float = 10.0,
-        stream_hz: float = 50.0,
+        stream_hz: float = 25.0,
         recorder=None,
         tlog=None,
         wall: Callable[[], float] = time.time,
+        gcs: str | None = None,
     ):
         self.config = config
         self.fast = fast
@@ -113,7 +117,7 @@ class AdvisoryLoop:
         self.wall = wall
         self.sysids = sorted(config.vehicles)
         self.link = PairLink(
-            endpoints, self.sysids, clock=self.clock, stream_hz=stream_hz, tlog=tlog
+            endpoints, self.sysids, clock=self.clock, stream_hz=stream_hz, tlog=tlog, gcs=gcs
         )
         self.advisor = Advisor(config)
         self.recorder = recorder
@@ -185,9 +189,7 @@ class AdvisoryLoop:
             self._engage(adv, now, by_id)
         if "switch" in adv.events:
             self.summary.switches = adv.switches
-            self.link.announce(
-                f"PA switch {adv.strategy.value}: {adv.reason}"[:50], Severity.WARNING
-            )
+            self.link.announce(switch_text(adv), Severity.WARNING)
         announce = bool(adv.events) and adv.state in (AlertState.TRAFFIC, AlertState.RESOLUTION)
         if announce or "release" in adv.events:
             self._collision(adv, by_id)
@@ -221,11 +223,7 @@ class AdvisoryLoop:
             if v.custom_mode is not None:
                 self.previous_modes[sysid] = v.custom_mode
             link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
-        why = " tie-break" if adv.tie_break else ""
-        link.announce(
-            f"PA engage {adv.strategy.value}{why} miss {adv.predicted_miss_m:.0f}m",
-            Severity.WARNING,
-        )
+        link.announce(engage_text(adv), Severity.WARNING)
 
     def _collision(self, adv: Advisory, by_id) -> None:
         """COLLISION to the ground station about each vehicle's threat."""
@@ -256,7 +254,7 @@ class AdvisoryLoop:
                 self.link.set_mode(sysid, self.previous_modes[sysid])
             elif rec is Recovery.RESUME_MISSION:
                 self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
-        self.link.announce(f"PA release: {rec.value}")
+        self.link.announce(release_text(rec))
 
     # --- the run -----------------------------------------------------------------------
 
@@ -347,5 +345,6 @@ class AdvisoryLoop:
                 for k, v in self.link.vehicles.items()
             }
             self.summary.link["events"] = list(self.link.events)
+            self.summary.link["streams"] = self.link.stream_report()
             self.link.close()
         return self.summary

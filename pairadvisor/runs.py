@@ -282,13 +282,15 @@ def run_advisor(
     logs: Path = LOGS,
     viewer: Viewer | None = None,
     listen: TextIO | None = None,
+    gcs: str | None = None,
 ) -> EncounterResult:
     """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
     ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
     interrupted or, with ``fast``, until the lockstep clock stops for 5 s), recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False. Returns what the advisor
     did (times of its clock). The UDP endpoints it listens on are told on ``listen`` (e.g.
-    stderr), with the port the OS chose for ``udpin:HOST:0``."""
+    stderr), with the port the OS chose for ``udpin:HOST:0``. ``gcs``: a ground station's
+    endpoint that the announcements (STATUSTEXT, COLLISION) also go to, or None."""
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -296,7 +298,7 @@ def run_advisor(
         recorder = (viewer or Viewer()).recorder(rrd, "pairadvisor run")
         tlog = tlog_path.open("wb")
     try:
-        loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog)
+        loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog, gcs=gcs)
         if listen is not None:
             for where in loop.link.listening():
                 listen.write(f"pairadvisor: listening on {where}\n")

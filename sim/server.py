@@ -128,7 +128,7 @@ class SimServer:
     def _receive(self, timeout: float) -> list:
         """Read what arrived (waiting up to ``timeout``), dispatch it, return TIMESYNC answers."""
         answers = []
-        socks = [c.port for c in self.conns if hasattr(c, "port")]
+        socks = [p for c in self.conns if (p := getattr(c, "port", None)) is not None]
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
         for conn in self.conns:

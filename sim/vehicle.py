@@ -6,7 +6,13 @@ packed bytes out, so it can be driven by real UDP, by a test, or by a lockstep c
 Behaviour copied from ArduPilot (field notes):
 - HEARTBEAT with the vehicle type, ``MAV_AUTOPILOT_ARDUPILOTMEGA`` and the custom mode;
   GLOBAL_POSITION_INT, ATTITUDE, VFR_HUD and SYS_STATUS at their stream intervals, which
-  MAV_CMD_SET_MESSAGE_INTERVAL changes (-1 disables, 0 restores the default);
+  MAV_CMD_SET_MESSAGE_INTERVAL changes (-1 disables, 0 restores the default) by
+  ``GCS_MAVLINK::set_message_interval``'s rule: the interval in whole ms (below 1 ms: 1, above
+  60 s: 60 s), refused with MAV_RESULT_DENIED when shorter than 1.25 loop periods (faster than
+  0.8 × SCHED_LOOP_RATE, ``loop_rate_hz``), saying so in a STATUSTEXT ("Requested rate for
+  message ID 33 too fast. Increase SCHED_LOOP_RATE", severity INFO, in 50-character chunks as
+  ArduPilot splits long texts); an unknown message id, a negative interval other than -1 or a
+  non-zero param3 is DENIED too;
 - MAV_CMD_REQUEST_MESSAGE for AUTOPILOT_VERSION and HOME_POSITION; SET_MODE and
   MAV_CMD_DO_SET_MODE with ArduPilot custom modes (Plane GUIDED 15, AUTO 10; Copter GUIDED 4,
   AUTO 3), acknowledged with COMMAND_ACK; unknown commands get MAV_RESULT_UNSUPPORTED;
@@ -32,6 +38,7 @@ from link.modes import auto_mode, guided_mode
 from .dynamics import VehicleModel
 
 GUIDED_TIMEOUT_S = 3.0
+LOOP_RATE_HZ = 50  # ArduPlane's default SCHED_LOOP_RATE
 STEER_GAIN = 0.6  # 1/s: turn-rate command per radian of course error in AUTO
 DEFAULT_INTERVALS_S = {  # ArduPilot-like default stream rates (low; clients ask for more)
     "HEARTBEAT": 1.0,
@@ -71,6 +78,7 @@ class SimVehicle:
     epoch_s: float = 0.0  # unix time at simulator time 0 (SYSTEM_TIME maps boot time to it)
     gps_noise: object = None  # callable() -> (dn, de) metres, from faults
     intervals: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_INTERVALS_S))
+    loop_rate_hz: int = LOOP_RATE_HZ  # SCHED_LOOP_RATE: stream intervals are capped by it
 
     def __post_init__(self) -> None:
         self.sysid = self.model.sysid
@@ -83,6 +91,7 @@ class SimVehicle:
         self._wp = 0
         self.home = self.model.plane.from_ned([self.model.north_m, self.model.east_m, 0.0])
         self.counts = {"foreign": 0, "handled": 0}
+        self._text_id = 0  # STATUSTEXT id of the last text sent in chunks
 
     # --- incoming ------------------------------------------------------------------------
 
@@ -139,18 +148,7 @@ class SimVehicle:
             self._target = None
             return [self._ack(c, ok, msg)]
         if c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            name = _NAMES.get(int(msg.param1))
-            if name is None:
-                return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
-            us = msg.param2
-            if us < 0:
-                self.intervals[name] = math.inf
-            elif us == 0:
-                self.intervals[name] = DEFAULT_INTERVALS_S[name]
-            else:
-                self.intervals[name] = max(us * 1e-6, 0.001)
-            self._next_due[name] = now_s
-            return [self._ack(c, ok, msg)]
+            return self._set_interval(msg, now_s)
         if c == mavlink.MAV_CMD_REQUEST_MESSAGE:
             mid = int(msg.param1)
             if mid == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
@@ -162,6 +160,40 @@ class SimVehicle:
                 return [self._ack(c, ok, msg), self._message(name, now_s)]
             return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
         return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
+
+    def _set_interval(self, msg, now_s: float) -> list[bytes]:
+        """MAV_CMD_SET_MESSAGE_INTERVAL as ``GCS_MAVLINK::set_message_interval`` decides it."""
+        c, mid = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, int(msg.param1)
+        name, us = _NAMES.get(mid), int(msg.param2)
+        if msg.param3 != 0 or name is None or (us < 0 and us != -1):
+            return [self._ack(c, mavlink.MAV_RESULT_DENIED, msg)]
+        if us == -1:
+            ms = 0
+        elif us == 0:
+            ms = round(DEFAULT_INTERVALS_S[name] * 1000)
+        else:
+            ms = 1 if us < 1000 else min(us // 1000, 60_000)
+        if ms != 0 and ms * 800 < 1_000_000 // self.loop_rate_hz:  # AP_Scheduler's period
+            text = f"Requested rate for message ID {mid} too fast. Increase SCHED_LOOP_RATE"
+            return [self._ack(c, mavlink.MAV_RESULT_DENIED, msg), *self.statustext(6, text)]
+        self.intervals[name] = math.inf if ms == 0 else ms * 1e-3
+        self._next_due[name] = now_s
+        return [self._ack(c, mavlink.MAV_RESULT_ACCEPTED, msg)]
+
+    def statustext(self, severity: int, text: str) -> list[bytes]:
+        """STATUSTEXT packets of ``text`` at ``severity`` (MAV_SEVERITY), as ArduPilot sends
+        it: one packet, or for a text over 50 characters 50-character chunks sharing a new
+        non-zero ``id`` with ``chunk_seq`` 0, 1, … (the last one shorter than 50)."""
+        raw = text.encode("ascii", "replace")
+        if len(raw) <= 50:
+            return [self.identity.pack(mavlink.MAVLink_statustext_message(severity, raw))]
+        self._text_id = self._text_id % 65535 + 1
+        out = []
+        for i in range(len(raw) // 50 + 1):
+            chunk = raw[50 * i : 50 * (i + 1)]
+            msg = mavlink.MAVLink_statustext_message(severity, chunk, self._text_id, i)
+            out.append(self.identity.pack(msg))
+        return out
 
     # --- flying --------------------------------------------------------------------------
 

@@ -357,3 +357,97 @@ def test_an_empty_and_a_garbage_only_file(tmp_path):
     log = TlogMessages(junk)
     assert list(log) == [] or log.counts.undecodable > 0
     assert log.counts.packets + log.counts.skipped_bytes > 0
+
+
+# --- sequence numbers and stream rates -------------------------------------------------
+
+
+def test_sequence_numbers_count_per_identity_and_link():
+    """pymavlink advances ``seq`` only in ``send``: packing alone gave 0 every time. Now each
+    identity numbers its packets 0, 1, …, 255, 0 on each link, the others' untouched."""
+    a, b = Identity(1, 1), Identity(250, 191)
+    hb = mavlink.MAVLink_heartbeat_message(1, 3, 0, 15, 4, 3)
+    parser = mavlink.MAVLink(None)
+    seqs = [parser.parse_buffer(a.pack(hb))[0].get_seq() for _ in range(258)]
+    assert seqs == [*range(256), 0, 1]
+    one, other = object(), object()
+    got = [parser.parse_buffer(b.pack(hb, link))[0].get_seq() for link in (one, one, other, one)]
+    assert got == [0, 1, 0, 2]
+    (m,) = parser.parse_buffer(b.pack(hb))
+    assert (m.get_srcSystem(), m.get_srcComponent(), m.get_seq()) == (250, 191, 0)
+
+
+def _interval_requests(tlog: Path) -> list:
+    """(time, target, message id, interval µs) of every SET_MESSAGE_INTERVAL in a tlog."""
+    out = []
+    for t, data in read_tlog(tlog.read_bytes()):
+        for m in mavlink.MAVLink(None).parse_buffer(data) or []:
+            if m.get_type() == "COMMAND_LONG" and m.command == 511:
+                out.append((t, m.target_system, int(m.param1), int(m.param2)))
+    return out
+
+
+def test_the_link_settles_on_a_rate_the_autopilot_accepts(tmp_path):
+    """Real UDP against the simulated pair (SCHED_LOOP_RATE 50, ArduPlane's rule), asking
+    50 Hz first: refused once per message (one warning each), 25 Hz accepted, and no request
+    after that for the rest of the run; telemetry then arrives at 25 Hz."""
+    from rig import start_sim
+
+    log = tmp_path / "run.tlog"
+    with log.open("wb") as f:
+        loop = AdvisoryLoop(get("head_on").config(), ["udpin:127.0.0.1:0"], stream_hz=50.0, tlog=f)
+        port = int(loop.link.listening()[0].rsplit(":", 1)[1])
+        sim = start_sim("head_on", f"udpout:127.0.0.1:{port}", fast=False, duration=9.0)
+        try:
+            s = loop.run(7.0)
+        finally:
+            sim.terminate()
+            sim.communicate(timeout=30)
+    reqs = _interval_requests(log)
+    gpi, att, st = 33, 30, 2
+    for sysid in (1, 2):
+        mine = [(mid, us) for _, tgt, mid, us in reqs if tgt == sysid]
+        assert mine == [(gpi, 20_000), (gpi, 40_000), (att, 20_000), (att, 40_000), (st, 10**6)]
+        rep = s.link["streams"][str(sysid)]
+        assert rep["GLOBAL_POSITION_INT"] == {
+            "hz": 25.0,
+            "result": "accepted",
+            "requests": 2,
+            "refused": ["50 Hz: denied"],
+        }
+        assert rep["ATTITUDE"]["hz"] == 25.0 and rep["SYSTEM_TIME"]["hz"] == 1.0
+        assert 22 <= loop.link.vehicles[sysid].rate_hz(loop.clock() - 0.2) <= 27
+    assert max(t for t, *_ in reqs) - min(t for t, *_ in reqs) < 1.0  # all in the first second
+    warnings = [
+        m.text
+        for _, data in read_tlog(log.read_bytes())
+        for m in mavlink.MAVLink(None).parse_buffer(data) or []
+        if m.get_type() == "STATUSTEXT" and m.chunk_seq == 0 and "too fast" in m.text
+    ]
+    assert len(warnings) == 4  # one per refused request: two messages, two vehicles
+
+
+def test_an_unanswered_stream_request_is_repeated_a_bounded_number_of_times():
+    """A vehicle that sends HEARTBEATs but never answers: each request is sent three times,
+    a second apart, then given up (said in the events), and a second later (its answers
+    could still come) the next message asked."""
+    from link.streams import MAX_SENDS
+
+    link = PairLink(["udpin:127.0.0.1:0"], [1, 2], clock=time.time)
+    vehicle = _udp()
+    hb = Identity(1, 1).pack(mavlink.MAVLink_heartbeat_message(1, 3, 0, 10, 4, 3))
+    try:
+        port = int(link.listening()[0].rsplit(":", 1)[1])
+        end = time.monotonic() + 4.6
+        while time.monotonic() < end:
+            vehicle.sendto(hb, ("127.0.0.1", port))
+            link.poll(0.1)
+        asked = [(m.param1, m.target_system) for m in _drain(vehicle) if m.command == 511]
+        assert asked == [(33.0, 1)] * MAX_SENDS + [(30.0, 1)]
+        assert link.events == [
+            "vehicle 1: GLOBAL_POSITION_INT at 25 Hz not acknowledged after 3 requests"
+        ]
+        assert link.stream_report()["1"]["ATTITUDE"]["result"] == "pending"
+    finally:
+        link.close()
+        vehicle.close()

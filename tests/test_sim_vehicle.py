@@ -62,13 +62,13 @@ def test_stream_intervals_and_requested_messages(plane):
     plane.handle(
         _packed(
             mavlink.MAVLink_command_long_message(
-                1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, gpi, 20_000, 0, 0, 0, 0, 0
+                1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, gpi, 40_000, 0, 0, 0, 0, 0
             )
         ),
         0.0,
     )
     sent = [name for t in [i * 0.01 for i in range(101)] for name, _ in plane.due(t)]
-    assert 49 <= sent.count("GLOBAL_POSITION_INT") <= 52  # 50 Hz over one second
+    assert 25 <= sent.count("GLOBAL_POSITION_INT") <= 26  # 25 Hz over one second
     for mid, kind in (
         (mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, "AUTOPILOT_VERSION"),
         (mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION"),
@@ -95,6 +95,59 @@ def test_stream_intervals_and_requested_messages(plane):
         )
     )
     assert nack.result == mavlink.MAV_RESULT_UNSUPPORTED
+
+
+def _interval(vehicle, mid, us, param3=0):
+    """The replies to SET_MESSAGE_INTERVAL (message ``mid``, ``us`` µs), decoded."""
+    cmd = mavlink.MAVLink_command_long_message(
+        vehicle.sysid, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mid, us, param3, 0, 0, 0, 0
+    )
+    return _decode(vehicle.handle(_packed(cmd), 0.0))
+
+
+def test_too_fast_stream_intervals_are_denied_as_arduplane_does(plane):
+    """ArduPilot's GCS_MAVLINK::set_message_interval (master 2025-07-21), as read: the
+    interval in whole ms is refused (MAV_RESULT_DENIED, and the STATUSTEXT) when ms * 800 <
+    the loop period in µs (20 000 at SCHED_LOOP_RATE 50): 25 ms (40 Hz) is the fastest
+    accepted, 24.999 ms truncates to 24 and is refused, 50 Hz is refused."""
+    gpi = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    denied, ok = mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_ACCEPTED
+    assert plane.loop_rate_hz == 50
+    for us, result in ((20_000, denied), (24_999, denied), (999, denied), (25_000, ok)):
+        ack, *texts = _interval(plane, gpi, us)
+        assert ack.get_type() == "COMMAND_ACK" and ack.command == 511, us
+        assert (ack.result, ack.target_system, ack.target_component) == (result, 250, 191), us
+        if result == denied:  # 68 characters: two chunks of one text, as ArduPilot splits it
+            assert [(t.severity, t.chunk_seq) for t in texts] == [(6, 0), (6, 1)]
+            assert texts[0].id == texts[1].id != 0
+            assert "".join(t.text for t in texts) == (
+                "Requested rate for message ID 33 too fast. Increase SCHED_LOOP_RATE"
+            )
+        else:
+            assert texts == []
+    assert plane.intervals["GLOBAL_POSITION_INT"] == pytest.approx(0.025)
+    (ack,) = _interval(plane, gpi, 40_000, param3=1)  # a response target: denied
+    assert ack.result == denied
+    (ack,) = _interval(plane, 999_999, 40_000)  # no such message: denied, not unsupported
+    assert ack.result == denied
+    (ack,) = _interval(plane, gpi, -2)
+    assert ack.result == denied
+    (ack,) = _interval(plane, gpi, -1)  # stop
+    assert ack.result == ok and plane.intervals["GLOBAL_POSITION_INT"] == math.inf
+    plane.loop_rate_hz = 400  # ArduCopter's loop: 50 Hz (20 ms * 800 >= 2500) is accepted
+    (ack,) = _interval(plane, gpi, 20_000)
+    assert ack.result == ok and plane.intervals["GLOBAL_POSITION_INT"] == pytest.approx(0.02)
+
+
+def test_sequence_numbers_advance_per_vehicle(plane, copter):
+    """Each vehicle numbers its own packets 0, 1, 2, … whatever the other sends."""
+    seqs = {1: [], 2: []}
+    for t in [i * 0.1 for i in range(40)]:
+        for v in (plane, copter):
+            for m in _decode(data for _, data in v.due(t)):
+                seqs[m.get_srcSystem()].append(m.get_seq())
+    for s in seqs.values():
+        assert len(s) > 20 and s == list(range(len(s)))
 
 
 def test_messages_for_another_system_are_ignored(plane):

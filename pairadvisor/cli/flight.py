@@ -77,6 +77,12 @@ def add_run(sub: argparse._SubParsersAction) -> None:
         metavar="ENDPOINT",
         help="e.g. udpin:127.0.0.1:14550 (twice: one endpoint per vehicle)",
     )
+    r.add_argument(
+        "--gcs",
+        metavar="ENDPOINT",
+        help="also send the announcements (STATUSTEXT, COLLISION) to a ground station, "
+        "e.g. udpout:127.0.0.1:14551 (never commands)",
+    )
     r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
     r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
     r.add_argument("--json", action="store_true")
@@ -173,6 +179,7 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
             fast=args.fast,
             viewer=_viewer(args),
             listen=sys.stderr,
+            gcs=args.gcs,
         )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None

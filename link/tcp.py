@@ -1,0 +1,167 @@
+"""A TCP client endpoint (``tcp:HOST:PORT``) that never blocks and never gives up.
+
+An autopilot that is not up yet, or one that restarts, is normal (MAVProxy keeps retrying):
+the connection is attempted without blocking, again every ``RETRY_S`` while nothing
+listens, and again after the peer closes or resets it. Meanwhile reads return nothing and
+writes are dropped (counted), so the loop keeps cycling and reading its other endpoint.
+pymavlink's own ``autoreconnect`` sleeps inside ``recv`` and prints on stdout; this does
+neither. Packets are framed by a pymavlink parser kept across reads (a byte stream), reset
+on each new connection.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import socket
+import time
+
+from .mavlink import mavlink
+
+RETRY_S = 1.0
+MAX_PENDING_BYTES = 65536  # unsent bytes kept while the peer is slow; beyond: dropped
+
+
+class TcpClient:
+    """A reconnecting, non-blocking MAVLink 2 TCP client.
+
+    :param host: the server's host name or address.
+    :param port: the server's TCP port.
+    :param source_system: the system id of pymavlink's own encoder (``mav``), 1..255.
+    :param source_component: its component id, 0..255.
+    :param clock: monotonic time, s (the retry schedule).
+    """
+
+    def __init__(
+        self,
+        host: str,
+        port: int,
+        source_system: int = 255,
+        source_component: int = 0,
+        clock=time.monotonic,
+    ):
+        self.address = (host, port)
+        self.source = (source_system, source_component)
+        self.clock = clock
+        self.port: socket.socket | None = None  # the socket once connected (select() on it)
+        self._connecting: socket.socket | None = None
+        self._next_try = 0.0
+        self._pending = b""
+        self.counts = {"connects": 0, "disconnects": 0, "dropped_writes": 0}
+        self.mav = self._parser()
+        self.service()
+
+    def _parser(self):
+        mav = mavlink.MAVLink(None, srcSystem=self.source[0], srcComponent=self.source[1])
+        mav.robust_parsing = True
+        return mav
+
+    @property
+    def connected(self) -> bool:
+        """True while a connection is up."""
+        return self.port is not None
+
+    def service(self) -> None:
+        """Advance the connection: start an attempt when due, finish one in progress."""
+        if self.port is not None:
+            return
+        now = self.clock()
+        if self._connecting is None:
+            if now < self._next_try:
+                return
+            self._next_try = now + RETRY_S
+            s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            s.setblocking(False)
+            err = s.connect_ex(self.address)
+            if err not in (0, errno.EINPROGRESS, errno.EWOULDBLOCK):
+                s.close()
+                return
+            self._connecting = s
+        s = self._connecting
+        err = s.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
+        if err != 0:
+            s.close()
+            self._connecting = None
+            return
+        try:
+            s.getpeername()
+        except OSError:  # still in progress
+            if now >= self._next_try:  # no answer for RETRY_S: try afresh
+                s.close()
+                self._connecting = None
+            return
+        s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._connecting, self.port = None, s
+        self.mav = self._parser()
+        self._pending = b""
+        self.counts["connects"] += 1
+
+    def _drop(self) -> None:
+        with contextlib.suppress(OSError):
+            self.port.close()
+        self.port = None
+        self._pending = b""
+        self._next_try = self.clock() + RETRY_S
+        self.counts["disconnects"] += 1
+
+    def write(self, data: bytes) -> None:
+        """Send ``data`` (whole packets), or drop it while not connected.
+
+        :param data: the bytes.
+        """
+        self.service()
+        if self.port is None:
+            self.counts["dropped_writes"] += 1
+            return
+        if len(self._pending) + len(data) > MAX_PENDING_BYTES:
+            self.counts["dropped_writes"] += 1
+            data = b""
+        buf = self._pending + data
+        try:
+            n = self.port.send(buf) if buf else 0
+        except BlockingIOError:
+            n = 0
+        except OSError:
+            self._drop()
+            return
+        self._pending = buf[n:]
+
+    def receive(self) -> tuple[list, int]:
+        """Every whole packet waiting: ``(messages, malformed)`` (see ``link.mavlink.receive``)."""
+        self.service()
+        msgs: list = []
+        bad = 0
+        while self.port is not None:
+            try:
+                data = self.port.recv(65536)
+            except BlockingIOError:
+                break
+            except OSError:
+                self._drop()
+                break
+            if not data:  # the peer closed it
+                self._drop()
+                break
+            try:
+                got = self.mav.parse_buffer(data) or []
+            except mavlink.MAVError:
+                got, bad = [], bad + 1
+            for m in got:
+                if m.get_type() == "BAD_DATA":
+                    bad += 1
+                else:
+                    msgs.append(m)
+        if self.port is not None and self._pending:
+            self.write(b"")
+        return msgs, bad
+
+    def close(self) -> None:
+        """Close the connection and any attempt in progress."""
+        for s in (self.port, self._connecting):
+            if s is not None:
+                with contextlib.suppress(OSError):
+                    s.close()
+        self.port = self._connecting = None
+
+    def __str__(self) -> str:
+        return f"tcp:{self.address[0]}:{self.address[1]}"

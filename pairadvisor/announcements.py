@@ -1,0 +1,58 @@
+"""What the advisor says in STATUSTEXT, in plain words a pilot reads at a glance (≤ 50
+characters, MAVLink's limit): which way each vehicle turns, by its system id, and the miss.
+
+    PA V1 turn LEFT, V2 turn RIGHT, miss 119 m     (engage)
+    PA switch: V1 RIGHT V2 RIGHT                   (switch)
+    PA clear of conflict: resume mission           (release)
+"""
+
+from __future__ import annotations
+
+from advisor.physical.advisory import Advisory
+from advisor.physical.airframes import Recovery
+
+_WORD = {"L": "LEFT", "R": "RIGHT"}
+_RECOVERY = {
+    Recovery.PREVIOUS_MODE: "previous mode",
+    Recovery.RESUME_MISSION: "resume mission",
+    Recovery.STAY: "hold course",
+}
+
+
+def turns(adv: Advisory) -> list[tuple[int, str]]:
+    """Each vehicle's turn in the advisory's strategy, reference first: (system id, word).
+
+    :param adv: an advisory with a strategy and the two tracks (the reference flies the
+        strategy's first letter).
+    :returns: [(sysid, "LEFT" or "RIGHT")] for both vehicles, or [] without a strategy.
+    """
+    if adv.strategy is None or len(adv.tracks) < 2:
+        return []
+    letters = adv.strategy.value
+    return [(t.sysid, _WORD[letters[i]]) for i, t in enumerate(adv.tracks[:2])]
+
+
+def engage_text(adv: Advisory) -> str:
+    """The engage announcement, e.g. "PA V1 turn LEFT, V2 turn RIGHT, miss 119 m".
+
+    :param adv: the engaging advisory (strategy, tracks, predicted miss in m).
+    """
+    words = ", ".join(f"V{s} turn {w}" for s, w in turns(adv)) or f"engage {adv.strategy}"
+    miss = "" if adv.predicted_miss_m is None else f", miss {adv.predicted_miss_m:.0f} m"
+    return f"PA {words}{miss}"[:50]
+
+
+def switch_text(adv: Advisory) -> str:
+    """The switch announcement, e.g. "PA switch: V1 RIGHT V2 RIGHT".
+
+    :param adv: the advisory that switched (its new strategy and the tracks).
+    """
+    return ("PA switch: " + " ".join(f"V{s} {w}" for s, w in turns(adv)))[:50]
+
+
+def release_text(recovery: Recovery) -> str:
+    """The release announcement, e.g. "PA clear of conflict: resume mission".
+
+    :param recovery: the recovery action both vehicles take.
+    """
+    return f"PA clear of conflict: {_RECOVERY.get(recovery, str(recovery))}"[:50]
