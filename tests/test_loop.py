@@ -162,6 +162,27 @@ def test_through_mavproxy_as_the_router(tmp_path):
     assert d["stale_commands"] == 0
     assert truth["min_separation_m"] >= 50.0
     assert (tmp_path / "mavproxy.tlog").stat().st_size > 10_000
+    received, lost = _loss_as_mavproxy_counts(tmp_path / "mavproxy.tlog")
+    assert {1, 2, 250} <= set(received), received  # both vehicles and the advisor
+    for sysid in (1, 2, 250):
+        assert received[sysid] > 100 and lost[sysid] == 0, (sysid, received, lost)
+
+
+def _loss_as_mavproxy_counts(tlog: Path) -> tuple[dict[int, int], dict[int, int]]:
+    """Packets and lost packets per source system in a tlog, counted as pymavlink's
+    ``mavfile.post_message`` (MAVProxy's link statistics) counts them: a gap in the sequence
+    numbers of one (system, component) is that many packets lost."""
+    m = mavutil.mavlink_connection(str(tlog))
+    last: dict[tuple[int, int], int] = {}
+    received: dict[int, int] = {}
+    lost: dict[int, int] = {}
+    while (msg := m.recv_match()) is not None:
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if src in last:
+            lost[src[0]] = lost.get(src[0], 0) + (msg.get_seq() - last[src] - 1) % 256
+        last[src] = msg.get_seq()
+        received[src[0]] = received.get(src[0], 0) + 1
+    return received, {s: lost.get(s, 0) for s in received}
 
 
 def test_mavsdk_sees_both_simulated_vehicles():
