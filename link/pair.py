@@ -367,6 +367,10 @@ class PairLink:
                 out.append(f"udpin:{host}:{port}")
         return out
 
+    def waiting(self) -> list[str]:
+        """The TCP endpoints not connected yet (retried in the background), as written."""
+        return [str(c) for c in self.conns if getattr(c, "connected", True) is False]
+
     def close(self) -> None:
         """Close every connection (errors on closing are ignored)."""
         for c in [*self.conns, *([self.gcs] if self.gcs is not None else [])]:

@@ -289,8 +289,9 @@ def run_advisor(
     interrupted or, with ``fast``, until the lockstep clock stops for 5 s), recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False. Returns what the advisor
     did (times of its clock). The UDP endpoints it listens on are told on ``listen`` (e.g.
-    stderr), with the port the OS chose for ``udpin:HOST:0``. ``gcs``: a ground station's
-    endpoint that the announcements (STATUSTEXT, COLLISION) also go to, or None."""
+    stderr), with the port the OS chose for ``udpin:HOST:0``, and the TCP ones not up yet.
+    ``gcs``: a ground station's endpoint that the announcements (STATUSTEXT, COLLISION) also
+    go to, or None."""
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -302,6 +303,8 @@ def run_advisor(
         if listen is not None:
             for where in loop.link.listening():
                 listen.write(f"pairadvisor: listening on {where}\n")
+            for where in loop.link.waiting():
+                listen.write(f"pairadvisor: connecting to {where} (retrying every 1 s)\n")
             listen.flush()
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
     finally:
