@@ -1,12 +1,13 @@
-"""Advisory loop cycle time at 50 Hz telemetry per vehicle: prints medians and p99.
+"""Advisory loop cycle time at 25 Hz telemetry per vehicle: prints medians and p99.
 
     python3 run.py bench      (or: .venv/bin/python benchmarks/bench_loop.py)
 
 Each run is the head-on scenario in lockstep over real UDP (the simulator in its own process,
-both vehicles streaming GLOBAL_POSITION_INT and ATTITUDE at 50 Hz, the advisor cycling at
-10 Hz). A cycle's time is the advisor's processing: reading the states, the advisory (the
-last-moment search dominates in traffic), the commands, and the recording when on. Baseline
-in the same process: the same cycle without the recorder.
+both vehicles streaming GLOBAL_POSITION_INT and ATTITUDE at 25 Hz, what the link asks and a
+simulated ArduPlane accepts, the advisor cycling at 10 Hz). A cycle's time is the advisor's
+processing: reading the states, the advisory (the last-moment search dominates in traffic),
+the commands, and the recording when on. Baseline in the same process: the same cycle
+without the recorder.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def main() -> None:
             p99.append(r.cycle_ms_p99)
             per_state = r
         rows.append((record, statistics.median(p50), statistics.median(p99), per_state))
-    print(f"{'advisory loop, head_on, 50 Hz telemetry x 2, 10 Hz cycle':<58} {'p50':>8} {'p99':>8}")
+    print(f"{'advisory loop, head_on, 25 Hz telemetry x 2, 10 Hz cycle':<58} {'p50':>8} {'p99':>8}")
     for record, a, b, _ in rows:
         label = "with rerun recording" if record else "without recording"
         print(f"  {label:<56} {a:>6.2f} ms {b:>6.2f} ms")

@@ -1,12 +1,15 @@
 """The advisor's MAVLink boundary: two vehicles' telemetry in, commands and announcements out.
 
 ``PairLink`` connects to one endpoint that carries both vehicles (a router, a SITL swarm) or to
-one endpoint each; it identifies vehicles by system id from their HEARTBEAT, requests the
-streams it needs (MAV_CMD_SET_MESSAGE_INTERVAL), decodes GLOBAL_POSITION_INT, ATTITUDE and
-SYSTEM_TIME into typed, SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends
-what the advisor decided: SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED
-velocity + yaw rate (multirotor), mode changes with COMMAND_ACK and retries, COLLISION and
-STATUSTEXT to the ground station. It never chooses a strategy.
+one endpoint each; it identifies vehicles by system id from their HEARTBEAT, negotiates the
+streams it needs once per vehicle (MAV_CMD_SET_MESSAGE_INTERVAL at rates the autopilot
+accepts, ``link.streams``), decodes GLOBAL_POSITION_INT, ATTITUDE and SYSTEM_TIME into typed,
+SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends what the advisor decided:
+SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED velocity + yaw rate
+(multirotor), mode changes with COMMAND_ACK and retries, COLLISION and STATUSTEXT to whoever
+listens on the vehicles' links and, if one is given, to a ground station's endpoint of its own
+(announcements only, never commands: behind MAVProxy nothing from the advisor reaches a GCS).
+Every packet is numbered in sequence per link (``Identity.pack``). It never chooses a strategy.
 
 Time: a state carries the vehicle's time mapped onto the advisor's clock, from SYSTEM_TIME
 (unix time against time_boot_ms) when the vehicle sends it, otherwise from the earliest
@@ -30,7 +33,7 @@ from advisor.formats.tlog import TlogWriter
 from advisor.physical.advisory import Command
 from advisor.physical.encounter import VehicleState
 
-from .announce import Severity, ThreatLevel
+from .announce import Severity, ThreatLevel, collision, statustext
 from .errors import LinkError
 from .mavlink import Identity, mavlink, open_endpoint, receive
 from .streams import StreamNegotiation
@@ -230,6 +233,20 @@ class PairLink:
         """
         self.streams.start(sysid)
 
+    def settle_streams(self, timeout_s: float = 15.0) -> list[Tick]:
+        """Read until the stream negotiations begun are finished (or ``timeout_s`` of wall time
+        passed): in lockstep, so that the requests, their repeats and answers all fall on one
+        simulated instant whatever the wall clock does (runs repeat exactly).
+
+        :param timeout_s: the longest wait, s.
+        :returns: the TIMESYNC requests that arrived meanwhile.
+        """
+        ticks: list[Tick] = []
+        deadline = time.monotonic() + timeout_s
+        while self.streams.busy() and time.monotonic() < deadline:
+            ticks += self.poll(0.01)
+        return ticks
+
     def stream_report(self) -> dict:
         """The rates each vehicle settled on (``StreamNegotiation.report``)."""
         return self.streams.report()
@@ -323,20 +340,17 @@ class PairLink:
         self._to(cmd.sysid, msg)
 
     def announce(self, text: str, severity: Severity = Severity.NOTICE) -> None:
-        """STATUSTEXT to whoever listens (the ground station behind a router).
+        """STATUSTEXT on the vehicles' links and to the ground station (``link.announce``).
 
         :param text: the text, cut to MAVLink's 50 characters, non-ASCII replaced by "?".
         :param severity: the STATUSTEXT severity.
         """
-        self._send(
-            mavlink.MAVLink_statustext_message(int(severity), text[:50].encode("ascii", "replace")),
-            gcs=True,
-        )
+        self._send(statustext(text, severity), gcs=True)
 
     def collision(
         self, threat_id: int, threat: ThreatLevel, t_min: float, d_alt: float, d_horiz: float
     ) -> None:
-        """COLLISION about vehicle ``threat_id``: level, time to and size of the minimum miss.
+        """COLLISION about vehicle ``threat_id`` on the vehicles' links and to the ground station.
 
         :param threat_id: the system id of the other vehicle.
         :param threat: the threat level.
@@ -344,18 +358,7 @@ class PairLink:
         :param d_alt: altitude difference, m.
         :param d_horiz: the horizontal miss, m.
         """
-        self._send(
-            mavlink.MAVLink_collision_message(
-                mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
-                threat_id,
-                mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
-                int(threat),
-                float(t_min),
-                float(d_alt),
-                float(d_horiz),
-            ),
-            gcs=True,
-        )
+        self._send(collision(threat_id, threat, t_min, d_alt, d_horiz), gcs=True)
 
     def listening(self) -> list[str]:
         """The UDP endpoints this link listens on, as ``udpin:HOST:PORT`` with the port the OS

@@ -205,6 +205,10 @@ class StreamNegotiation:
         self.hold_until[sysid] = now + ACK_TIMEOUT_S  # its answers may still come
         self._service(sysid, now)
 
+    def busy(self) -> bool:
+        """True while a vehicle's negotiation has begun and not finished."""
+        return any(self._open(s) is not None for s in self.queues)
+
     def service(self) -> None:
         """Send what is due: a request whose turn has come, a repeat of one unanswered for
         ``ACK_TIMEOUT_S``; give a message up after ``MAX_SENDS`` unanswered sends."""

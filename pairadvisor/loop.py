@@ -263,6 +263,7 @@ class AdvisoryLoop:
         simulator is held (until both vehicles are known)."""
         self._now = max(t.ts1 for t in ticks) * 1e-9
         now = self._now
+        ticks = ticks + self.link.settle_streams()  # stream rates set at one simulated instant
         # a tick may arrive with the telemetry of its instant still in flight:
         self.link.poll(0.0)
         adv = self.cycle(now)

@@ -172,9 +172,10 @@ def test_a_tcp_autopilot_that_comes_up_late_is_waited_for(tmp_path):
     d = json.loads(out)
     assert len(server.accepted) == 1
     assert 1.9 <= server.accepted[0] - waiting_since <= 3.5  # within a retry of it appearing
-    assert ended - waiting_since <= 6.0 + 1.5  # the duration counts from the loop's start
+    # the duration counts from the loop's start (the process's exit, rerun's flush, on top)
+    assert ended - waiting_since <= 6.0 + 4.0, ended - waiting_since
     assert all(d["link"]["vehicles"][s]["messages"] > 20 for s in ("1", "2")), d["link"]
-    assert d["cycles"] >= 55  # 10 Hz all along, waiting or not
+    assert d["cycles"] >= 55, d["cycles"]  # 10 Hz all along, waiting or not: never stalled
 
 
 def test_a_dropped_tcp_connection_is_made_again_without_stalling_the_loop(tmp_path):
@@ -187,7 +188,7 @@ def test_a_dropped_tcp_connection_is_made_again_without_stalling_the_loop(tmp_pa
     d = json.loads(out)  # nothing but the summary on stdout
     assert out.count("\n") == 1 and out.endswith("}\n")
     assert len(server.accepted) == 2, server.accepted
-    assert 1.5 <= server.accepted[1] - server.accepted[0] <= 3.5  # one retry after the drop
-    assert ended - waiting_since <= 6.0 + 1.5
-    assert d["cycles"] >= 55
+    assert 1.5 <= server.accepted[1] - server.accepted[0] <= 3.5, server.accepted  # one retry
+    assert ended - waiting_since <= 6.0 + 4.0, ended - waiting_since
+    assert d["cycles"] >= 55, d["cycles"]  # a skipped cycle is lost: no stall while reconnecting
     assert all(d["link"]["vehicles"][s]["messages"] > 20 for s in ("1", "2"))

@@ -190,7 +190,7 @@ def test_mavsdk_sees_both_simulated_vehicles():
     and reads their positions, which match the scenario's starts."""
     from mavsdk import Mavsdk
     from mavsdk.mavsdk import ComponentType, Configuration
-    from mavsdk.plugins.telemetry import Telemetry
+    from mavsdk.plugins.telemetry import Telemetry, TelemetryError
 
     sim = start_sim("crossing_90", ANY_PORT, fast=False, duration=12.0)
     port = listening_port(sim)  # MAVSDK sends to it; its heartbeats tell the sim where it is
@@ -204,7 +204,11 @@ def test_mavsdk_sees_both_simulated_vehicles():
         assert set(systems) == {1, 2}
         tels = {k: Telemetry(s) for k, s in systems.items()}
         for t in tels.values():
-            t.set_rate_position(10.0)
+            # denied, as by real ArduPilot: MAVSDK sends param3 = NaN, and ArduPilot refuses
+            # SET_MESSAGE_INTERVAL when param3 is not zero (ArduPilot PR #28019; MAVSDK issue
+            # #2742); the positions still come, at the default rate
+            with pytest.raises(TelemetryError, match="COMMAND_DENIED"):
+                t.set_rate_position(10.0)
         pos = {}
         while time.monotonic() - t0 < 12:
             pos = {k: t.position() for k, t in tels.items()}
