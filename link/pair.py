@@ -1,12 +1,15 @@
 """The advisor's MAVLink boundary: two vehicles' telemetry in, commands and announcements out.
 
 ``PairLink`` connects to one endpoint that carries both vehicles (a router, a SITL swarm) or to
-one endpoint each; it identifies vehicles by system id from their HEARTBEAT, requests the
-streams it needs (MAV_CMD_SET_MESSAGE_INTERVAL), decodes GLOBAL_POSITION_INT, ATTITUDE and
-SYSTEM_TIME into typed, SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends
-what the advisor decided: SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED
-velocity + yaw rate (multirotor), mode changes with COMMAND_ACK and retries, COLLISION and
-STATUSTEXT to the ground station. It never chooses a strategy.
+one endpoint each; it identifies vehicles by system id from their HEARTBEAT, negotiates the
+streams it needs once per vehicle (MAV_CMD_SET_MESSAGE_INTERVAL at rates the autopilot
+accepts, ``link.streams``), decodes GLOBAL_POSITION_INT, ATTITUDE and SYSTEM_TIME into typed,
+SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends what the advisor decided:
+SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED velocity + yaw rate
+(multirotor), mode changes with COMMAND_ACK and retries, COLLISION and STATUSTEXT to whoever
+listens on the vehicles' links and, if one is given, to a ground station's endpoint of its own
+(announcements only, never commands: behind MAVProxy nothing from the advisor reaches a GCS).
+Every packet is numbered in sequence per link (``Identity.pack``). It never chooses a strategy.
 
 Time: a state carries the vehicle's time mapped onto the advisor's clock, from its receipts
 (the least-delayed of the last few seconds), or from SYSTEM_TIME (unix time against
@@ -31,16 +34,17 @@ from advisor.formats.tlog import TlogWriter
 from advisor.physical.advisory import Command
 from advisor.physical.encounter import VehicleState
 
-from .announce import Severity, ThreatLevel
+from .announce import Severity, ThreatLevel, collision, statustext
 from .errors import LinkError
 from .mavlink import Identity, mavlink, open_endpoint, receive
+from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 MODE_ACK_TIMEOUT_S = 1.0
 MODE_RETRIES = 3
-STREAM_REQUEST_PERIOD_S = 5.0  # re-request streams until they arrive at the asked rate
+SYSTEM_TIME_HZ = 1.0
 
 _ATT_TYPE_MASK = 0b0100_0111  # ignore body rates and thrust: attitude (roll) only
 _VEL_TYPE_MASK = 0b0000_0111 | 0b0001_1100_0000 | 0b0100_0000_0000  # velocity + yaw rate
@@ -84,8 +88,11 @@ class PairLink:
     :param endpoints: endpoint strings (see ``link.mavlink.parse_endpoint``), at least one.
     :param vehicles: the two vehicles' system ids.
     :param clock: the advisor's clock, s.
-    :param stream_hz: the GLOBAL_POSITION_INT and ATTITUDE rate to request, Hz.
+    :param stream_hz: the GLOBAL_POSITION_INT and ATTITUDE rate to ask first, Hz (lower
+        rates follow on refusal, ``link.streams``).
     :param tlog: a binary file every datagram in and out is logged to, or None.
+    :param gcs: a ground station's endpoint, or None: announcements (STATUSTEXT, COLLISION)
+        go there too, commands never.
     :raises LinkError: without endpoints; ``EndpointError`` (a ``LinkError``) for a bad one.
     """
 
@@ -95,12 +102,15 @@ class PairLink:
         vehicles: Iterable[int],
         *,
         clock: Callable[[], float],
-        stream_hz: float = 50.0,
+        stream_hz: float = 25.0,
         tlog: BinaryIO | None = None,
+        gcs: str | None = None,
     ):
-        self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
-        if not self.conns:
+        endpoints = list(endpoints)
+        if not endpoints:
             raise LinkError("need at least one endpoint")
+        self.conns = [open_endpoint(e, OWN_SYSID, OWN_COMPID) for e in endpoints]
+        self.gcs = None if gcs is None else open_endpoint(gcs, OWN_SYSID, OWN_COMPID)
         self.vehicles = {s: LinkVehicle(s) for s in vehicles}
         self.clock = clock
         self.stream_hz = stream_hz
@@ -110,6 +120,15 @@ class PairLink:
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
         self.busy_s = 0.0  # time spent reading and decoding (not waiting)
         self.events: list[str] = []
+        self.streams = StreamNegotiation(
+            self._to,
+            [
+                (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, stream_hz),
+                (mavlink.MAVLINK_MSG_ID_ATTITUDE, stream_hz),
+                (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, SYSTEM_TIME_HZ),
+            ],
+            self.events,
+        )
 
     # --- reading -----------------------------------------------------------------------
 
@@ -123,7 +142,7 @@ class PairLink:
         :param timeout: how long to wait for the first datagram, s (0: do not wait).
         :returns: the TIMESYNC requests (lockstep ticks) that arrived.
         """
-        socks = [c.port for c in self.conns if hasattr(c, "port")]
+        socks = [p for c in self.conns if (p := getattr(c, "port", None)) is not None]
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
         t0 = time.perf_counter()
@@ -133,6 +152,8 @@ class PairLink:
             self.counts["malformed"] += bad
             for msg in msgs:
                 self._handle(conn, msg, ticks)
+        if self.gcs is not None:
+            self.counts["gcs_in"] = self.counts.get("gcs_in", 0) + len(receive(self.gcs)[0])
         self._service_modes()
         self.busy_s += time.perf_counter() - t0
         return ticks
@@ -155,17 +176,17 @@ class PairLink:
         if v.events:  # the clock notes, once per onset (see link.telemetry)
             self.events.extend(v.events)
             v.events.clear()
-        if (
-            kind == "HEARTBEAT"
-            and v.last_heartbeat == now
-            and now - v.streams_requested_at > STREAM_REQUEST_PERIOD_S
-            and v.rate_hz(now) < 0.6 * self.stream_hz
-        ):
-            self.request_streams(src)
+        if kind == "HEARTBEAT" and v.last_heartbeat == now:
+            self.request_streams(src)  # once per vehicle, at its autopilot's first HEARTBEAT
         if kind == "COMMAND_ACK":
             self.counts["acks"] += 1
             req = self.modes.get(src)
-            if (
+            if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and msg.target_system in (
+                0,
+                OWN_SYSID,
+            ):
+                self.streams.on_ack(src, msg.result)
+            elif (
                 req is not None
                 and msg.command == mavlink.MAV_CMD_DO_SET_MODE
                 and msg.result == mavlink.MAV_RESULT_ACCEPTED
@@ -184,15 +205,21 @@ class PairLink:
 
     # --- writing -----------------------------------------------------------------------
 
-    def _send(self, data: bytes, conn=None) -> None:
-        for c in [conn] if conn is not None else self.conns:
+    def _send(self, msg, conn=None, *, gcs: bool = False) -> None:
+        """``msg`` packed for each link it goes out on (each has its own sequence numbers):
+        ``conn``, or every vehicle connection, and the ground station's if ``gcs``."""
+        targets = [conn] if conn is not None else list(self.conns)
+        if gcs and self.gcs is not None:
+            targets.append(self.gcs)
+        for c in targets:
+            data = self.me.pack(msg, c)
             c.write(data)
+            self._log(data)
         self.counts["sent"] += 1
-        self._log(data)
 
     def _to(self, sysid: int, msg) -> None:
         v = self.vehicles[sysid]
-        self._send(self.me.pack(msg), v.conn)
+        self._send(msg, v.conn)
 
     def answer_tick(self, tick: Tick, now: float) -> None:
         """Answer a TIMESYNC request (releases the simulator's next step in lockstep).
@@ -200,30 +227,33 @@ class PairLink:
         :param tick: the request.
         :param now: the advisor's clock, s (sent as tc1 in ns).
         """
-        self._send(
-            self.me.pack(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1)),
-            tick.conn,
-        )
+        self._send(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1), tick.conn)
 
     def request_streams(self, sysid: int) -> None:
-        """Ask a vehicle for GLOBAL_POSITION_INT and ATTITUDE at ``stream_hz``, SYSTEM_TIME at 1 Hz.
+        """Begin negotiating a vehicle's streams (once; ``link.streams``): GLOBAL_POSITION_INT
+        and ATTITUDE from ``stream_hz`` down until accepted, SYSTEM_TIME at 1 Hz.
 
         :param sysid: the vehicle.
         """
-        v = self.vehicles[sysid]
-        v.streams_requested_at = self.clock()
-        us = 1e6 / self.stream_hz
-        for mid, interval in (
-            (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, us),
-            (mavlink.MAVLINK_MSG_ID_ATTITUDE, us),
-            (mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, 1e6),
-        ):
-            self._to(
-                sysid,
-                mavlink.MAVLink_command_long_message(
-                    sysid, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mid, interval, 0, 0, 0, 0, 0
-                ),
-            )
+        self.streams.start(sysid)
+
+    def settle_streams(self, timeout_s: float = 15.0) -> list[Tick]:
+        """Read until the stream negotiations begun are finished (or ``timeout_s`` of wall time
+        passed): in lockstep, so that the requests, their repeats and answers all fall on one
+        simulated instant whatever the wall clock does (runs repeat exactly).
+
+        :param timeout_s: the longest wait, s.
+        :returns: the TIMESYNC requests that arrived meanwhile.
+        """
+        ticks: list[Tick] = []
+        deadline = time.monotonic() + timeout_s
+        while self.streams.busy() and time.monotonic() < deadline:
+            ticks += self.poll(0.01)
+        return ticks
+
+    def stream_report(self) -> dict:
+        """The rates each vehicle settled on (``StreamNegotiation.report``)."""
+        return self.streams.report()
 
     def set_mode(self, sysid: int, mode: int) -> None:
         """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried.
@@ -253,7 +283,9 @@ class PairLink:
         )
 
     def _service_modes(self) -> None:
+        """Retry unacknowledged mode changes and stream requests."""
         now = self.clock()
+        self.streams.service()
         for req in self.modes.values():
             if req.done or req.failed:
                 continue
@@ -312,23 +344,17 @@ class PairLink:
         self._to(cmd.sysid, msg)
 
     def announce(self, text: str, severity: Severity = Severity.NOTICE) -> None:
-        """STATUSTEXT to whoever listens (the ground station behind a router).
+        """STATUSTEXT on the vehicles' links and to the ground station (``link.announce``).
 
         :param text: the text, cut to MAVLink's 50 characters, non-ASCII replaced by "?".
         :param severity: the STATUSTEXT severity.
         """
-        self._send(
-            self.me.pack(
-                mavlink.MAVLink_statustext_message(
-                    int(severity), text[:50].encode("ascii", "replace")
-                )
-            )
-        )
+        self._send(statustext(text, severity), gcs=True)
 
     def collision(
         self, threat_id: int, threat: ThreatLevel, t_min: float, d_alt: float, d_horiz: float
     ) -> None:
-        """COLLISION about vehicle ``threat_id``: level, time to and size of the minimum miss.
+        """COLLISION about vehicle ``threat_id`` on the vehicles' links and to the ground station.
 
         :param threat_id: the system id of the other vehicle.
         :param threat: the threat level.
@@ -336,19 +362,7 @@ class PairLink:
         :param d_alt: altitude difference, m.
         :param d_horiz: the horizontal miss, m.
         """
-        self._send(
-            self.me.pack(
-                mavlink.MAVLink_collision_message(
-                    mavlink.MAV_COLLISION_SRC_MAVLINK_GPS_GLOBAL_INT,
-                    threat_id,
-                    mavlink.MAV_COLLISION_ACTION_MOVE_HORIZONTALLY,
-                    int(threat),
-                    float(t_min),
-                    float(d_alt),
-                    float(d_horiz),
-                )
-            )
-        )
+        self._send(collision(threat_id, threat, t_min, d_alt, d_horiz), gcs=True)
 
     def listening(self) -> list[str]:
         """The UDP endpoints this link listens on, as ``udpin:HOST:PORT`` with the port the OS
@@ -360,8 +374,12 @@ class PairLink:
                 out.append(f"udpin:{host}:{port}")
         return out
 
+    def waiting(self) -> list[str]:
+        """The TCP endpoints not connected yet (retried in the background), as written."""
+        return [str(c) for c in self.conns if getattr(c, "connected", True) is False]
+
     def close(self) -> None:
         """Close every connection (errors on closing are ignored)."""
-        for c in self.conns:
+        for c in [*self.conns, *([self.gcs] if self.gcs is not None else [])]:
             with contextlib.suppress(OSError):
                 c.close()

@@ -71,7 +71,6 @@ class LinkVehicle:
     att: tuple | None = None
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
-    streams_requested_at: float = -math.inf
 
     @property
     def recv_offset(self) -> float | None:

@@ -162,6 +162,27 @@ def test_through_mavproxy_as_the_router(tmp_path):
     assert d["stale_commands"] == 0
     assert truth["min_separation_m"] >= 50.0
     assert (tmp_path / "mavproxy.tlog").stat().st_size > 10_000
+    received, lost = _loss_as_mavproxy_counts(tmp_path / "mavproxy.tlog")
+    assert {1, 2, 250} <= set(received), received  # both vehicles and the advisor
+    for sysid in (1, 2, 250):
+        assert received[sysid] > 100 and lost[sysid] == 0, (sysid, received, lost)
+
+
+def _loss_as_mavproxy_counts(tlog: Path) -> tuple[dict[int, int], dict[int, int]]:
+    """Packets and lost packets per source system in a tlog, counted as pymavlink's
+    ``mavfile.post_message`` (MAVProxy's link statistics) counts them: a gap in the sequence
+    numbers of one (system, component) is that many packets lost."""
+    m = mavutil.mavlink_connection(str(tlog))
+    last: dict[tuple[int, int], int] = {}
+    received: dict[int, int] = {}
+    lost: dict[int, int] = {}
+    while (msg := m.recv_match()) is not None:
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if src in last:
+            lost[src[0]] = lost.get(src[0], 0) + (msg.get_seq() - last[src] - 1) % 256
+        last[src] = msg.get_seq()
+        received[src[0]] = received.get(src[0], 0) + 1
+    return received, {s: lost.get(s, 0) for s in received}
 
 
 def test_mavsdk_sees_both_simulated_vehicles():
@@ -169,7 +190,7 @@ def test_mavsdk_sees_both_simulated_vehicles():
     and reads their positions, which match the scenario's starts."""
     from mavsdk import Mavsdk
     from mavsdk.mavsdk import ComponentType, Configuration
-    from mavsdk.plugins.telemetry import Telemetry
+    from mavsdk.plugins.telemetry import Telemetry, TelemetryError
 
     sim = start_sim("crossing_90", ANY_PORT, fast=False, duration=12.0)
     port = listening_port(sim)  # MAVSDK sends to it; its heartbeats tell the sim where it is
@@ -183,7 +204,11 @@ def test_mavsdk_sees_both_simulated_vehicles():
         assert set(systems) == {1, 2}
         tels = {k: Telemetry(s) for k, s in systems.items()}
         for t in tels.values():
-            t.set_rate_position(10.0)
+            # denied, as by real ArduPilot: MAVSDK sends param3 = NaN, and ArduPilot refuses
+            # SET_MESSAGE_INTERVAL when param3 is not zero (ArduPilot PR #28019; MAVSDK issue
+            # #2742); the positions still come, at the default rate
+            with pytest.raises(TelemetryError, match="COMMAND_DENIED"):
+                t.set_rate_position(10.0)
         pos = {}
         while time.monotonic() - t0 < 12:
             pos = {k: t.position() for k, t in tels.items()}
