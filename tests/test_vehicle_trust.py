@@ -38,6 +38,11 @@ def _sent_to(tlog: str) -> dict[int, dict[str, int]]:
     return out
 
 
+def _clock_events(r) -> list[str]:
+    """The link's events about vehicle clocks (the stream negotiation has its own)."""
+    return [e for e in r.link["events"] if "clock" in e]
+
+
 def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
     """With SYSTEM_TIME 3 s behind on vehicle 1 and 2 s ahead on vehicle 2, the code that
     trusted SYSTEM_TIME saw every state stale and stayed clear (the pair passed 12 m apart);
@@ -53,7 +58,7 @@ def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
     assert v["1"]["clock"] == v["2"]["clock"] == "receipt"
     assert -3.2 < v["1"]["clock_offset_error_s"] < -2.8
     assert 1.8 < v["2"]["clock_offset_error_s"] < 2.2
-    assert r.link["events"] == [
+    assert _clock_events(r) == [
         "vehicle 1: its clock is 3.0 s behind the host's; using receive time",
         "vehicle 2: its clock is 2.0 s ahead of the host's; using receive time",
     ]
@@ -72,7 +77,7 @@ def test_in_real_time_too(tmp_path):
     assert r.achieved_miss_m >= r.required_miss_m
     assert all(n <= 2 for n in r.stale_cycles.values()), r.stale_cycles
     assert r.link["vehicles"]["1"]["clock"] == "receipt"
-    assert len(r.link["events"]) == 2
+    assert len(_clock_events(r)) == 2
 
 
 def test_an_agreeing_clock_is_trusted_and_the_summary_counts_stale_cycles(tmp_path):
@@ -82,7 +87,8 @@ def test_an_agreeing_clock_is_trusted_and_the_summary_counts_stale_cycles(tmp_pa
     r = runs.simulate("head_on", fast=True, faults="2.dropout=20:3", logs=tmp_path)
     v = r.link["vehicles"]
     assert v["1"]["clock"] == v["2"]["clock"] == "system_time"
-    assert not r.link["events"]
+    assert not _clock_events(r)
+    assert not [e for e in r.link["events"] if "not commanded" in e]
     assert set(r.stale_cycles) == {"2"} and 18 <= r.stale_cycles["2"] <= 22
     assert "resolution" in r.states and r.achieved_miss_m >= r.required_miss_m
 
