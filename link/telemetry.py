@@ -177,7 +177,8 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
         v.note_receipt(msg.time_boot_ms * 1e-3, now)
         v.boot_offset = None
         if msg.time_unix_usec > 0:  # 0 until the vehicle knows the time (GPS)
-            v.boot_offset = msg.time_unix_usec * 1e-6 - msg.time_boot_ms * 1e-3
+            # in whole µs first: the same clock gives the same offset from every message
+            v.boot_offset = (msg.time_unix_usec - msg.time_boot_ms * 1000) * 1e-6
         v.choose_clock()
     elif kind == "GLOBAL_POSITION_INT":
         t_boot = msg.time_boot_ms * 1e-3
