@@ -241,7 +241,6 @@ def _state(**kw):
         (dict(lat_rad=math.radians(95.0)), "latitude 95 deg is outside"),
         (dict(lon_rad=math.radians(200.0)), "longitude"),
         (dict(alt_m=-5000.0), "altitude"),
-        (dict(vn_mps=0.0), "ground speed 0 m/s is below"),
         (dict(vn_mps=900.0), "not plausible"),
         (dict(sysid=9), "no airframe for system id 9"),
         (dict(sysid=2), "both vehicles have system id 2"),

@@ -1,8 +1,12 @@
 """The conflict test: is the pair, flying straight from now, going to pass too close?
 
-A conflict needs all of: not vertically separated until the closest approach, a closest
-approach ahead (time > 0), within the look-ahead or (slow closure) already within the alert
-range, and a straight-line (*unresolved*) miss below the required miss.
+A conflict needs: not vertically separated until the closest approach, and either already
+closer than the required miss (at any speed, closing or not: two hovering copters 2 m apart are
+in conflict, and a pair inside the required miss is never "clear"), or a closest approach ahead
+(time > 0), within the look-ahead or (slow closure) already within the alert range, with a
+straight-line (*unresolved*) miss below the required miss. Straight-line prediction works at
+any speed; whether a turn can be advised is decided later (``outcomes``: not below
+``encounter.MIN_SPEED_MPS``).
 """
 
 from __future__ import annotations
@@ -45,5 +49,6 @@ def detect(ref: Track, other: Track, settings: AlertSettings) -> Detection:
     separated = vertically_separated(ref, other, max(t_cpa, 0.0), settings.vertical_separation_m)
     # within the look-ahead, or (slow closure) already within the alert range
     near = t_cpa <= settings.look_ahead_s or rng <= settings.alert_range_m
-    conflict = (not separated) and t_cpa > 0.0 and near and unresolved < settings.required_miss_m
+    closing = t_cpa > 0.0 and near and unresolved < settings.required_miss_m
+    conflict = (not separated) and (closing or rng < settings.required_miss_m)
     return Detection(rng, t_cpa, unresolved, separated, conflict)

@@ -23,7 +23,8 @@ from ..synthesis.kinematics import advance
 from .airframes import Airframe
 from .geodesy import TangentPlane
 
-#: Below this ground speed a vehicle cannot be modelled as flying a path.
+#: Below this ground speed a vehicle cannot be modelled as flying a path: its state is still
+#: valid (conflict detection works at any speed), but no turn is advised (``nondimensional``).
 MIN_SPEED_MPS = 0.5
 MAX_SPEED_MPS = 400.0
 ALT_MIN_M = -1000.0
@@ -78,11 +79,6 @@ class VehicleState:
         v = math.hypot(self.vn_mps, self.ve_mps)
         if v > MAX_SPEED_MPS:
             raise InvalidInputError(f"{who}: ground speed {v:.4g} m/s is not plausible")
-        if v < MIN_SPEED_MPS:
-            raise InvalidInputError(
-                f"{who}: ground speed {v:.3g} m/s is below {MIN_SPEED_MPS} m/s: a hovering or "
-                "stopped vehicle has no path to turn"
-            )
 
 
 @dataclass(frozen=True)
@@ -163,11 +159,12 @@ def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Tr
         state.lat_rad, state.lon_rad, np.array([state.vn_mps, state.ve_mps, state.vd_mps])
     )
     speed = math.hypot(v[0], v[1])
+    path_speed = max(speed, MIN_SPEED_MPS)  # a hovering vehicle: no division by zero
     if airframe.is_fixed_wing:
-        rate = airframe.turn_rate_of(state.roll_rad or 0.0, speed)
+        rate = airframe.turn_rate_of(state.roll_rad or 0.0, path_speed)
     else:
         rate = state.yaw_rate_rps or 0.0
-    lim = airframe.max_turn_rate(speed)
+    lim = airframe.max_turn_rate(path_speed)
     rate = max(-lim, min(lim, rate))
     return Track(
         state.sysid,
@@ -180,6 +177,15 @@ def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Tr
         math.atan2(v[1], v[0]),
         rate,
         airframe,
+    )
+
+
+def too_slow_reason(sysid: int, speed_mps: float) -> str:
+    """The words for a vehicle too slow for the turn model (system id ``sysid``, ground speed
+    ``speed_mps`` in m/s): the conflict stands, but no turn can be advised."""
+    return (
+        f"vehicle {sysid}: ground speed {round(speed_mps, 2):g} m/s is below {MIN_SPEED_MPS} "
+        "m/s: too slow to fly a path, the turn model does not apply; no turn advised"
     )
 
 
@@ -225,9 +231,13 @@ def nondimensional(ref: Track, other: Track) -> Nondimensional:
     vehicle's ``Track`` (vehicle 2) at the same instant. Returns the ``Nondimensional`` pair:
     ``other``'s position (x right, y ahead) in ``ref``'s body frame in R1, θ = the course of
     ``other`` minus that of ``ref`` (rad, in [0, 2π)), ω = ω2max/ω1max, ν = V2/V1, and the
-    scales. Raises ``InvalidInputError`` when the tracks are not at the same instant."""
+    scales. Raises ``InvalidInputError`` when the tracks are not at the same instant, or when
+    a vehicle is slower than ``MIN_SPEED_MPS`` (hovering: the turn model does not apply)."""
     if abs(ref.time_s - other.time_s) > 1e-9:
         raise InvalidInputError("tracks must be at the same instant")
+    for t in (ref, other):
+        if t.speed_mps < MIN_SPEED_MPS:
+            raise InvalidInputError(too_slow_reason(t.sysid, t.speed_mps))
     w1 = ref.max_turn_rate
     R1 = ref.speed_mps / w1
     dn = other.north_m - ref.north_m
