@@ -18,6 +18,7 @@ from .mavlink import mavlink
 from .modes import kind_of
 
 _HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
+_TIMESYNC = mavlink.MAVLINK_MSG_ID_TIMESYNC
 
 
 @dataclass
@@ -59,6 +60,10 @@ class TlogMessages:
         self.msgids = None if msgids is None else frozenset(msgids)
         self.counts = LogCounts()
         self.fraction = 0.0  # of the file read so far, 0..1
+        # the earliest and latest record time (unix s): records are not always in time order
+        # (MAVProxy writes several links' traffic as it comes, seconds apart)
+        self.first_s: float | None = None
+        self.last_s: float | None = None
 
     def __iter__(self) -> Iterator[LogEntry]:
         mav = mavlink.MAVLink(None)
@@ -67,6 +72,10 @@ class TlogMessages:
             size = max(reader.size, 1)
             for time_s, packet in reader:
                 c.packets += 1
+                if self.first_s is None or time_s < self.first_s:
+                    self.first_s = time_s
+                if self.last_s is None or time_s > self.last_s:
+                    self.last_s = time_s
                 c.skipped_bytes = reader.skipped_bytes
                 self.fraction = reader.offset / size
                 if self.msgids is not None and packet_msgid(packet) not in self.msgids:
@@ -107,6 +116,56 @@ def vehicles_in(
     return found
 
 
+@dataclass
+class LogSurvey:
+    """A first pass over a whole log (HEARTBEAT and TIMESYNC only).
+
+    :param vehicles: system id → airframe kind of every vehicle (see ``vehicles_in``), in the
+        order first heard.
+    :param start_s: the earliest record's time (unix s), None for an empty log.
+    :param end_s: the latest record's time (unix s).
+    :param own_tick_answers: TIMESYNC answers from ``own_sysid`` whose ``tc1`` equals the
+        request's ``ts1`` (within 1 µs): the answerer's clock *was* the requester's, which is
+        how this project's advisor answers the simulator's ticks in a lockstep run.
+    :param requests: TIMESYNC requests (``tc1 == 0``) from the vehicles.
+    """
+
+    vehicles: dict[int, str]
+    start_s: float | None
+    end_s: float | None
+    own_tick_answers: int
+    requests: int
+
+    @property
+    def duration_s(self) -> float:
+        """From the earliest record to the latest, s (0 for an empty log)."""
+        if self.start_s is None or self.end_s is None:
+            return 0.0
+        return self.end_s - self.start_s
+
+
+def survey(path: str | Path, *, own_sysid: int) -> LogSurvey:
+    """The vehicles, the time span and the lockstep marker of the tlog at ``path``.
+
+    :param path: the tlog file.
+    :param own_sysid: the advisor's system id (never a vehicle; its TIMESYNC answers counted).
+    :returns: the ``LogSurvey``.
+    """
+    log = TlogMessages(path, msgids={_HEARTBEAT, _TIMESYNC})
+    found: dict[int, str] = {}
+    answers = requests = 0
+    for e in log:
+        m = e.msg
+        if e.kind == "HEARTBEAT":
+            if m.autopilot != mavlink.MAV_AUTOPILOT_INVALID and e.sysid != own_sysid:
+                found.setdefault(e.sysid, kind_of(m.type == mavlink.MAV_TYPE_FIXED_WING))
+        elif m.tc1 == 0:
+            requests += e.sysid != own_sysid
+        elif e.sysid == own_sysid and abs(int(m.tc1) - int(m.ts1)) <= 1000:
+            answers += 1
+    return LogSurvey(found, log.first_s, log.last_s, answers, requests)
+
+
 def statustext(msg) -> str | None:
     """A STATUSTEXT's text, or None for any other message.
 
@@ -118,3 +177,29 @@ def statustext(msg) -> str | None:
 
 #: Message types that carry one vehicle's half of a strategy (what the advisor commands).
 COMMAND_KINDS = frozenset({"SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"})
+
+#: The message ids an advisor replay reads (telemetry, clocks, ticks, the advisor's own).
+REPLAY_MSGIDS = frozenset(
+    getattr(mavlink, f"MAVLINK_MSG_ID_{k}")
+    for k in (
+        "HEARTBEAT",
+        "SYSTEM_TIME",
+        "GLOBAL_POSITION_INT",
+        "ATTITUDE",
+        "TIMESYNC",
+        "STATUSTEXT",
+        *sorted(COMMAND_KINDS),
+    )
+)
+
+
+def in_time_order(path: str | Path) -> tuple[list[LogEntry], LogCounts]:
+    """The replay's messages (``REPLAY_MSGIDS``) of the tlog at ``path``, sorted by their
+    record time (stable: file order among equal times), and the pass's counts.
+
+    :param path: the tlog file.
+    :returns: (entries, counts).
+    """
+    log = TlogMessages(path, msgids=REPLAY_MSGIDS)
+    entries = sorted(log, key=lambda e: e.time_s)
+    return entries, log.counts
