@@ -1,39 +1,59 @@
 """Post-flight review: rerun the advisor offline over a telemetry log, write the recording.
 
 The log is a standard tlog ([uint64 big-endian unix µs][MAVLink packet]...), as MAVProxy,
-Mission Planner, QGroundControl and this project write it. The two vehicles are the systems
-whose HEARTBEAT names a real autopilot (or the ``[vehicles]`` of ``--airframes``). Without an
-airframe file, fixed wings get the example trainer's limits and multirotors the quad's.
+Mission Planner, QGroundControl and this project write it. The vehicles are the systems whose
+HEARTBEAT names a real autopilot (or the ``[vehicles]`` of ``--airframes``); ``sysids``
+chooses a pair, otherwise every pair is examined (one ``Advisor`` each, ``replay_pairs``) and
+the summary says which pair it resolves and why. Without an airframe file, fixed wings get the
+example trainer's limits and multirotors the quad's.
 
-Cycles run at telemetry time: at every lockstep tick (TIMESYNC request from a vehicle) when
-the log has them — then the advisories are those of the live run, cycle for cycle — and
-otherwise every 0.1 s of log time. What the live advisor sent (its commands and STATUSTEXT,
-system 250) is read too, and summarised next to what the replay says it would have sent.
+The clock. A lockstep run of this project is recognised by its marker: the advisor (system
+250) answers each of the simulator's TIMESYNC ticks with its own clock equal to the tick's
+(``tc1 == ts1``, ``link.logread.survey``). Then cycles run at the ticks, the states are timed
+as the live link timed them, and the advisories are those of the live run, cycle for cycle.
+Any other log — ArduPilot sends TIMESYNC requests too, every ~10 s — cycles every 0.1 s of
+the log's own receipt clock, from its first record, and each state is timed by its receipt in
+the log: vehicle clocks (SYSTEM_TIME, time_boot_ms) that lag or lead the receive clock never
+make a state stale, and no age is negative (a cycle only sees what was received before it).
+How far each vehicle's SYSTEM_TIME is from the receive clock is measured and reported.
+A GLOBAL_POSITION_INT at exactly (0, 0) is ArduPilot's "no fix yet" and not a position.
+
+What the live advisor sent (its commands and STATUSTEXT, system 250) is read too, and
+summarised next to what the replay says it would have sent.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import statistics
+from collections.abc import Sequence
+from itertools import combinations
 from pathlib import Path
 from typing import TextIO
 
 from advisor.formats.airframe_file import default_config
-from advisor.physical.advisory import Advisor, Advisory
 from advisor.physical.airframes import Config
-from link.logread import COMMAND_KINDS, TlogMessages, statustext, vehicles_in
+from link.logread import (
+    COMMAND_KINDS,
+    LogSurvey,
+    TlogMessages,
+    in_time_order,
+    statustext,
+    survey,
+)
 from link.pair import OWN_SYSID
 from link.telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 from .recorder import LinkStats, Recorder
+from .replay_pairs import PairRun, resolved_pair
+from .replay_summary import summarise
 from .results import ReplayResult
 from .runs import RunError
 
 CYCLE_S = 0.1
-
-
-def _vehicles_in(path: Path) -> dict[int, str]:
-    """System ids whose HEARTBEAT names an autopilot, with their airframe kind (first pass)."""
-    return vehicles_in(path, exclude={OWN_SYSID})
+#: A SYSTEM_TIME within this of the receive clock (s) is said to agree with it.
+CLOCK_AGREES_S = 0.25
 
 
 def _default_config(found: dict[int, str]) -> Config:
@@ -42,62 +62,114 @@ def _default_config(found: dict[int, str]) -> Config:
     return default_config(vehicles, "default airframes (no --airframes given)")
 
 
-def replay(
-    path: str | Path, *, config: Config | None, out: str | Path, progress: TextIO | None = None
-) -> ReplayResult:
-    """Rerun the advisor over the tlog at ``path`` and write its recording to ``out`` (.rrd).
-
-    ``config`` is the airframe file's content (None: the packaged defaults by vehicle kind);
-    ``progress`` (e.g. stderr) gets a progress bar. Raises ``RunError`` for a missing file, a
-    log with fewer than two vehicles, or an airframe file that does not map exactly two."""
-    path = Path(path)
-    if not path.exists():
-        raise RunError(f"{path}: no such file")
-    found = _vehicles_in(path)
+def _pairs(
+    path: Path, found: dict[int, str], config: Config | None, sysids: Sequence[int] | None
+) -> tuple[Config, list[tuple[int, int]]]:
+    """The configuration and the pairs to examine; ``RunError`` when there is no pair."""
     if config is None:
         if len(found) < 2:
             raise RunError(f"{path}: found {len(found)} vehicle(s) in the log, need two")
         config = _default_config(found)
-    sysids = sorted(config.vehicles)
-    if len(sysids) != 2:
-        raise RunError(f"the airframe file must map exactly two system ids, has {sysids}")
-    log = TlogMessages(path)
-    run = _Replay(config, sysids, Recorder(out, recording_name=f"replay of {path.name}"))
+    known = sorted(config.vehicles)
+    if sysids is not None:
+        a, b = sysids
+        for s in (a, b):
+            if s not in config.vehicles:
+                raise RunError(f"--sysids: system id {s} is not a vehicle here (known: {known})")
+        if a == b:
+            raise RunError(f"--sysids: the two system ids are the same ({a})")
+        return config, [(min(a, b), max(a, b))]
+    if len(known) < 2:
+        raise RunError(f"the airframe file must map at least two system ids, has {known}")
+    return config, list(combinations(known, 2))
+
+
+def replay(
+    path: str | Path,
+    *,
+    config: Config | None,
+    out: str | Path,
+    progress: TextIO | None = None,
+    sysids: Sequence[int] | None = None,
+) -> ReplayResult:
+    """Rerun the advisor over the tlog at ``path`` and write its recording to ``out`` (.rrd).
+
+    ``config`` is the airframe file's content (None: the packaged defaults by vehicle kind);
+    ``progress`` (e.g. stderr) gets a progress bar; ``sysids`` (two system ids) chooses the
+    pair, otherwise every pair of vehicles is examined. Raises ``RunError`` for a missing
+    file, a log or airframe file with fewer than two vehicles, or ``sysids`` naming no
+    vehicle."""
+    path = Path(path)
+    if not path.exists():
+        raise RunError(f"{path}: no such file")
+    found = survey(path, own_sysid=OWN_SYSID)
+    config, pairs = _pairs(path, found.vehicles, config, sysids)
+    run = _Replay(config, pairs, found)
+    if run.lockstep:  # as the live advisor read it: in file order
+        log = TlogMessages(path)
+        entries, size = iter(log), None
+    else:  # the log's own clock: records sorted by time (MAVProxy writes them out of order)
+        ordered, counts = in_time_order(path)
+        entries, size = iter(ordered), len(ordered)
     try:
-        for n, entry in enumerate(log, start=1):
+        for n, entry in enumerate(entries, start=1):
             if progress is not None and n % 20000 == 0:
-                done = log.fraction
+                done = log.fraction if size is None else n / size
                 progress.write(f"\rreplay [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
                 progress.flush()
             run.feed(entry)
     finally:
-        run.recorder.close()
         if progress is not None:
             progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
+    chosen, why = resolved_pair(run.runs, sysids is not None, found.start_s or 0.0)
+    _record(chosen, config, Recorder(out, recording_name=f"replay of {path.name}"))
     # every packet framed in the log, decodable or not
-    return run.result(path, out, messages=log.counts.packets)
+    packets = log.counts.packets if size is None else counts.packets
+    return summarise(run, chosen, why, path, out, messages=packets)
+
+
+def _record(chosen: PairRun, config: Config, recorder: Recorder) -> None:
+    """The recording of the resolved pair, cycle for cycle."""
+    al = config.alerting
+    try:
+        for i, c in enumerate(chosen.cycles):
+            recorder.cycle(c.t, i, c.advisory, c.states, al.required_miss_m, al.latency_s, c.link)
+    finally:
+        recorder.close()
 
 
 class _Replay:
-    """The replay's state between log entries: the vehicles as the link would decode them, the
-    advisor, the clock (lockstep ticks or log time) and what the live advisor sent."""
+    """The replay's state between log entries: the vehicles as the link would decode them, one
+    advisor per pair, the clock (lockstep ticks or log time) and what the live advisor sent.
 
-    def __init__(self, config: Config, sysids: list[int], recorder: Recorder):
-        self.config, self.sysids, self.recorder = config, sysids, recorder
+    :param config: the airframes and alerting settings.
+    :param pairs: the pairs of system ids to examine.
+    :param found: the log's first pass (its start and its lockstep marker).
+    """
+
+    def __init__(self, config: Config, pairs: list[tuple[int, int]], found: LogSurvey):
+        self.config, self.found = config, found
+        self.runs = [PairRun(p, config) for p in pairs]
+        sysids = sorted({s for p in pairs for s in p})
         self.vehicles = {s: LinkVehicle(s) for s in sysids}
-        self.advisor = Advisor(config)
-        self.advisories: list[Advisory] = []
+        self.receipt: dict[int, float] = {}  # log time of each vehicle's latest position
+        self.clock_offsets: dict[int, list[float]] = {s: [] for s in sysids}
         self.live = {"commands": 0, "statustext": [], "first_command_s": None}
-        self.ticked = False  # the log carries lockstep ticks: cycle at them
+        self.lockstep = found.own_tick_answers > 0
         self.last_ts1: int | None = None
         self.updated = False
-        self.next_cycle: float | None = None
+        self.next_cycle = found.start_s
         self.cycles = 0
         self.now = math.nan
         self.foreign = 0
+        self.no_fix = 0
 
     def feed(self, entry) -> None:
         """One decoded log entry (``link.logread.LogEntry``)."""
+        if not self.lockstep and self.next_cycle is not None:
+            while entry.time_s >= self.next_cycle:  # before this entry is known
+                self._cycle(self.next_cycle, self.next_cycle)
+                self.next_cycle += CYCLE_S
         if entry.sysid == OWN_SYSID:
             self._live(entry)
             return
@@ -105,18 +177,19 @@ class _Replay:
         if v is None:
             self.foreign += 1
             return
-        ts1 = tick_ns(entry.msg)
-        if ts1 is not None:
-            self._tick(ts1)
+        msg = entry.msg
+        if self.lockstep and (ts1 := tick_ns(msg)) is not None:
+            self._tick(ts1, entry.time_s)
             return
-        clock = self.now if self.ticked else entry.time_s
-        decode(v, entry.msg, clock if math.isfinite(clock) else entry.time_s)
-        if not self.ticked:
-            if self.next_cycle is None:
-                self.next_cycle = entry.time_s
-            while entry.time_s >= self.next_cycle:
-                self._cycle(self.next_cycle)
-                self.next_cycle += CYCLE_S
+        if entry.kind == "GLOBAL_POSITION_INT":
+            if msg.lat == 0 and msg.lon == 0:
+                self.no_fix += 1
+                return
+            self.receipt[entry.sysid] = entry.time_s
+        elif entry.kind == "SYSTEM_TIME" and msg.time_unix_usec > 0:
+            self.clock_offsets[entry.sysid].append(msg.time_unix_usec * 1e-6 - entry.time_s)
+        clock = self.now if self.lockstep else entry.time_s
+        decode(v, msg, clock if math.isfinite(clock) else entry.time_s)
 
     def _live(self, entry) -> None:
         """What the live advisor (system 250) sent: its commands and STATUSTEXT."""
@@ -127,52 +200,43 @@ class _Replay:
         elif entry.kind == "STATUSTEXT":
             self.live["statustext"].append(statustext(entry.msg))
 
-    def _tick(self, ts1: int) -> None:
-        """A lockstep tick (simulator time in ns): the live advisor cycled here."""
-        self.ticked = True
+    def _tick(self, ts1: int, log_t: float) -> None:
+        """A lockstep tick (simulator time in ns) received at ``log_t``: the live advisor
+        cycled here."""
         if not self.updated or ts1 != self.last_ts1:
             self.now = ts1 * 1e-9
-            self._cycle(self.now)
+            self._cycle(self.now, log_t)
         self.last_ts1 = ts1
 
-    def _cycle(self, t: float) -> None:
-        states = [vehicle_state(self.vehicles[s]) for s in self.sysids]
-        if any(s is None for s in states):
-            return
-        adv = self.advisor.update(states, t)
-        self.updated = True
-        self.advisories.append(adv)
-        stats = LinkStats({k: v.rate_hz(t) for k, v in self.vehicles.items()}, 0, self.foreign)
-        al = self.config.alerting
-        self.recorder.cycle(t, self.cycles, adv, states, al.required_miss_m, al.latency_s, stats)
+    def _state(self, sysid: int, t: float):
+        """The vehicle's state at cycle time ``t``: in lockstep as the live link timed it,
+        otherwise timed by its receipt in the log (never after ``t``)."""
+        st = vehicle_state(self.vehicles[sysid])
+        if st is None or self.lockstep:
+            return st
+        return dataclasses.replace(st, time_s=min(self.receipt[sysid], t))
+
+    def _cycle(self, t: float, log_t: float) -> None:
+        states = {s: self._state(s, t) for s in self.vehicles}
+        if self.lockstep and any(st is None for st in states.values()):
+            return  # as live: no cycle until both are known
         self.cycles += 1
+        for r in self.runs:
+            stats = LinkStats({k: self.vehicles[k].rate_hz(t) for k in r.sysids}, 0, self.foreign)
+            r.step(t, log_t, states, stats)
+            self.updated = self.updated or bool(r.cycles)
 
-    def result(self, path: Path, out: str | Path, *, messages: int) -> ReplayResult:
-        """The summary of the replay of ``path`` recorded to ``out``, ``messages`` framed."""
-        engaged = [a for a in self.advisories if "engage" in a.events]
-        first = engaged[0] if engaged else None
-        return ReplayResult(
-            log=str(path),
-            vehicles=self.sysids,
-            clock="lockstep ticks" if self.ticked else f"every {CYCLE_S:g} s of log time",
-            cycles=self.cycles,
-            messages=messages,
-            states=_state_sequence(self.advisories),
-            strategy=None if first is None else first.strategy.value,
-            tie_break=None if first is None else first.tie_break,
-            engage_time_s=None if first is None else first.time_s,
-            predicted_miss_m=None if first is None else first.predicted_miss_m,
-            ideal_miss_m=None if first is None else first.ideal_miss_m,
-            commands=sum(len(a.commands) for a in self.advisories),
-            live=self.live,
-            recording=str(out),
-        )
-
-
-def _state_sequence(advisories: list[Advisory]) -> list[str]:
-    """The distinct alerting states in the order they came."""
-    out: list[str] = []
-    for a in advisories:
-        if not out or out[-1] != a.state.value:
-            out.append(a.state.value)
-    return out
+    def clock_note(self) -> str:
+        """How the states were timed, and each vehicle's SYSTEM_TIME against the log."""
+        if self.lockstep:
+            return "lockstep ticks (the advisor's tick answers in the log mark a lockstep run)"
+        parts = []
+        for s, offs in self.clock_offsets.items():
+            if not offs:
+                parts.append(f"vehicle {s} sent no SYSTEM_TIME with a unix time")
+                continue
+            off = statistics.median(offs)
+            way = "ahead of" if off > 0 else "behind"
+            agrees = "agrees" if abs(off) <= CLOCK_AGREES_S else "disagrees"
+            parts.append(f"vehicle {s}'s SYSTEM_TIME is {abs(off):.2f} s {way} it ({agrees})")
+        return "states timed by their receipt in the log; " + "; ".join(parts)

@@ -4,7 +4,7 @@ milliseconds; times are seconds of the run's clock (of the simulator's epoch for
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 #: ``demo --json``'s top level, in order; every other field of a simulated encounter goes
@@ -203,12 +203,22 @@ class EvalResult:
 
 @dataclass(frozen=True)
 class ReplayResult:
-    """``pairadvisor replay``: the ``log`` read (its ``messages``), the two ``vehicles``' system
-    ids, the ``clock`` the cycles ran at and their number (``cycles``), the alerting ``states``
-    in order, the first engagement (``strategy``, ``tie_break``, ``engage_time_s`` in log time,
-    s, ``predicted_miss_m`` and ``ideal_miss_m``, m; None when the advisor would not have acted),
-    the number of ``commands`` the replay would have sent, what the ``live`` advisor sent
-    (``commands``, ``statustext``, ``first_command_s``) and the ``recording`` written."""
+    """``pairadvisor replay``: the ``log`` read (its ``messages``), the resolved pair's system
+    ids (``vehicles``), the ``clock`` the cycles ran at and their number (``cycles``), the
+    resolved pair's alerting ``states`` in order, its first engagement (``strategy``,
+    ``tie_break``, ``engage_time_s`` on the advisor's clock, s, ``predicted_miss_m`` and
+    ``ideal_miss_m``, m; None when the advisor would not have acted), the number of
+    ``commands`` the replay would have sent, what the ``live`` advisor sent (``commands``,
+    ``statustext``, ``first_command_s``) and the ``recording`` written.
+
+    Added for logs of others: every vehicle (``vehicles_found``), the log's start
+    (``start_utc``) and ``duration_s`` (s), how the states were timed (``clock_note``), why
+    this pair was resolved (``pair_reason``), its cycles ``advised`` and ``refused`` (count by
+    reason), its engagement in seconds since the log's start (``engage_s``) and UTC
+    (``engage_utc``), its ``timeline`` of events (``event``, ``t_s`` since the start, ``utc``),
+    every pair examined (``pairs``: system ids, first conflict time and state, closest
+    believed range in m, engagement, states, refusals) and those in conflict (``conflicts``),
+    and the positions dropped as "no fix" (``no_fix_positions``, at exactly 0, 0)."""
 
     log: str
     vehicles: list[int]
@@ -224,6 +234,19 @@ class ReplayResult:
     commands: int
     live: dict[str, Any]
     recording: str
+    vehicles_found: list[int] = field(default_factory=list)
+    start_utc: str | None = None
+    duration_s: float = 0.0
+    clock_note: str = ""
+    pair_reason: str = ""
+    advised: int = 0
+    refused: dict[str, int] = field(default_factory=dict)
+    engage_s: float | None = None
+    engage_utc: str | None = None
+    timeline: list[dict[str, Any]] = field(default_factory=list)
+    conflicts: list[dict[str, Any]] = field(default_factory=list)
+    pairs: list[dict[str, Any]] = field(default_factory=list)
+    no_fix_positions: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """``replay --json``: every field, in order."""

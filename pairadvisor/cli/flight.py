@@ -101,8 +101,23 @@ def add_replay(sub: argparse._SubParsersAction) -> None:
     rp.add_argument("tlog", metavar="FLIGHT.tlog")
     rp.add_argument("--airframes", metavar="FILE.toml", help="default: generic limits by type")
     rp.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_replay_NAME.rrd")
+    rp.add_argument(
+        "--sysids", metavar="A,B", type=_sysid_pair, help="the pair (default: every pair)"
+    )
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(func=cmd_replay)
+
+
+def _sysid_pair(text: str) -> tuple[int, int]:
+    """``--sysids A,B``: two MAVLink system ids (1..255) from ``text``."""
+    parts = text.split(",")
+    try:
+        ids = tuple(int(p) for p in parts)
+    except ValueError:
+        ids = ()
+    if len(ids) != 2 or not all(1 <= i <= 255 for i in ids):
+        raise argparse.ArgumentTypeError(f"expected two system ids A,B in 1..255, got {text!r}")
+    return ids
 
 
 def add_advise(sub: argparse._SubParsersAction) -> None:
@@ -212,7 +227,7 @@ def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
 
     config = load_config(args.airframes) if args.airframes else None
     rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{Path(args.tlog).stem}")[0]
-    r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr)
+    r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr, sysids=args.sysids)
     if args.json:
         dump_json(r.to_dict(), out)
     else:

@@ -170,18 +170,33 @@ def print_eval(r: EvalResult, out: TextIO) -> None:
 
 
 def print_replay(r: ReplayResult, out: TextIO) -> None:
-    """``replay``'s summary of ``r`` on ``out``: the log, the states, what the advisor would have
-    done, and what the live advisor sent."""
+    """``replay``'s summary of ``r`` on ``out``: the log, the clock, the cycles and refusals,
+    every pair's conflict, what the advisor would have done for the resolved pair (times since
+    the start of the log, UTC beside), and what the live advisor sent."""
     w = out.write
-    w(f"log        {r.log} ({r.messages} messages, vehicles {r.vehicles}, cycles at {r.clock})\n")
+    w(f"log        {r.log} ({r.messages} messages, {r.duration_s:.1f} s from {r.start_utc})\n")
+    w(f"vehicles   {r.vehicles_found}; resolved pair {r.vehicles}: {r.pair_reason}\n")
+    w(f"clock      cycles at {r.clock}; {r.clock_note}\n")
+    w(f"cycles     {r.cycles}: {r.advised} advised, {sum(r.refused.values())} refused\n")
+    for why, n in r.refused.items():
+        w(f"  refused  {n:5d}  {why}\n")
+    for p in r.conflicts:
+        rng = p["closest_range_m"]
+        w(
+            f"conflict   {p['sysids'][0]}-{p['sysids'][1]} from t = {p['first_conflict_s']:.1f} s "
+            f"({p['first_conflict_utc']}), {p['first_conflict_state']}, closest believed "
+            f"{rng:.1f} m; {' -> '.join(p['states'])}\n"
+        )
     w(f"states     {' -> '.join(r.states)}\n")
     if r.strategy:
         tb = " (tie-break)" if r.tie_break else ""
         w(
-            f"strategy   {r.strategy}{tb} at {r.engage_time_s:.1f}, predicted "
+            f"strategy   {r.strategy}{tb} at t = {r.engage_s:.1f} s ({r.engage_utc}), predicted "
             f"{r.predicted_miss_m:.1f} m; {r.commands} commands\n"
         )
     else:
-        w("strategy   none: the advisor would not have acted\n")
+        w("strategy   none: the advisor would not have commanded a turn\n")
+    for e in r.timeline:
+        w(f"  {e['event']:<10} t = {e['t_s']:.1f} s ({e['utc']})\n")
     w(f"live       {r.live['commands']} commands sent by the advisor in the log\n")
     w(f"recording  {r.recording}\n")
