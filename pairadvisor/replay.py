@@ -84,8 +84,43 @@ def _pairs(
     return config, list(combinations(known, 2))
 
 
+def _merged_survey(paths: list[Path]) -> LogSurvey:
+    """The first pass over each log, merged: every vehicle, the widest span, the markers."""
+    parts = [survey(p, own_sysid=OWN_SYSID) for p in paths]
+    vehicles: dict[int, str] = {}
+    for f in parts:
+        for k, kind in f.vehicles.items():
+            vehicles.setdefault(k, kind)
+    starts = [f.start_s for f in parts if f.start_s is not None]
+    ends = [f.end_s for f in parts if f.end_s is not None]
+    return LogSurvey(
+        vehicles,
+        min(starts) if starts else None,
+        max(ends) if ends else None,
+        sum(f.own_tick_answers for f in parts) if len(parts) == 1 else 0,
+        sum(f.requests for f in parts),
+    )
+
+
+def _entries(paths: list[Path], lockstep: bool):
+    """The entries to feed, their number (None: unknown) and a function giving the packets
+    framed so far and the fraction read: a lockstep log in file order (as the live advisor
+    read it), otherwise every log's records merged in time order (MAVProxy writes them out of
+    order, and one log per vehicle is merged by time)."""
+    if lockstep:
+        log = TlogMessages(paths[0])
+        return iter(log), None, lambda: (log.counts.packets, log.fraction)
+    merged, packets = [], 0
+    for p in paths:
+        ordered, counts = in_time_order(p)
+        merged.extend(ordered)
+        packets += counts.packets
+    merged.sort(key=lambda e: e.time_s)
+    return iter(merged), len(merged), lambda: (packets, None)
+
+
 def replay(
-    path: str | Path,
+    path: str | Path | Sequence[str | Path],
     *,
     config: Config | None,
     out: str | Path,
@@ -94,27 +129,25 @@ def replay(
 ) -> ReplayResult:
     """Rerun the advisor over the tlog at ``path`` and write its recording to ``out`` (.rrd).
 
-    ``config`` is the airframe file's content (None: the packaged defaults by vehicle kind);
-    ``progress`` (e.g. stderr) gets a progress bar; ``sysids`` (two system ids) chooses the
-    pair, otherwise every pair of vehicles is examined. Raises ``RunError`` for a missing
-    file, a log or airframe file with fewer than two vehicles, or ``sysids`` naming no
-    vehicle."""
-    path = Path(path)
-    if not path.exists():
-        raise RunError(f"{path}: no such file")
-    found = survey(path, own_sysid=OWN_SYSID)
-    config, pairs = _pairs(path, found.vehicles, config, sysids)
+    ``path`` may also be several tlogs (e.g. one per vehicle, as two ``sim_vehicle.py``
+    instances write), merged by time. ``config`` is the airframe file's content (None: the
+    packaged defaults by vehicle kind); ``progress`` (e.g. stderr) gets a progress bar;
+    ``sysids`` (two system ids) chooses the pair, otherwise every pair of vehicles is
+    examined. Raises ``RunError`` for a missing file, logs or an airframe file with fewer than
+    two vehicles, or ``sysids`` naming no vehicle."""
+    paths = [Path(path)] if isinstance(path, str | Path) else [Path(p) for p in path]
+    for p in paths:
+        if not p.exists():
+            raise RunError(f"{p}: no such file")
+    name = ", ".join(str(p) for p in paths)
+    found = _merged_survey(paths)
+    config, pairs = _pairs(Path(name), found.vehicles, config, sysids)
     run = _Replay(config, pairs, found)
-    if run.lockstep:  # as the live advisor read it: in file order
-        log = TlogMessages(path)
-        entries, size = iter(log), None
-    else:  # the log's own clock: records sorted by time (MAVProxy writes them out of order)
-        ordered, counts = in_time_order(path)
-        entries, size = iter(ordered), len(ordered)
+    entries, size, read = _entries(paths, run.lockstep)
     try:
         for n, entry in enumerate(entries, start=1):
             if progress is not None and n % 20000 == 0:
-                done = log.fraction if size is None else n / size
+                done = read()[1] if size is None else n / size
                 progress.write(f"\rreplay [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
                 progress.flush()
             run.feed(entry)
@@ -122,10 +155,10 @@ def replay(
         if progress is not None:
             progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
     chosen, why = resolved_pair(run.runs, sysids is not None, found.start_s or 0.0)
-    _record(chosen, config, Recorder(out, recording_name=f"replay of {path.name}"))
-    # every packet framed in the log, decodable or not
-    packets = log.counts.packets if size is None else counts.packets
-    return summarise(run, chosen, why, path, out, messages=packets)
+    names = " + ".join(p.name for p in paths)
+    _record(chosen, config, Recorder(out, recording_name=f"replay of {names}"))
+    # every packet framed in the logs, decodable or not
+    return summarise(run, chosen, why, name, out, messages=read()[0])
 
 
 def _record(chosen: PairRun, config: Config, recorder: Recorder) -> None:

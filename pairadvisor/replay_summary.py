@@ -4,7 +4,6 @@ the log with the UTC time beside."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from .replay_pairs import PairRun, state_sequence, utc
@@ -34,9 +33,10 @@ def timeline(run: PairRun, start_s: float) -> list[dict[str, Any]]:
     return out[:TIMELINE_MAX]
 
 
-def summarise(rp, chosen: PairRun, why: str, path: Path, out, *, messages: int) -> ReplayResult:
+def summarise(rp, chosen: PairRun, why: str, path, out, *, messages: int) -> ReplayResult:
     """The ``ReplayResult`` of the replay ``rp`` (``pairadvisor.replay._Replay``) of ``path``
-    recorded to ``out``, ``chosen`` the resolved pair (``why``), ``messages`` framed."""
+    recorded to ``out``, ``chosen`` the resolved pair (``why``), ``messages`` framed;
+    ``path`` names the log (or the logs, comma-separated)."""
     start = rp.found.start_s or 0.0
     advisories = chosen.advisories
     engaged = chosen.first(event="engage")

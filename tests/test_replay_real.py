@@ -246,3 +246,50 @@ def test_hovering_pair_far_apart_is_clear():
     b = _state(2, 400.0, 0.0, 0.0, 0.0)
     out = Advisor(_quads()).update([a, b], 0.0)
     assert out.state is AlertState.CLEAR and out.error is None
+
+
+@needs_logs
+def test_one_log_per_vehicle_is_merged_by_time(tmp_path):
+    """The 2-copter log split into one tlog per vehicle (as two sim_vehicle.py instances
+    write): replayed together, the same conflict at the same time with the same range."""
+    import struct
+
+    from pymavlink import mavutil
+
+    m = mavutil.mavlink_connection(str(TWO))
+    parts: dict[int, bytearray] = {1: bytearray(), 2: bytearray()}
+    while (msg := m.recv_match()) is not None:
+        buf = parts.get(msg.get_srcSystem())
+        if buf is not None and msg.get_type() != "BAD_DATA":
+            buf += struct.pack(">Q", round(msg._timestamp * 1e6)) + msg.get_msgbuf()
+    for s, buf in parts.items():
+        (tmp_path / f"v{s}.tlog").write_bytes(bytes(buf))
+    from rig import EXE
+
+    p = subprocess.run(
+        [
+            str(EXE),
+            "replay",
+            *(str(tmp_path / f"v{s}.tlog") for s in (2, 1)),
+            "--json",
+            "--out",
+            str(tmp_path / "m.rrd"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    merged, whole = json.loads(p.stdout), replayed(TWO)
+    assert merged["vehicles_found"] == [1, 2] and merged["clock"] == whole["clock"]
+    (a,), (b,) = merged["conflicts"], whole["conflicts"]
+    # the same instant (the logs start at different records: compare UTC; the cycle grids'
+    # phases differ by less than a cycle, the UTC strings are rounded to 0.1 s)
+    from datetime import datetime
+
+    ta, tb = (datetime.fromisoformat(x["first_conflict_utc"]) for x in (a, b))
+    assert abs((ta - tb).total_seconds()) <= 0.1 + 0.1 + 1e-6
+    # the closest range as the whole log's: the log's own (as in the test above)
+    d = truth(TWO)["pairs"][(1, 2)][0]
+    assert abs(a["closest_range_m"] - d) < 1.0 and abs(b["closest_range_m"] - d) < 1.0
+    assert a["states"] == b["states"] and a["refused"].keys() <= b["refused"].keys()

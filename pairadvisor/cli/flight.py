@@ -98,7 +98,7 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
 def add_replay(sub: argparse._SubParsersAction) -> None:
     """Register ``replay`` on the subparsers ``sub``."""
     rp = sub.add_parser("replay", help="rerun the advisor over a telemetry log (tlog)")
-    rp.add_argument("tlog", metavar="FLIGHT.tlog")
+    rp.add_argument("tlog", metavar="FLIGHT.tlog", nargs="+", help="one, or one per vehicle")
     rp.add_argument("--airframes", metavar="FILE.toml", help="default: generic limits by type")
     rp.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_replay_NAME.rrd")
     rp.add_argument(
@@ -226,7 +226,8 @@ def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
     from ..replay import replay
 
     config = load_config(args.airframes) if args.airframes else None
-    rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{Path(args.tlog).stem}")[0]
+    stem = Path(args.tlog[0]).stem
+    rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{stem}")[0]
     r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr, sysids=args.sysids)
     if args.json:
         dump_json(r.to_dict(), out)
