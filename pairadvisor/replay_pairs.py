@@ -96,15 +96,22 @@ class PairRun:
         return [c.advisory for c in self.cycles]
 
     def first(self, states=CONFLICT_STATES, event: str | None = None) -> Cycle | None:
-        """The first cycle in one of ``states`` (or, with ``event``, carrying that event)."""
+        """The first cycle in one of ``states`` (or, with ``event``, carrying that event).
+
+        A conflict is one seen on fresh data: on stale data the advisory is at least
+        ``traffic`` when one cannot be ruled out, which is caution, not a detection."""
         for c in self.cycles:
-            if (event in c.advisory.events) if event else (c.advisory.state in states):
+            if event:
+                if event in c.advisory.events:
+                    return c
+            elif c.advisory.state in states and not c.advisory.stale:
                 return c
         return None
 
     def closest(self) -> Cycle | None:
         """The cycle of the smallest horizontal range the advisor believed, None without any."""
-        seen = [c for c in self.cycles if c.advisory.range_m is not None]
+        # only what was seen fresh: on stale data the range is a dead-reckoned guess
+        seen = [c for c in self.cycles if c.advisory.range_m is not None and not c.advisory.stale]
         return min(seen, key=lambda c: c.advisory.range_m) if seen else None
 
     def report(self, start_s: float) -> dict[str, Any]:

@@ -8,9 +8,10 @@
 2. Freshness (``freshness``): a state older than ``max_state_age_s`` or stamped in the future
    gives no command to its vehicle; never released on stale data, at least ``traffic`` when
    the dead-reckoned pair could be in conflict, else held, and said (``stale``, an event).
-3. Detection (``detection``): not vertically separated, and the straight-line closest approach
-   comes within ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the
-   *unresolved* miss).
+3. Detection (``detection``): not vertically separated, and either already closer than
+   ``required_miss_m`` (at any speed), or the straight-line closest approach ahead comes within
+   ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the *unresolved*
+   miss). Below ``encounter.MIN_SPEED_MPS`` the conflict stands but no turn is advised.
 4. Outcomes (``outcomes``) at the effective time *now + latency*: each strategy's *ideal* miss
    (both at their maximum turn rate at once — the paper's synthesis, with the speed ratio) and
    *predicted* miss (with each airframe's roll-in, ``roll_in``), in metres, with the maneuver
