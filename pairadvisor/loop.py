@@ -17,9 +17,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from advisor.physical.advisory import Advisor, Advisory, AlertState
 from advisor.physical.airframes import Config, Recovery
@@ -28,61 +25,11 @@ from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
 from link.pair import PairLink
 
 from .announcements import engage_text, release_text, switch_text
+from .loop_summary import LoopSummary
 from .recorder import LinkStats
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
 FIRST_TICK_S = 30.0
-
-
-@dataclass
-class LoopSummary:
-    """What the run looked like from the advisor's side. ``stale_cycles``: by system id, the
-    cycles in which that vehicle's state was too old (or too far ahead) to act on."""
-
-    strategy: str | None = None
-    tie_break: bool | None = None
-    unresolved_miss_m: float | None = None
-    predicted_miss_m: float | None = None
-    ideal_miss_m: float | None = None
-    maneuver_time_s: float | None = None
-    engage_time_s: float | None = None
-    release_time_s: float | None = None
-    switches: int = 0
-    engagements: int = 0
-    stale_commands: int = 0
-    stale_cycles: dict[int, int] = field(default_factory=dict)  # by system id
-    commands_sent: int = 0
-    cycles: int = 0
-    cycle_ms: list[float] = field(default_factory=list)
-    states: list[str] = field(default_factory=list)
-    link: dict = field(default_factory=dict)
-    errors: list[str] = field(default_factory=list)
-    min_believed_range_m: float = math.inf
-
-    def to_dict(self) -> dict:
-        """The summary as JSON-ready values (cycle times as p50 and p99, ms)."""
-        ms = np.array(self.cycle_ms) if self.cycle_ms else np.array([math.nan])
-        return {
-            "strategy": self.strategy,
-            "tie_break": self.tie_break,
-            "unresolved_miss_m": self.unresolved_miss_m,
-            "predicted_miss_m": self.predicted_miss_m,
-            "ideal_miss_m": self.ideal_miss_m,
-            "maneuver_time_s": self.maneuver_time_s,
-            "engage_time_s": self.engage_time_s,
-            "release_time_s": self.release_time_s,
-            "switches": self.switches,
-            "engagements": self.engagements,
-            "stale_commands": self.stale_commands,
-            "stale_cycles": {str(k): n for k, n in sorted(self.stale_cycles.items())},
-            "commands_sent": self.commands_sent,
-            "cycles": self.cycles,
-            "cycle_ms_p50": float(np.percentile(ms, 50)),
-            "cycle_ms_p99": float(np.percentile(ms, 99)),
-            "states": self.states,
-            "link": self.link,
-            "errors": self.errors[:20],
-        }
 
 
 class AdvisoryLoop:
@@ -131,6 +78,7 @@ class AdvisoryLoop:
         self.withheld: dict[int, int] = {}  # commands not sent to it for that reason, by id
         self._last_state: AlertState | None = None
         self._seen_both = False
+        self._cycled_tick: int | None = None  # the lockstep tick (ns) last cycled
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.advisories: list[Advisory] = []
@@ -298,8 +246,14 @@ class AdvisoryLoop:
 
     def _lockstep_cycle(self, ticks: list) -> tuple[float, Advisory | None] | None:
         """A cycle at the latest tick's time, the ticks answered after it; None while the
-        simulator is held (until both vehicles are known)."""
-        self._now = max(t.ts1 for t in ticks) * 1e-9
+        simulator is held (until both vehicles are known) or the tick repeats one already
+        cycled (the simulator resends a tick it waits for: one cycle per instant)."""
+        latest = max(t.ts1 for t in ticks)
+        if latest == self._cycled_tick:
+            for t in ticks:
+                self.link.answer_tick(t, self._now)
+            return None
+        self._now = latest * 1e-9
         now = self._now
         ticks = ticks + self.link.settle_streams()  # stream rates set at one simulated instant
         # a tick may arrive with the telemetry of its instant still in flight:
@@ -308,6 +262,7 @@ class AdvisoryLoop:
         if adv is None and self.summary.engagements == 0 and not self._seen_both:
             return None  # hold the simulator until both vehicles are known
         self._seen_both = True
+        self._cycled_tick = latest
         for t in ticks:
             self.link.answer_tick(t, now)
         return now, adv

@@ -20,7 +20,8 @@ import numpy as np
 from advisor import AdvisorError
 from advisor.physical.airframes import Config
 
-from .loop import AdvisoryLoop, LoopSummary
+from .loop import AdvisoryLoop
+from .loop_summary import LoopSummary
 from .recorder import Recorder
 from .results import EncounterResult, EvalResult, RatioQuantiles
 
