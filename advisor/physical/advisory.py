@@ -34,6 +34,7 @@ vehicle is the reference (tests swap them).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -202,7 +203,11 @@ class Advisor:
         for s in states:
             s.validate()
         if self.plane is None:
-            self.plane = TangentPlane(a.lat_rad, a.lon_rad, 0.0)
+            # the origin on a 0.001° grid: where the first fix happened to fall (GPS noise,
+            # which sample came first) must not change the arithmetic of the whole run
+            self.plane = TangentPlane(
+                *(math.radians(round(math.degrees(v), 3)) for v in (a.lat_rad, a.lon_rad)), 0.0
+            )
         ta = to_track(a, self.plane, self.config.airframe_of(a.sysid))
         tb = to_track(b, self.plane, self.config.airframe_of(b.sysid))
         return _reference_first(*pair_at(ta, tb, now_s), self.reference_sysid)
