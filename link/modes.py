@@ -25,7 +25,9 @@ PLANE_MODES = {
     "RTL": 11,
     "LOITER": 12,
     "TAKEOFF": 13,
+    "AVOID_ADSB": 14,
     "GUIDED": 15,
+    "INITIALISING": 16,
     "QSTABILIZE": 17,
     "QHOVER": 18,
     "QLOITER": 19,
@@ -33,6 +35,7 @@ PLANE_MODES = {
     "QRTL": 21,
     "QAUTOTUNE": 22,
     "QACRO": 23,
+    "THERMAL": 24,
 }
 #: ArduCopter custom mode numbers (ArduPilot sources, ``Mode::Number``).
 COPTER_MODES = {

@@ -47,7 +47,8 @@ class LinkVehicle:
 
     Times are on the advisor's clock in seconds; ``gpi`` is (boot s, lat deg, lon deg, alt m,
     vn, ve, vd m/s, heading cdeg) and ``att`` (boot s, roll rad, yaw rate rad/s). ``fixed_wing``
-    is None until a HEARTBEAT from the vehicle's autopilot arrives.
+    is None until a HEARTBEAT from the vehicle's autopilot arrives. ``no_fix``: positions at
+    exactly (0, 0) — ArduPilot's "no position estimate yet" — not taken as positions.
     """
 
     sysid: int
@@ -71,6 +72,7 @@ class LinkVehicle:
     att: tuple | None = None
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
+    no_fix: int = 0
 
     @property
     def recv_offset(self) -> float | None:
@@ -184,6 +186,9 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
         t_boot = msg.time_boot_ms * 1e-3
         v.note_receipt(t_boot, now)
         v.choose_clock()
+        if msg.lat == 0 and msg.lon == 0:  # ArduPilot before its first position estimate
+            v.no_fix += 1
+            return
         v.gpi = (
             t_boot,
             msg.lat * 1e-7,

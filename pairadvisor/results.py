@@ -76,6 +76,7 @@ _RUN = (
     "link",
     "errors",
     "engage_time_s",
+    "release_time_s",
     "min_believed_range_m",
     "recording",
     "tlog",

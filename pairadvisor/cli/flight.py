@@ -16,7 +16,14 @@ from typing import TYPE_CHECKING, TextIO
 from sim.options import NAMES
 from sim.options import add_arguments as sim_arguments
 
-from .output import dump_json, print_advisory, print_encounter, print_eval, print_replay
+from .output import (
+    dump_json,
+    print_advisory,
+    print_encounter,
+    print_eval,
+    print_replay,
+    print_sitl,
+)
 from .synthesis import demo_figures
 
 if TYPE_CHECKING:
@@ -54,6 +61,16 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
     d.add_argument("--faults", help='simulated faults, e.g. "loss=0.3,latency=0.3"')
     d.add_argument("--seed", type=int, default=0, help="seed of the faults")
     d.add_argument("--synthesis", action="store_true", help="the paper's figures instead")
+    d.add_argument(
+        "--sitl",
+        action="store_true",
+        help="fly it with two real ArduPilot SITL vehicles (in a network namespace)",
+    )
+    d.add_argument(
+        "--sitl-dir",
+        metavar="DIR",
+        help="the ArduPilot checkout built for SITL (default: $PAIRADVISOR_SITL_DIR)",
+    )
     d.add_argument("--json", action="store_true")
     _rerun_args(d)
     d.set_defaults(func=cmd_demo)
@@ -140,11 +157,13 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     """``demo`` (from the parsed ``args``, printing on ``out``): one simulated encounter (or
     ``--list``, or ``--synthesis``). Returns the exit status; raises ``AdvisorError`` when the
     run fails."""
-    if args.list:
+    if args.list and not args.sitl:
         out.write("\n".join(NAMES) + "\n")
         return 0
     if args.synthesis:
         return demo_figures(out, as_json=args.json)
+    if args.sitl:
+        return _demo_sitl(args, out)
     from .. import runs
 
     r = runs.simulate(
@@ -159,6 +178,39 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         dump_json(r.to_dict(), out)
     else:
         print_encounter(r, out)
+    return 0
+
+
+def _demo_sitl(args: argparse.Namespace, out: TextIO) -> int:
+    """``demo --sitl``: the encounter flown by ArduPilot SITL (``pairadvisor.sitl``)."""
+    from advisor import AdvisorError
+
+    from ..runs import LOGS, recording_paths
+    from ..sitl.scenarios import SCENARIOS
+
+    if args.list:
+        out.write("\n".join(f"{n}  {s.description}" for n, s in SCENARIOS.items()) + "\n")
+        return 0
+    if args.scenario not in SCENARIOS:
+        raise AdvisorError(f"no SITL scenario {args.scenario!r}: one of {', '.join(SCENARIOS)}")
+    from ..sitl.demo import SetupError, fly
+    from ..sitl.isolation import IsolationError
+    from ..sitl.launch import SitlNotFoundError
+
+    rrd, _ = recording_paths(f"sitl_{args.scenario}", LOGS, _viewer(args))
+    try:
+        r = fly(
+            args.scenario,
+            sitl_dir=args.sitl_dir,
+            workdir=rrd.with_suffix(""),
+            progress=sys.stderr,
+        )
+    except (SitlNotFoundError, IsolationError, SetupError) as e:
+        raise AdvisorError(str(e)) from None
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_sitl(r, out)
     return 0
 
 

@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     from advisor.physical.advisory import Advisory
 
     from ..results import EncounterResult, EvalResult, ReplayResult
+    from ..sitl.result import SitlResult
 
 
 def _json_default(o: Any) -> Any:
@@ -200,3 +201,42 @@ def print_replay(r: ReplayResult, out: TextIO) -> None:
         w(f"  {e['event']:<10} t = {e['t_s']:.1f} s ({e['utc']})\n")
     w(f"live       {r.live['commands']} commands sent by the advisor in the log\n")
     w(f"recording  {r.recording}\n")
+
+
+def print_sitl(r: SitlResult, out: TextIO) -> None:
+    """``demo --sitl``'s summary of ``r`` on ``out``: the advisor's decision, SITL's truth
+    (m), the timeline (s from the arming) and how each vehicle flew its commands."""
+    w = out.write
+    w(f"scenario   {r.scenario} (ArduPilot SITL, {r.sitl.get('isolation')})\n")
+    w(f"states     {' -> '.join(r.states)}\n")
+    if r.strategy is None:
+        w("strategy   none: the advisor did not engage\n")
+    else:
+        tb = " (tie-break: the shorter maneuver)" if r.tie_break else ""
+        w(f"strategy   {r.strategy}{tb}, engaged at t = {r.engage_time_s:.1f} s")
+        if r.release_time_s is not None:
+            w(f", released at t = {r.release_time_s:.1f} s")
+        w("\n")
+        w(f"miss       unresolved {r.unresolved_miss_m:.1f} m, ")
+        w(f"predicted {r.predicted_miss_m:.1f} m, achieved ")
+        w("n/a" if r.achieved_miss_m is None else f"{r.achieved_miss_m:.1f} m")
+        w(" (SITL's own positions)\n")
+    if r.min_separation_m is not None:
+        w(f"closest    {r.min_separation_m:.1f} m at t = {r.time_of_min_s:.1f} s (whole flight)\n")
+    for sysid, v in r.sitl.get("vehicles", {}).items():
+        modes = ", ".join(f"{m} {t:.1f}" for m, t in v["modes"])
+        w(f"vehicle {sysid}  {v['kind']} {v['version']}: {v['commands']} commands; modes {modes}\n")
+        tr = v.get("roll_tracking") or v.get("turn_tracking")
+        if tr:
+            w("           " + ", ".join(f"{k} {_num(x)}" for k, x in tr.items()) + "\n")
+    w(f"switches   {r.switches}, stale commands {r.stale_commands}, ")
+    w(f"commands sent {r.commands_sent}\n")
+    w(f"cycle      p50 {r.cycle_ms_p50:.2f} ms, p99 {r.cycle_ms_p99:.2f} ms\n")
+    if r.recording:
+        w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
+    for e in r.errors:
+        w(f"note       {e}\n")
+
+
+def _num(x) -> str:
+    return "n/a" if x is None else f"{x:.2f}" if isinstance(x, float) else str(x)
