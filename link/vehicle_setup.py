@@ -57,7 +57,7 @@ class Watched:
     ``position``: the latest GLOBAL_POSITION_INT as (t, lat_deg, lon_deg, rel_alt_m, vn, ve);
     ``velocity``: every GLOBAL_POSITION_INT's (t, vn, ve), m/s;
     ``texts``: (t, text); ``mode`` the custom mode and ``modes`` each change as (t, mode),
-    ``armed``, ``prearm_ok`` (SYS_STATUS);
+    ``armed`` and ``armed_at`` (when the HEARTBEAT first said so), ``prearm_ok`` (SYS_STATUS);
     ``version``: AUTOPILOT_VERSION's flight software version and git hash, once asked.
     """
 
@@ -69,6 +69,7 @@ class Watched:
     mode: int | None = None
     modes: list[tuple[float, int]] = field(default_factory=list)
     armed: bool = False
+    armed_at: float | None = None
     prearm_ok: bool = False
     version: str | None = None
 
@@ -113,7 +114,10 @@ class VehicleSetup:
         if kind == "HEARTBEAT" and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
             if m.custom_mode != s.mode:
                 s.modes.append((now, m.custom_mode))
-            s.mode, s.armed = m.custom_mode, bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            if armed and not s.armed:
+                s.armed_at = now
+            s.mode, s.armed = m.custom_mode, armed
         elif kind == "SIMSTATE":
             s.truth.append((now, m.lat * 1e-7, m.lng * 1e-7))
         elif kind == "ATTITUDE":

@@ -10,7 +10,8 @@ The steps, in order, each with a deadline and a message when it is missed:
 4. write the airframe file from those parameters (``airframes``) and start ``pairadvisor run``
    on both SERIAL1 ports for the scenario's duration;
 5. when both pass their pre-arm checks: AUTO, then arm both in the same instant (t = 0);
-6. watch until the advisor's run ends; then stop everything and measure (``truth``).
+6. watch until the advisor's run ends; then stop everything and measure (``truth``); what
+   each vehicle showed is kept in ``vehicles.json`` beside the advisor's recording and tlog.
 """
 
 from __future__ import annotations
@@ -79,25 +80,46 @@ def _advisor(workdir: Path, airframes: Path, duration_s: float) -> subprocess.Po
     )
 
 
+def _gps_in_use(ln: VehicleSetup) -> bool:
+    """Pre-arm checks pass and the EKF uses GPS (ArduPilot says "EKF3 IMU0 is using GPS";
+    before it ArduCopter refuses to arm: "Need Position Estimate")."""
+    return ln.seen.prearm_ok and any("is using GPS" in text for _, text in ln.seen.texts)
+
+
+def _arm_all(links: list[VehicleSetup], timeout_s: float = 60.0) -> None:
+    """Arm every vehicle at once, again every second for those that refused."""
+    end = time.time() + timeout_s
+    while not all(ln.seen.armed for ln in links):
+        if time.time() > end:
+            why = {ln.sysid: [t for _, t in ln.seen.texts if "Arm" in t][-1:] for ln in links}
+            raise SetupError(f"arming not within {timeout_s:g} s: {why}")
+        for ln in links:
+            if not ln.seen.armed:
+                ln.send(
+                    mavlink.MAVLink_command_long_message(
+                        ln.sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+                    )
+                )
+        step = time.time() + 1.0
+        while time.time() < step and not all(ln.seen.armed for ln in links):
+            for ln in links:
+                ln.poll()
+            time.sleep(0.01)
+
+
 def _launch(scen: SitlScenario, links: list[VehicleSetup], progress) -> float:
-    """Step 5: pre-arm checks, AUTO, arming; returns the arming's host time, s."""
+    """Step 5: pre-arm checks and GPS in use, AUTO, arming; returns the host time (s) at
+    which the last vehicle armed (t = 0)."""
     for ln in links:
-        ln.wait(lambda ln=ln: ln.seen.prearm_ok, 180.0, "pre-arm checks passing", others=links)
+        ln.wait(lambda ln=ln: _gps_in_use(ln), 180.0, "pre-arm checks with GPS", others=links)
     for ln, v in zip(links, scen.vehicles, strict=True):
         result = ln.set_mode(auto_mode(_AP_KIND[v.kind]))
         if result != mavlink.MAV_RESULT_ACCEPTED:
             raise SetupError(f"vehicle {v.sysid}: AUTO refused ({result})")
-    t0 = time.time()
-    for ln in links:
-        ln.send(
-            mavlink.MAVLink_command_long_message(
-                ln.sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
-            )
-        )
-    for ln in links:
-        ln.wait(lambda ln=ln: ln.seen.armed, 10.0, "arming", others=links)
-    _say(progress, "both armed in AUTO: t = 0")
-    return t0
+    _arm_all(links)
+    t_armed = [ln.seen.armed_at for ln in links]
+    _say(progress, f"both armed in AUTO ({max(t_armed) - min(t_armed):.2f} s apart): t = 0")
+    return max(t_armed)
 
 
 def _watch(links, adv: subprocess.Popen, t0: float, limit_s: float, progress) -> None:
@@ -176,4 +198,21 @@ def fly(
             ln.close()
         for p in procs:
             p.stop()
+    _keep(workdir / "vehicles.json", links, t0)
     return SitlResult.measure(scen, summary, links, _commands(workdir / "advisor.tlog"), t0, how)
+
+
+def _keep(path: Path, links: list[VehicleSetup], t0: float) -> None:
+    """What each vehicle showed (SIMSTATE truth, roll, velocity, modes, texts; host times),
+    kept beside the recording for a later look."""
+    data = {"t0": t0}
+    for ln in links:
+        s = ln.seen
+        data[str(ln.sysid)] = {
+            "truth": s.truth,
+            "roll": s.roll,
+            "velocity": s.velocity,
+            "modes": s.modes,
+            "texts": s.texts,
+        }
+    path.write_text(json.dumps(data))
