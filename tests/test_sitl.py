@@ -15,10 +15,10 @@ import math
 import os
 import subprocess
 import sys
+import tomllib
 
 import numpy as np
 import pytest
-from rig import ROOT, cli
 
 from advisor.formats.airframe_file import parse_config
 from advisor.physical.geodesy import TangentPlane
@@ -26,10 +26,7 @@ from pairadvisor.sitl import airframes, truth
 from pairadvisor.sitl.launch import ENV, SitlNotFoundError, find_tree
 from pairadvisor.sitl.scenarios import HOME_LAT_DEG, HOME_LON_DEG, SCENARIOS
 
-try:
-    import tomllib
-except ImportError:  # pragma: no cover - Python < 3.11 is not supported
-    tomllib = None
+from rig import ROOT, cli
 
 
 def _sitl_missing() -> str | None:
