@@ -75,6 +75,8 @@ _ALERTING_KEYS = {
     "latency_s": (0.0, 10.0, 0.3),
     "max_state_age_s": (0.05, 60.0, 1.0),
     "release_hold_s": (0.0, 600.0, 3.0),
+    "clear_persistence_s": (0.0, 600.0, 2.0),
+    "clear_hysteresis_m": (0.0, 1e4, 10.0),
 }
 
 

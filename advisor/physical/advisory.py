@@ -12,6 +12,8 @@
    ``required_miss_m`` (at any speed), or the straight-line closest approach ahead comes within
    ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the *unresolved*
    miss). Below ``encounter.MIN_SPEED_MPS`` the conflict stands but no turn is advised.
+   ``traffic`` starts at once but ends (``clearing``) only after ``clear_persistence_s``
+   without a conflict and with the pair clearly apart (miss ≥ required + ``clear_hysteresis_m``).
 4. Outcomes (``outcomes``) at the effective time *now + latency*: each strategy's *ideal* miss
    (both at their maximum turn rate at once — the paper's synthesis, with the speed ratio) and
    *predicted* miss (with each airframe's roll-in, ``roll_in``), in metres, with the maneuver
@@ -43,6 +45,7 @@ from ..synthesis.strategies import Strategy
 from .airframes import Config
 from .answer import Advisory, AlertState
 from .choice import committed_choice, engagement_choice
+from .clearing import traffic_hold
 from .commands import Command, strategy_commands
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
@@ -91,6 +94,7 @@ class Advisor:
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
         self.stale_onset = False  # the last update was on stale data
+        self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
 
     def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
         """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's
@@ -104,6 +108,8 @@ class Advisor:
             return self._on_stale(states, stale, tracks, now_s)
         self.stale_onset = False
         seen = detect(*tracks, self.settings)
+        if seen.conflict:
+            self.conflict_at = now_s
         if self.state is AlertState.RESOLUTION:
             return self._in_resolution(tracks, seen, now_s)
         if not seen.conflict:
@@ -143,6 +149,8 @@ class Advisor:
                 k: c for k, c in strategy_commands(self.strategy, *tracks).items() if k not in stale
             }
         possible, seen = stale_conflict(tracks, states, stale, now_s, settings)
+        if possible:
+            self.conflict_at = now_s
         events = () if self.stale_onset else ("stale",)
         self.stale_onset = True
         if possible and self.state in (AlertState.CLEAR, AlertState.CLEAR_OF_CONFLICT):
@@ -160,9 +168,14 @@ class Advisor:
         )
 
     def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
-        """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else
-        ``clear``."""
+        """No conflict (step 3): hold ``traffic`` while ``clearing`` says so, hold
+        ``clear_of_conflict`` for ``release_hold_s``, else ``clear``."""
         settings = self.settings
+        if self.state is AlertState.TRAFFIC:
+            since = math.inf if self.conflict_at is None else max(now_s - self.conflict_at, 0.0)
+            hold = traffic_hold(seen, since, settings)
+            if hold:
+                return self._answer(now_s, tracks=tracks, seen=seen, reason=hold)
         if self.state is AlertState.CLEAR_OF_CONFLICT and (
             now_s - (self.released_at or now_s) < settings.release_hold_s
         ):

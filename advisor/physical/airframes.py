@@ -98,6 +98,8 @@ class AlertSettings:
     latency_s: float = 0.3
     max_state_age_s: float = 1.0
     release_hold_s: float = 3.0
+    clear_persistence_s: float = 2.0  # traffic is left only after this long without conflict
+    clear_hysteresis_m: float = 10.0  # ...and a straight-line miss of required + this (clearing)
     recovery: Recovery = Recovery.PREVIOUS_MODE
     command_pilot_modes: bool = False  # command a vehicle in a mode its pilot flies
 
