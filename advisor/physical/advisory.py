@@ -24,7 +24,8 @@
 6. Choice (``choice``): at engagement the paper's rule on the ideal misses (largest; within
    ``tie_tol_m`` the shortest maneuver), unless roll-in makes another strategy's predicted miss
    better by more than ``switch_margin_m``. Committed: a switch only when the strategy stops
-   being admissible or another's predicted miss beats it by more than ``switch_margin_m``.
+   being admissible or another's predicted miss beats it by more than ``switch_margin_m``,
+   at any speed ratio (``committed``: the range limits choosing, not flying, a strategy).
 7. Release (``release``): the range is opening, straight flight from here has no closest
    approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
    flown before does not close again: ``clear_of_conflict`` (the recovery action), and
@@ -44,9 +45,10 @@ from ..errors import AdvisorError, InvalidInputError
 from ..synthesis.strategies import Strategy
 from .airframes import Config
 from .answer import Advisory, AlertState
-from .choice import committed_choice, engagement_choice
+from .choice import engagement_choice
 from .clearing import traffic_hold
 from .commands import Command, strategy_commands
+from .committed import fly_committed
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
 from .freshness import stale_conflict, stale_reason, stale_sysids
@@ -258,22 +260,22 @@ class Advisor:
                 reason=f"closest approach passed, {seen.range_m:.0f} m apart: release",
                 events=("release",),
             )
-        t_eff = now_s + settings.latency_s
         try:
-            pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
+            step = fly_committed(self.strategy, ref, other, now_s + settings.latency_s, settings)
         except AdvisorError as e:
             return self._answer(
                 now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)
             )
-        switch = committed_choice(
-            self.strategy, by_strategy, settings.tie_tol_m, settings.switch_margin_m
-        )
         events: tuple[str, ...] = ()
         reason = f"holding {self.strategy.value}{release.hold_note}"
-        if switch is not None:
-            self.strategy, reason, events = switch.strategy, switch.reason, ("switch",)
+        if step.switch is not None:
+            self.strategy, reason, events = step.switch.strategy, step.switch.reason, ("switch",)
             self.switches += 1
-        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, 0.0)
+        if step.outside:
+            reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.9, 1.111]"
+        return self._resolution(
+            tracks, seen, now_s, step.pair, step.outcomes, events, reason, 0.0, step.note
+        )
 
     # -- the answer --
 
@@ -287,9 +289,11 @@ class Advisor:
         events: tuple[str, ...],
         reason: str,
         last_moment_s: float,
+        note: str | None = None,
     ) -> Advisory:
         """The ``resolution`` answer: the committed strategy, its outcome and its commands;
-        ``last_moment_s`` the engagement's wait (s; 0 once committed)."""
+        ``last_moment_s`` the engagement's wait (s; 0 once committed); ``note`` (default: the
+        unequal-speed note)."""
         o = by_strategy[self.strategy]
         lat = self.settings.latency_s
         return self._answer(
@@ -306,7 +310,7 @@ class Advisor:
             outcomes=by_strategy,
             reason=reason,
             events=events,
-            note=speed_ratio_note(pair),
+            note=speed_ratio_note(pair) if note is None else note,
         )
 
     def _answer(

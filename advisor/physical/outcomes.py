@@ -42,7 +42,9 @@ class Outcome:
         return self.predicted_miss_m is not None
 
 
-def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
+def outcomes(
+    ref: Track, other: Track, *, check_speed_ratio: bool = True
+) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
     """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
 
     ``ref`` is the paper's vehicle 1 and ``other`` vehicle 2, both ``Track`` (m, rad, s) at
@@ -52,9 +54,11 @@ def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, O
     Returns the pair in the paper's units and, by strategy, its ``Outcome`` (misses in m,
     times in s from that instant). Raises ``InvalidInputError`` outside the supported speed
     ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``) or when the tracks are not at the same
-    instant."""
+    instant. ``check_speed_ratio``: False skips the speed-ratio refusal — the kernel is exact
+    at any ν, only the optimality of the best constant strategy is not established outside the
+    range; for flying a strategy already committed (``committed``), never for choosing one."""
     pair = nondimensional(ref, other)
-    if not SPEED_RATIO_MIN <= pair.speed_ratio <= SPEED_RATIO_MAX:
+    if check_speed_ratio and not speed_ratio_supported(pair.speed_ratio):
         raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=pair.speed_ratio))
     length, time = pair.length_scale_m, pair.time_scale_s
     by_strategy: dict[Strategy, Outcome] = {}
@@ -83,6 +87,12 @@ def outcomes(ref: Track, other: Track) -> tuple[Nondimensional, dict[Strategy, O
             Ti * time if ok_i else None,
         )
     return pair, by_strategy
+
+
+def speed_ratio_supported(nu: float) -> bool:
+    """Whether the speed ratio ``nu`` = V2/V1 (dimensionless) is one for which a strategy may
+    be chosen: within [``SPEED_RATIO_MIN``, ``SPEED_RATIO_MAX``]."""
+    return SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX
 
 
 def speed_ratio_note(pair: Nondimensional) -> str:
