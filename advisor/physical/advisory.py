@@ -12,6 +12,8 @@
    ``required_miss_m`` (at any speed), or the straight-line closest approach ahead comes within
    ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the *unresolved*
    miss). Below ``encounter.MIN_SPEED_MPS`` the conflict stands but no turn is advised.
+   ``traffic`` starts at once but ends (``clearing``) only after ``clear_persistence_s``
+   without a conflict and with the pair clearly apart (miss ≥ required + ``clear_hysteresis_m``).
 4. Outcomes (``outcomes``) at the effective time *now + latency*: each strategy's *ideal* miss
    (both at their maximum turn rate at once — the paper's synthesis, with the speed ratio) and
    *predicted* miss (with each airframe's roll-in, ``roll_in``), in metres, with the maneuver
@@ -22,7 +24,8 @@
 6. Choice (``choice``): at engagement the paper's rule on the ideal misses (largest; within
    ``tie_tol_m`` the shortest maneuver), unless roll-in makes another strategy's predicted miss
    better by more than ``switch_margin_m``. Committed: a switch only when the strategy stops
-   being admissible or another's predicted miss beats it by more than ``switch_margin_m``.
+   being admissible or another's predicted miss beats it by more than ``switch_margin_m``,
+   at any speed ratio (``committed``: the range limits choosing, not flying, a strategy).
 7. Release (``release``): the range is opening, straight flight from here has no closest
    approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
    flown before does not close again: ``clear_of_conflict`` (the recovery action), and
@@ -36,15 +39,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
 from ..errors import AdvisorError, InvalidInputError
 from ..synthesis.strategies import Strategy
-from .airframes import Config, Recovery
-from .choice import committed_choice, engagement_choice
+from .airframes import Config
+from .answer import Advisory, AlertState
+from .choice import engagement_choice
+from .clearing import traffic_hold
 from .commands import Command, strategy_commands
+from .committed import fly_committed
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
 from .freshness import stale_conflict, stale_reason, stale_sysids
@@ -53,7 +57,8 @@ from .last_moment import LastMoment, last_moment
 from .outcomes import Outcome, outcomes, speed_ratio_note
 from .release import release_check
 
-#: ``Command``, ``Outcome`` and ``outcomes`` are re-exported: other packages import them from here.
+#: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
+#: re-exported: other packages import them from here.
 __all__ = [
     "Advisor",
     "Advisory",
@@ -62,87 +67,6 @@ __all__ = [
     "Outcome",
     "outcomes",
 ]
-
-
-class AlertState(StrEnum):
-    """The alerting state: nothing, a predicted conflict, a commanded resolution, released."""
-
-    CLEAR = "clear"
-    TRAFFIC = "traffic"
-    RESOLUTION = "resolution"
-    CLEAR_OF_CONFLICT = "clear_of_conflict"
-
-
-@dataclass(frozen=True)
-class Advisory:
-    """The advisor's answer at ``time_s`` (s, its clock). ``commands`` (by system id) is empty
-    unless in ``resolution``; on stale data only the fresh vehicle keeps its command.
-
-    Misses in metres; ``time_to_cpa_s`` and ``last_moment_s`` from ``time_s``, and
-    ``maneuver_time_s`` from ``time_s`` including the latency; ``outcomes`` every strategy's
-    ``Outcome``; ``reason`` one line on why; ``events`` what changed at this update
-    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``release``, ``clear``, ``stale``)."""
-
-    time_s: float
-    state: AlertState
-    strategy: Strategy | None = None
-    tie_break: bool = False
-    predicted_miss_m: float | None = None
-    ideal_miss_m: float | None = None
-    unresolved_miss_m: float | None = None
-    time_to_cpa_s: float | None = None
-    maneuver_time_s: float | None = None
-    last_moment_s: float | None = None
-    range_m: float | None = None
-    commands: Mapping[int, Command] = field(default_factory=dict)
-    nondimensional: Nondimensional | None = None
-    outcomes: Mapping[Strategy, Outcome] = field(default_factory=dict)
-    reason: str = ""
-    events: tuple[str, ...] = ()
-    switches: int = 0
-    recovery: Recovery | None = None
-    stale: tuple[int, ...] = ()
-    note: str = ""
-    error: str | None = None  # bad input or a refusal: no command, and why
-    tracks: tuple[Track, ...] = ()  # the two vehicles at ``time_s``, as the advisor saw them
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON contract of ``pairadvisor advise --json``."""
-        pair = None
-        if self.nondimensional is not None:
-            pair = self.nondimensional.to_dict()
-            pair["equal_speed_synthesis"] = abs(self.nondimensional.speed_ratio - 1.0) < 1e-9
-        return {
-            "time_s": self.time_s,
-            "state": self.state.value,
-            "strategy": None if self.strategy is None else self.strategy.value,
-            "tie_break": self.tie_break,
-            "predicted_miss_m": self.predicted_miss_m,
-            "ideal_miss_m": self.ideal_miss_m,
-            "unresolved_miss_m": self.unresolved_miss_m,
-            "time_to_cpa_s": self.time_to_cpa_s,
-            "maneuver_time_s": self.maneuver_time_s,
-            "last_moment_s": self.last_moment_s,
-            "range_m": self.range_m,
-            "commands": {str(k): c.to_dict() for k, c in sorted(self.commands.items())},
-            "nondimensional": pair,
-            "candidates": {
-                s.value: {
-                    "predicted_miss_m": o.predicted_miss_m,
-                    "predicted_time_s": o.predicted_time_s,
-                    "ideal_miss_m": o.ideal_miss_m,
-                    "ideal_time_s": o.ideal_time_s,
-                }
-                for s, o in self.outcomes.items()
-            },
-            "reason": self.reason,
-            "events": list(self.events),
-            "switches": self.switches,
-            "recovery": None if self.recovery is None else self.recovery.value,
-            "stale": list(self.stale),
-            "note": self.note,
-            "error": self.error,
-        }
 
 
 #: The two vehicles at one instant, the reference (the paper's vehicle 1) first.
@@ -172,6 +96,7 @@ class Advisor:
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
         self.stale_onset = False  # the last update was on stale data
+        self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
 
     def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
         """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's
@@ -185,6 +110,8 @@ class Advisor:
             return self._on_stale(states, stale, tracks, now_s)
         self.stale_onset = False
         seen = detect(*tracks, self.settings)
+        if seen.conflict:
+            self.conflict_at = now_s
         if self.state is AlertState.RESOLUTION:
             return self._in_resolution(tracks, seen, now_s)
         if not seen.conflict:
@@ -224,6 +151,8 @@ class Advisor:
                 k: c for k, c in strategy_commands(self.strategy, *tracks).items() if k not in stale
             }
         possible, seen = stale_conflict(tracks, states, stale, now_s, settings)
+        if possible:
+            self.conflict_at = now_s
         events = () if self.stale_onset else ("stale",)
         self.stale_onset = True
         if possible and self.state in (AlertState.CLEAR, AlertState.CLEAR_OF_CONFLICT):
@@ -241,9 +170,14 @@ class Advisor:
         )
 
     def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
-        """No conflict (step 3): hold ``clear_of_conflict`` for ``release_hold_s``, else
-        ``clear``."""
+        """No conflict (step 3): hold ``traffic`` while ``clearing`` says so, hold
+        ``clear_of_conflict`` for ``release_hold_s``, else ``clear``."""
         settings = self.settings
+        if self.state is AlertState.TRAFFIC:
+            since = math.inf if self.conflict_at is None else max(now_s - self.conflict_at, 0.0)
+            hold = traffic_hold(seen, since, settings)
+            if hold:
+                return self._answer(now_s, tracks=tracks, seen=seen, reason=hold)
         if self.state is AlertState.CLEAR_OF_CONFLICT and (
             now_s - (self.released_at or now_s) < settings.release_hold_s
         ):
@@ -326,22 +260,22 @@ class Advisor:
                 reason=f"closest approach passed, {seen.range_m:.0f} m apart: release",
                 events=("release",),
             )
-        t_eff = now_s + settings.latency_s
         try:
-            pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
+            step = fly_committed(self.strategy, ref, other, now_s + settings.latency_s, settings)
         except AdvisorError as e:
             return self._answer(
                 now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)
             )
-        switch = committed_choice(
-            self.strategy, by_strategy, settings.tie_tol_m, settings.switch_margin_m
-        )
         events: tuple[str, ...] = ()
         reason = f"holding {self.strategy.value}{release.hold_note}"
-        if switch is not None:
-            self.strategy, reason, events = switch.strategy, switch.reason, ("switch",)
+        if step.switch is not None:
+            self.strategy, reason, events = step.switch.strategy, step.switch.reason, ("switch",)
             self.switches += 1
-        return self._resolution(tracks, seen, now_s, pair, by_strategy, events, reason, 0.0)
+        if step.outside:
+            reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.9, 1.111]"
+        return self._resolution(
+            tracks, seen, now_s, step.pair, step.outcomes, events, reason, 0.0, step.note
+        )
 
     # -- the answer --
 
@@ -355,9 +289,11 @@ class Advisor:
         events: tuple[str, ...],
         reason: str,
         last_moment_s: float,
+        note: str | None = None,
     ) -> Advisory:
         """The ``resolution`` answer: the committed strategy, its outcome and its commands;
-        ``last_moment_s`` the engagement's wait (s; 0 once committed)."""
+        ``last_moment_s`` the engagement's wait (s; 0 once committed); ``note`` (default: the
+        unequal-speed note)."""
         o = by_strategy[self.strategy]
         lat = self.settings.latency_s
         return self._answer(
@@ -374,7 +310,7 @@ class Advisor:
             outcomes=by_strategy,
             reason=reason,
             events=events,
-            note=speed_ratio_note(pair),
+            note=speed_ratio_note(pair) if note is None else note,
         )
 
     def _answer(
