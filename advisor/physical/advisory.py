@@ -26,6 +26,9 @@
    better by more than ``switch_margin_m``. Committed: a switch only when the strategy stops
    being admissible or another's predicted miss beats it by more than ``switch_margin_m``,
    at any speed ratio (``committed``: the range limits choosing, not flying, a strategy).
+   The maneuver ends at its first closest approach (the range opening: the paper's terminal
+   condition): from then on both fly straight (``maneuver_complete``, an event) until
+   released — a max-rate turn held on would bring them round into each other again.
 7. Release (``release``): the range is opening, straight flight from here has no closest
    approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
    flown before does not close again: ``clear_of_conflict`` (the recovery action), and
@@ -47,10 +50,10 @@ from .airframes import Config
 from .answer import Advisory, AlertState
 from .choice import engagement_choice
 from .clearing import traffic_hold
-from .commands import Command, strategy_commands
+from .commands import Command, straight_commands, strategy_commands
 from .committed import fly_committed
 from .detection import Detection, detect
-from .encounter import Nondimensional, Track, VehicleState, pair_at, to_track
+from .encounter import Nondimensional, Track, VehicleState, pair_at, range_rate_mps, to_track
 from .freshness import stale_conflict, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
@@ -95,6 +98,7 @@ class Advisor:
         self.released_at: float | None = None
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
+        self._straight = False  # the committed maneuver is past its closest approach
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
 
@@ -233,6 +237,7 @@ class Advisor:
         self.state = AlertState.RESOLUTION
         self.strategy, self.tie_break = strategy, tie
         self.engaged_courses = {t.sysid: t.course for t in tracks}
+        self._straight = False
         late = ""
         if moment.best_now_m < settings.required_miss_m + settings.engage_margin_m:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
@@ -260,6 +265,8 @@ class Advisor:
                 reason=f"closest approach passed, {seen.range_m:.0f} m apart: release",
                 events=("release",),
             )
+        if range_rate_mps(ref, other) > 0.0 and seen.time_to_cpa_s <= 0.0:
+            return self._maneuver_done(tracks, seen, now_s, release.hold_note)
         try:
             step = fly_committed(self.strategy, ref, other, now_s + settings.latency_s, settings)
         except AdvisorError as e:
@@ -275,6 +282,24 @@ class Advisor:
             reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.9, 1.111]"
         return self._resolution(
             tracks, seen, now_s, step.pair, step.outcomes, events, reason, 0.0, step.note
+        )
+
+    def _maneuver_done(self, tracks: Pair, seen: Detection, now_s: float, hold: str) -> Advisory:
+        """Past the maneuver's first closest approach (the range opening: the paper's terminal
+        condition ṙ = 0 crossed) but not yet released: both fly straight, which never closes
+        the range again — holding the max-rate turn would (on ArduPlane SITL two planes
+        turning at 65° circled back into each other: 0.8 m after a 105 m prediction)."""
+        events = () if self._straight else ("maneuver_complete",)
+        self._straight = True
+        return self._answer(
+            now_s,
+            tracks=tracks,
+            seen=seen,
+            tie_break=self.tie_break,
+            commands=straight_commands(*tracks),
+            reason=f"closest approach passed, {seen.range_m:.0f} m apart and opening: "
+            f"both fly straight{hold}",
+            events=events,
         )
 
     # -- the answer --

@@ -33,3 +33,10 @@ def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int,
         af = track.airframe
         cmds[track.sysid] = Command(track.sysid, af.command, sigma * af.max_control)
     return cmds
+
+
+def straight_commands(ref: Track, other: Track) -> dict[int, Command]:
+    """Both vehicles (``ref`` and ``other``, their tracks) flying straight: bank 0 (wings
+    level) or yaw rate 0, by system id — the paper's end of a maneuver (each flies on from its
+    first closest approach)."""
+    return {t.sysid: Command(t.sysid, t.airframe.command, 0.0) for t in (ref, other)}

@@ -3,7 +3,9 @@
 The advisory is released (``clear_of_conflict``, the recovery action) when the range is
 opening, straight flight from here has no closest approach ahead, the range is at least
 ``required_miss_m``, and, unless the recovery is ``stay``, turning back to the courses flown
-when the advisory engaged would not bring the pair within ``required_miss_m`` again.
+when the advisory engaged would not bring the pair within ``required_miss_m`` again — or the
+pair is already ``RELEASE_RANGE_FACTOR`` alert ranges apart (then a way back that closes is a
+new encounter). Until then both fly straight (``Advisor``: the maneuver is over).
 """
 
 from __future__ import annotations
@@ -19,6 +21,11 @@ from .airframes import AlertSettings, Recovery
 from .detection import Detection
 from .encounter import Track, range_rate_mps
 
+#: Opening and this many alert ranges apart, the pair is released even when the way back
+#: would close again: flying straight on (the maneuver is over) would take both away from
+#: their missions for ever in a symmetric crossing; the way back, if it closes, is a new
+#: encounter, detected and resolved as one.
+RELEASE_RANGE_FACTOR = 2.0
 RECOVERY_HORIZON_S = 60.0  # the way back is sampled over this long (s) ...
 RECOVERY_STEP_S = 0.05  # ... at this step (s)
 
@@ -87,7 +94,8 @@ def release_check(
     ):
         return Release(False)
     back = recovery_miss_m(ref, other, engaged_courses, settings.recovery)
-    if back < settings.required_miss_m:
+    far = RELEASE_RANGE_FACTOR * settings.alert_range_m
+    if back < settings.required_miss_m and seen.range_m < far:
         # returning to the courses flown before would close again
         return Release(
             False, f"; holding: the way back to the previous courses comes {back:.0f} m close"

@@ -1,0 +1,1 @@
+"""Real ArduPilot SITL vehicles in the loop: ``pairadvisor demo --sitl`` (``demo``)."""
