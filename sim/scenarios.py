@@ -164,7 +164,8 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
     ),
     "fixed_wing_quad": lambda: _meeting(
         "fixed_wing_quad",
-        "surveyor (16 m/s, 20°/s) and a quadcopter (15.5 m/s, 45°/s: ω ≈ 2.2) crossing at 100°",
+        "surveyor (16 m/s, 20°/s) and a quadcopter (15.5 m/s, its path 9.2°/s = 2.5 m/s² / V: "
+        "ω ≈ 0.46) crossing at 100°",
         _FQ,
         "quad",
         100.0,

@@ -63,6 +63,24 @@ def test_shipped_example_is_valid_and_realistic():
         assert 5.0 < radius < 500.0, (a.name, radius)
 
 
+_ACC = "[airframes.quad]: max_accel_mps2 must be in"
+
+
+def test_multirotor_path_turn_is_limited_by_its_acceleration():
+    """max_accel_mps2 = 2.5 with a 45°/s yaw-rate limit: by hand, the path's turn is
+    min(0.785398 rad/s, 2.5 / V): at 2 m/s 1.25 > 0.785398, so the yaw rate's; at 10 m/s
+    0.25 rad/s; at 15.5 m/s 0.161290 rad/s (9.24°/s). Without the key: the yaw rate's."""
+    text = _broken("yaw_accel_dps2 = 180.0", "yaw_accel_dps2 = 180.0\nmax_accel_mps2 = 2.5")
+    q = parse_config(tomllib.loads(text), "acc.toml").airframe_of(2)
+    assert q.max_accel_mps2 == 2.5
+    assert q.max_turn_rate(2.0) == pytest.approx(0.785398, abs=1e-6)
+    assert q.max_turn_rate(10.0) == pytest.approx(0.25, abs=1e-12)
+    assert q.max_turn_rate(15.5) == pytest.approx(0.161290, abs=1e-6)
+    plain = parse_config(tomllib.loads(MINIMAL), "min.toml").airframe_of(2)
+    assert plain.max_accel_mps2 is None
+    assert plain.max_turn_rate(15.5) == pytest.approx(0.785398, abs=1e-6)
+
+
 def _broken(replace: str, by: str) -> str:
     assert replace in MINIMAL
     return MINIMAL.replace(replace, by)
@@ -101,6 +119,20 @@ def _broken(replace: str, by: str) -> str:
             "unknown key 'switch_margin'",
         ),
         (MINIMAL.split("[vehicles]")[0], "[vehicles]: required"),
+        (_broken("yaw_accel_dps2 = 180.0", "yaw_accel_dps2 = 180.0\nmax_accel_mps2 = 0"), _ACC),
+        (_broken("yaw_accel_dps2 = 180.0", "yaw_accel_dps2 = 180.0\nmax_accel_mps2 = -2.5"), _ACC),
+        (
+            _broken("yaw_accel_dps2 = 180.0", 'yaw_accel_dps2 = 180.0\nmax_accel_mps2 = "2.5"'),
+            "max_accel_mps2 must be a number",
+        ),
+        (
+            _broken("yaw_accel_dps2 = 180.0", "yaw_accel_dps2 = 180.0\nmax_accel_mps2 = true"),
+            "max_accel_mps2 must be a number",
+        ),
+        (
+            _broken("roll_rate_dps = 60.0", "roll_rate_dps = 60.0\nmax_accel_mps2 = 2.5"),
+            "unknown key 'max_accel_mps2'",  # a fixed wing turns by its bank
+        ),
     ],
 )
 def test_invalid_fields_are_named_with_the_file(tmp_path, text, fragment):

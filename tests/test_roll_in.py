@@ -33,7 +33,12 @@ def continuous_rate(airframe, speed, r0, sense, delay):
             return bt + (b0 - bt) * math.exp(-s / resp.time_constant_s)
 
         return lambda t: G * math.tan(bank(t)) / speed
-    rt = sense * airframe.max_yaw_rate
+    # a multirotor's path turns at most at its yaw-rate limit or max_accel/V (the
+    # centripetal acceleration it can give), whichever is smaller
+    limit = airframe.max_yaw_rate
+    if airframe.max_accel_mps2 is not None:
+        limit = min(limit, airframe.max_accel_mps2 / speed)
+    rt = sense * limit
 
     def rate(t):
         if t < delay:

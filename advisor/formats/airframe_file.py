@@ -3,8 +3,9 @@
 A fixed wing turns at g tan(bank)/V (coordinated turn) up to its bank limit and rolls in at a
 roll-rate limit or with a first-order time constant; a multirotor flies the unicycle path at its
 ground speed, turning at its commanded yaw rate up to its limit, reached at a yaw-acceleration
-limit or with a time constant. File keys carry their units (``max_bank_deg``); the dataclasses
-hold SI units and radians.
+limit or with a time constant; its path turns at most at min(max_yaw_rate, max_accel/V) when
+``max_accel_mps2`` (its horizontal acceleration limit) is given. File keys carry their units
+(``max_bank_deg``); the dataclasses hold SI units and radians.
 
     [airframes.trainer]
     kind = "fixed_wing"
@@ -16,6 +17,7 @@ hold SI units and radians.
     kind = "multirotor"
     max_yaw_rate_dps = 45.0
     yaw_accel_dps2 = 180.0          # or yaw_time_constant_s
+    max_accel_mps2 = 2.5            # optional: horizontal acceleration (WPNAV_ACCEL)
     command = "yaw_rate"
 
     [vehicles]
@@ -60,6 +62,7 @@ _MULTIROTOR_KEYS = {
     "max_yaw_rate_dps",
     "yaw_accel_dps2",
     "yaw_time_constant_s",
+    "max_accel_mps2",
     "command",
     "cruise_speed_mps",
 }
@@ -146,8 +149,15 @@ def _airframe(rd: _Reader, name: str, t: Any) -> Airframe:
             raise rd.fail(where, "give exactly one of yaw_accel_dps2 and yaw_time_constant_s")
         response = Response(None if acc is None else math.radians(acc), tau)
         speed = rd.number(t, where, "cruise_speed_mps", 0.5, 400.0, required=False)
+        accel = rd.number(t, where, "max_accel_mps2", 0.01, 100.0, required=False)
         return Airframe(
-            name, kind, command, response, max_yaw_rate=math.radians(yaw), cruise_speed_mps=speed
+            name,
+            kind,
+            command,
+            response,
+            max_yaw_rate=math.radians(yaw),
+            cruise_speed_mps=speed,
+            max_accel_mps2=accel,
         )
     raise rd.fail(where, f'kind must be "fixed_wing" or "multirotor", got {kind!r}')
 

@@ -3,8 +3,11 @@
 A fixed wing turns at g tan(bank)/V (coordinated turn) up to its bank limit and rolls in at a
 roll-rate limit or with a first-order time constant; a multirotor flies the unicycle path at its
 ground speed, turning at its commanded yaw rate up to its limit, reached at a yaw-acceleration
-limit or with a time constant. The dataclasses hold SI units and radians; the airframe file
-(TOML, units in the key names) is read and written by ``advisor.formats.airframe_file``.
+limit or with a time constant; its path turns by its horizontal acceleration (ArduCopter's
+GUIDED velocity does not follow the yaw), so with a limit ``max_accel_mps2`` on it the path
+turns at most at min(max_yaw_rate, max_accel/V). The dataclasses hold SI units and radians;
+the airframe file (TOML, units in the key names) is read and written by
+``advisor.formats.airframe_file``.
 """
 
 from __future__ import annotations
@@ -41,7 +44,9 @@ class Response:
 
 @dataclass(frozen=True)
 class Airframe:
-    """One airframe. ``max_bank`` is set for fixed wings, ``max_yaw_rate`` for multirotors."""
+    """One airframe. ``max_bank`` is set for fixed wings, ``max_yaw_rate`` for multirotors;
+    ``max_accel_mps2`` is a multirotor's horizontal acceleration limit (m/s², e.g. ArduCopter's
+    WPNAV_ACCEL), None for no limit beyond the yaw rate's."""
 
     name: str
     kind: str  # "fixed_wing" | "multirotor"
@@ -50,6 +55,7 @@ class Airframe:
     max_bank: float | None = None  # rad
     max_yaw_rate: float | None = None  # rad/s
     cruise_speed_mps: float | None = None
+    max_accel_mps2: float | None = None
 
     @property
     def is_fixed_wing(self) -> bool:
@@ -58,10 +64,14 @@ class Airframe:
 
     def max_turn_rate(self, speed_mps: float) -> float:
         """Largest turn rate of the path (rad/s) at ground speed ``speed_mps`` (m/s):
-        g tan(max_bank)/V for a fixed wing, ``max_yaw_rate`` for a multirotor."""
+        g tan(max_bank)/V for a fixed wing; for a multirotor ``max_yaw_rate``, or
+        ``max_accel_mps2``/V where that is smaller (the centripetal acceleration V ω it can
+        give)."""
         if self.is_fixed_wing:
             return G * math.tan(self.max_bank) / speed_mps
-        return self.max_yaw_rate
+        if self.max_accel_mps2 is None:
+            return self.max_yaw_rate
+        return min(self.max_yaw_rate, self.max_accel_mps2 / speed_mps)
 
     def turn_rate_of(self, control: float, speed_mps: float) -> float:
         """Turn rate (rad/s) at ground speed ``speed_mps`` (m/s) for ``control``, a bank angle

@@ -27,9 +27,11 @@ class Command:
 
 def strategy_commands(strategy: Strategy, ref: Track, other: Track) -> dict[int, Command]:
     """Both vehicles' halves of ``strategy`` (``ref`` flies σ1, ``other`` σ2), each at its
-    airframe's limit (bank in rad or yaw rate in rad/s), by system id."""
+    airframe's limit, by system id: the bank limit (rad), or a multirotor's largest path turn
+    rate at its speed (rad/s: its yaw-rate limit, or max_accel/V where smaller)."""
     cmds = {}
     for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
         af = track.airframe
-        cmds[track.sysid] = Command(track.sysid, af.command, sigma * af.max_control)
+        limit = af.max_control if af.is_fixed_wing else track.max_turn_rate
+        cmds[track.sysid] = Command(track.sysid, af.command, sigma * limit)
     return cmds

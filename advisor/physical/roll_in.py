@@ -8,7 +8,8 @@ one sense. Its turn rate follows its airframe's response:
   (g/V) (ln cos b_a - ln cos b_b) / (b_b - b_a), so headings at the breakpoints are exact;
 * fixed wing, time constant τ: bank = b_t + (b_0 - b_t) e^{-t/τ}; pieces over 7τ with the mean
   rate by Simpson's rule (the bank is then within 0.1 % of its target, and held there);
-* multirotor, yaw-acceleration limit a: the rate ramps linearly (mean rate exact);
+* multirotor, yaw-acceleration limit a: the rate ramps linearly (mean rate exact) to its
+  largest path turn at its speed (the yaw-rate limit, or max_accel/V where smaller);
 * multirotor, time constant τ: rate = r_t + (r_0 - r_t) e^{-t/τ} (mean rate exact), over 7τ.
 
 Each ramp is cut into ``PIECES`` (``LAG_PIECES``) pieces; positions then differ from the
@@ -74,7 +75,7 @@ def profile(
     if airframe.is_fixed_wing:
         final = _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates)
     else:
-        final = _multirotor_roll_in(airframe, current_rate, sense, durs, rates)
+        final = _multirotor_roll_in(airframe, speed_mps, current_rate, sense, durs, rates)
     durs.append(math.inf)
     rates.append(final)
     return RateProfile(tuple(durs), tuple(rates))
@@ -108,11 +109,12 @@ def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     return airframe.turn_rate_of(bt, speed_mps)
 
 
-def _multirotor_roll_in(airframe, current_rate, sense, durs, rates) -> float:
-    """Appends the yaw-rate pieces (s, rad/s) of a multirotor to ``durs``, ``rates``; returns
-    the final turn rate (rad/s)."""
+def _multirotor_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -> float:
+    """Appends the turn-rate pieces (s, rad/s) of a multirotor to ``durs``, ``rates``; returns
+    the final turn rate (rad/s): its largest path turn at ``speed_mps`` (m/s), reached at its
+    yaw response."""
     resp = airframe.response
-    r_max = airframe.max_yaw_rate
+    r_max = airframe.max_turn_rate(speed_mps)
     r0 = max(-r_max, min(r_max, current_rate))
     rt = sense * r_max
     if resp.rate_limit is not None:
