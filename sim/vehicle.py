@@ -16,14 +16,20 @@ Behaviour copied from ArduPilot (field notes):
 - MAV_CMD_REQUEST_MESSAGE for AUTOPILOT_VERSION and HOME_POSITION; SET_MODE and
   MAV_CMD_DO_SET_MODE with ArduPilot custom modes (Plane GUIDED 15, AUTO 10; Copter GUIDED 4,
   AUTO 3), acknowledged with COMMAND_ACK; unknown commands get MAV_RESULT_UNSUPPORTED;
-- in GUIDED a fixed wing follows SET_ATTITUDE_TARGET's roll (clamped to its limit), a
-  multirotor SET_POSITION_TARGET_LOCAL_NED's velocity direction and yaw rate; a target not
-  refreshed for 3 s lapses (the wing levels, the multirotor stops turning);
+- in GUIDED a fixed wing follows SET_ATTITUDE_TARGET's roll (clamped to its limit) when its
+  type mask makes ArduPlane take the roll (``sim.targets.plane_attitude_axes``; a mask that
+  also takes pitch or yaw is counted in ``counts["attitude_pitch_yaw"]``: ArduPlane would
+  hold that pitch and yaw, the simulator holds its altitude anyway); a multirotor flies
+  SET_POSITION_TARGET_LOCAL_NED's velocity and feed-forward acceleration
+  (``sim.targets.copter_target``) and, apart from them, its yaw rate (``sim.dynamics``). A
+  target not refreshed for 3 s (GUID_TIMEOUT) lapses: the wing levels; the multirotor's
+  velocity target becomes zero, it decelerates and stops, and its yaw rate stops;
 - AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
+- HEARTBEAT, EXTENDED_SYS_STATE (landed state IN_AIR: they are flying) among the streams;
 - TIMESYNC requests are answered; messages addressed to another system are ignored.
 
-Simplifications, stated: constant speed (the vehicle model of ``sim.dynamics``), no altitude
-control (altitude held), a multirotor keeps its speed after a lapse instead of stopping.
+Simplifications, stated: a fixed wing's speed is constant, no altitude control (altitude
+held), no wind.
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ from link.mavlink import Identity, mavlink
 from link.modes import auto_mode, guided_mode
 
 from .dynamics import VehicleModel
+from .targets import STOP, CopterTarget, copter_target, plane_attitude_axes, quaternion_roll
 
 GUIDED_TIMEOUT_S = 3.0
 LOOP_RATE_HZ = 50  # ArduPlane's default SCHED_LOOP_RATE
@@ -47,6 +54,7 @@ DEFAULT_INTERVALS_S = {  # ArduPilot-like default stream rates (low; clients ask
     "ATTITUDE": 1.0,
     "VFR_HUD": 0.5,
     "SYS_STATUS": 1.0,
+    "EXTENDED_SYS_STATE": 1.0,  # in the EXTENDED_STATUS stream with SYS_STATUS
 }
 _MSG_IDS = {
     "GLOBAL_POSITION_INT": mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
@@ -55,6 +63,7 @@ _MSG_IDS = {
     "SYS_STATUS": mavlink.MAVLINK_MSG_ID_SYS_STATUS,
     "HEARTBEAT": mavlink.MAVLINK_MSG_ID_HEARTBEAT,
     "SYSTEM_TIME": mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
+    "EXTENDED_SYS_STATE": mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
 }
 _NAMES = {v: k for k, v in _MSG_IDS.items()}
 
@@ -84,15 +93,16 @@ class SimVehicle:
 
     def __post_init__(self) -> None:
         self.sysid = self.model.sysid
+        self.cruise_mps = self.model.speed_mps  # a multirotor's mission speed (WPNAV_SPEED)
         self.fixed_wing = self.model.spec.is_fixed_wing
         if self.mode < 0:
             self.mode = auto_mode(self.model.spec.kind)
         self.identity = Identity(self.sysid, 1)
         self._next_due = {k: 0.0 for k in self.intervals}
-        self._target: tuple[float, ...] | None = None  # (value[, vn, ve], time received)
+        self._target: tuple[float, float] | CopterTarget | None = None  # (roll, t) | copter
         self._wp = 0
         self.home = self.model.plane.from_ned([self.model.north_m, self.model.east_m, 0.0])
-        self.counts = {"foreign": 0, "handled": 0}
+        self.counts = {"foreign": 0, "handled": 0, "attitude_pitch_yaw": 0}
         self._text_id = 0  # STATUSTEXT id of the last text sent in chunks
 
     # --- incoming ------------------------------------------------------------------------
@@ -121,14 +131,18 @@ class SimVehicle:
             self._target = None
             return [self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, mavlink.MAV_RESULT_ACCEPTED, msg)]
         if kind == "SET_ATTITUDE_TARGET" and self.fixed_wing and self.in_guided:
-            if not msg.type_mask & 0b1000_0000:  # attitude not ignored
-                w, x, y, z = msg.q
-                roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-                self._target = (roll, now_s)
+            roll, pitch, yaw = plane_attitude_axes(int(msg.type_mask))
+            if pitch or yaw:  # ArduPlane would hold the pitch / yaw of the quaternion too
+                self.counts["attitude_pitch_yaw"] += 1
+            if roll:
+                self._target = (quaternion_roll(msg.q), now_s)
             return []
         if kind == "SET_POSITION_TARGET_LOCAL_NED" and not self.fixed_wing and self.in_guided:
-            if not msg.type_mask & 0b0000_1000_0000_0000:  # yaw rate not ignored
-                self._target = (float(msg.yaw_rate), float(msg.vx), float(msg.vy), now_s)
+            target = copter_target(msg, now_s)
+            if target == STOP:
+                self._target = CopterTarget(0.0, 0.0, 0.0, 0.0, 0.0, now_s)
+            elif target is not None:
+                self._target = target
             return []
         if kind == "TIMESYNC" and msg.tc1 == 0:
             t_ns = round((self.epoch_s + now_s) * 1e9)
@@ -213,26 +227,13 @@ class SimVehicle:
         """Set the model's control target from the mode (called before each physics step).
 
         ``now_s``: simulator time (s), against which a GUIDED target lapses after
-        ``GUIDED_TIMEOUT_S`` and a multirotor's commanded course is advanced at its yaw rate.
-        In AUTO it steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course
-        error, limited to the maximum turn rate); other modes fly straight. Returns nothing."""
+        ``GUIDED_TIMEOUT_S`` and a multirotor's velocity target is projected. In AUTO it
+        steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course error,
+        limited to the maximum turn rate; a multirotor's velocity at its starting speed turns
+        at that rate, its nose with it); other modes fly straight. Returns nothing."""
         m = self.model
-        if (
-            self.in_guided
-            and self._target is not None
-            and now_s - self._target[-1] <= GUIDED_TIMEOUT_S
-        ):
-            if self.fixed_wing:
-                m.command(self._target[0])
-            else:
-                yaw_rate, vn, ve, t = self._target
-                course_cmd = math.atan2(ve, vn) + yaw_rate * (now_s - t)
-                err = (course_cmd - m.course + math.pi) % (2 * math.pi) - math.pi
-                m.command(yaw_rate + STEER_GAIN * err)
-            return
         if self.in_guided:
-            self._target = None  # lapsed
-            m.command(0.0)
+            self._guided(now_s)
             return
         if self.in_auto and self._wp < len(self.mission):
             wp = self.mission[self._wp]
@@ -241,11 +242,35 @@ class SimVehicle:
                 self._wp += 1
                 return self.control(now_s)
             err = (math.atan2(de, dn) - m.course + math.pi) % (2 * math.pi) - math.pi
-            max_rate = m.spec.max_turn_rate(m.speed_mps)
+            max_rate = m.spec.max_turn_rate(max(m.speed_mps, 0.1))
             rate = max(-max_rate, min(max_rate, STEER_GAIN * err))
             m.command(m.spec.control_of(rate, m.speed_mps))
+            if not self.fixed_wing:  # its velocity turns at the rate, the nose with it
+                v, c = self.cruise_mps, m.course
+                m.command_velocity(
+                    (v * math.cos(c), v * math.sin(c)),
+                    (-v * rate * math.sin(c), v * rate * math.cos(c)),
+                )
             return
         m.command(0.0)
+        if not self.fixed_wing:
+            m.command_velocity(None)  # straight on at the velocity it has
+
+    def _guided(self, now_s: float) -> None:
+        """GUIDED: the target while fresh; after ``GUIDED_TIMEOUT_S`` (or before any) the wing
+        levels, the multirotor's velocity target is zero (it stops) and its yaw rate too."""
+        m, t = self.model, self._target
+        stamp = None if t is None else t[-1] if self.fixed_wing else t.time_s
+        if stamp is None or now_s - stamp > GUIDED_TIMEOUT_S:
+            self._target = None
+            m.command(0.0)
+            if not self.fixed_wing:
+                m.command_velocity((0.0, 0.0))
+        elif self.fixed_wing:
+            m.command(t[0])
+        else:
+            m.command(t.yaw_rate)
+            m.command_velocity(t.velocity_at(now_s), (t.an, t.ae))
 
     # --- outgoing ------------------------------------------------------------------------
 
@@ -286,7 +311,7 @@ class SimVehicle:
             )
         elif name == "GLOBAL_POSITION_INT":
             lat, lon = self._position()
-            vn, ve = m.speed_mps * math.cos(m.course), m.speed_mps * math.sin(m.course)
+            vn, ve = m.velocity()
             msg = mavlink.MAVLink_global_position_int_message(
                 self.boot_ms(now_s),
                 round(math.degrees(lat) * 1e7),
@@ -296,11 +321,11 @@ class SimVehicle:
                 round(vn * 100),
                 round(ve * 100),
                 round(-m.climb_mps * 100),
-                round(math.degrees(m.course) * 100) % 36000,
+                round(math.degrees(m.heading) * 100) % 36000,
             )
         elif name == "ATTITUDE":
             roll = m.control if self.fixed_wing else 0.0
-            yaw = (m.course + math.pi) % (2 * math.pi) - math.pi
+            yaw = (m.heading + math.pi) % (2 * math.pi) - math.pi
             msg = mavlink.MAVLink_attitude_message(
                 self.boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, m.turn_rate
             )
@@ -308,7 +333,7 @@ class SimVehicle:
             msg = mavlink.MAVLink_vfr_hud_message(
                 m.speed_mps,
                 m.speed_mps,
-                round(math.degrees(m.course)) % 360,
+                round(math.degrees(m.heading)) % 360,
                 50,
                 m.alt_m,
                 m.climb_mps,
@@ -316,6 +341,10 @@ class SimVehicle:
         elif name == "SYSTEM_TIME":
             msg = mavlink.MAVLink_system_time_message(
                 round((self.epoch_s + now_s + self.clock_error_s) * 1e6), self.boot_ms(now_s)
+            )
+        elif name == "EXTENDED_SYS_STATE":  # ArduPilot's GCS_MAVLINK::send_extended_sys_state
+            msg = mavlink.MAVLink_extended_sys_state_message(
+                mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR
             )
         elif name == "SYS_STATUS":
             sensors = 0b1111111

@@ -12,6 +12,7 @@ would be taken from (``[airframes.NAME]`` tables, units in the key names, angles
     kind = "multirotor"
     max_yaw_rate_dps = 45.0
     yaw_accel_dps2 = 90.0         # or yaw_time_constant_s
+    max_accel_mps2 = 2.5          # horizontal acceleration (WPNAV_ACCEL); 2.5 when absent
 
 Only the data is shared with the advisor: this module parses the text with ``tomllib`` itself
 and never uses the advisor's airframe model, so that a mistake there (units, g, a sign) is not
@@ -32,6 +33,10 @@ from .errors import VehicleSpecError
 #: Standard gravity (m/s²), the simulator's own.
 G_MPS2 = 9.80665
 
+#: A multirotor's horizontal acceleration limit when its table gives none (m/s²): ArduCopter's
+#: default WPNAV_ACCEL, 250 cm/s², which limits GUIDED's velocity shaping.
+DEFAULT_MAX_ACCEL_MPS2 = 2.5
+
 FIXED_WING = "fixed_wing"
 MULTIROTOR = "multirotor"
 
@@ -43,7 +48,9 @@ class VehicleSpec:
     A fixed wing (``kind == "fixed_wing"``) has ``max_bank_rad`` and exactly one of
     ``roll_rate_rps`` (bank-rate limit, rad/s) or ``roll_time_constant_s`` (first-order lag,
     s). A multirotor has ``max_yaw_rate_rps`` (rad/s) and exactly one of ``yaw_accel_rps2``
-    (yaw-acceleration limit, rad/s²) or ``yaw_time_constant_s`` (s).
+    (yaw-acceleration limit, rad/s²) or ``yaw_time_constant_s`` (s), and
+    ``max_accel_mps2``, the limit of its horizontal acceleration (m/s²; the velocity is
+    controlled apart from the yaw, as in ArduCopter's GUIDED), which a fixed wing ignores.
     """
 
     name: str
@@ -54,6 +61,7 @@ class VehicleSpec:
     max_yaw_rate_rps: float | None = None
     yaw_accel_rps2: float | None = None
     yaw_time_constant_s: float | None = None
+    max_accel_mps2: float = DEFAULT_MAX_ACCEL_MPS2
 
     def __post_init__(self) -> None:
         if self.kind == FIXED_WING:
@@ -75,6 +83,8 @@ class VehicleSpec:
             )
         if not all(r > 0.0 for r in response if r is not None):
             raise VehicleSpecError(f"airframe {self.name!r}: the response must be positive")
+        if not self.max_accel_mps2 > 0.0:
+            raise VehicleSpecError(f"airframe {self.name!r}: max_accel_mps2 must be positive")
 
     @property
     def is_fixed_wing(self) -> bool:
@@ -114,13 +124,18 @@ class VehicleSpec:
         return turn_rate
 
     def max_turn_rate(self, speed_mps: float) -> float:
-        """Largest course rate (rad/s) at ground speed ``speed_mps`` (m/s)."""
-        return self.turn_rate_of(self.max_control, speed_mps)
+        """Largest course rate (rad/s) at ground speed ``speed_mps`` (m/s): g tan(φmax)/V for
+        a fixed wing; for a multirotor its yaw-rate limit or a_max/V, whichever is smaller
+        (its path turns by its horizontal acceleration, not by its yaw)."""
+        if self.is_fixed_wing:
+            return self.turn_rate_of(self.max_control, speed_mps)
+        return min(self.max_yaw_rate_rps, self.max_accel_mps2 / speed_mps)
 
 
 _FIXED_WING_KEYS = {"max_bank_deg": "max_bank_rad", "roll_rate_dps": "roll_rate_rps"}
 _MULTIROTOR_KEYS = {"max_yaw_rate_dps": "max_yaw_rate_rps", "yaw_accel_dps2": "yaw_accel_rps2"}
 _SECONDS_KEYS = ("roll_time_constant_s", "yaw_time_constant_s")
+_SI_KEYS = ("max_accel_mps2",)
 
 
 def _number(name: str, key: str, value: Any) -> float:
@@ -135,13 +150,14 @@ def spec_from_table(name: str, table: Mapping[str, Any]) -> VehicleSpec:
 
     ``name``: the airframe's name (NAME), used in the spec and in error messages. ``table``:
     its keys; ``*_deg``, ``*_dps`` and ``*_dps2`` are converted to rad, rad/s and rad/s², the
-    ``*_time_constant_s`` kept in s, ``kind`` read as text, others ignored. Raises
-    ``VehicleSpecError`` for a non-numeric value or an inconsistent spec."""
+    ``*_time_constant_s`` kept in s and ``max_accel_mps2`` in m/s², ``kind`` read as text,
+    others ignored. Raises ``VehicleSpecError`` for a non-numeric value or an inconsistent
+    spec."""
     fields: dict[str, float] = {}
     for key, field in (_FIXED_WING_KEYS | _MULTIROTOR_KEYS).items():
         if key in table:
             fields[field] = math.radians(_number(name, key, table[key]))
-    for key in _SECONDS_KEYS:
+    for key in (*_SECONDS_KEYS, *_SI_KEYS):
         if key in table:
             fields[key] = _number(name, key, table[key])
     return VehicleSpec(name=name, kind=str(table.get("kind")), **fields)
