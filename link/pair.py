@@ -5,9 +5,10 @@ one endpoint each; it identifies vehicles by system id from their HEARTBEAT, neg
 streams it needs once per vehicle (MAV_CMD_SET_MESSAGE_INTERVAL at rates the autopilot
 accepts, ``link.streams``), decodes GLOBAL_POSITION_INT, ATTITUDE and SYSTEM_TIME into typed,
 SI-unit ``VehicleState`` with the vehicle's own timestamp, and sends what the advisor decided:
-SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED velocity + yaw rate
-(multirotor), mode changes with COMMAND_ACK and retries, COLLISION and STATUSTEXT to whoever
-listens on the vehicles' links and, if one is given, to a ground station's endpoint of its own
+SET_ATTITUDE_TARGET roll (fixed wing) or SET_POSITION_TARGET_LOCAL_NED velocity turning at
+the commanded rate + yaw rate (multirotor; ``link.commands``), mode changes with COMMAND_ACK
+and retries, COLLISION and STATUSTEXT to whoever listens on the vehicles' links and, if one
+is given, to a ground station's endpoint of its own
 (announcements only, never commands: behind MAVProxy nothing from the advisor reaches a GCS).
 Every packet is numbered in sequence per link (``Identity.pack``). It never chooses a strategy.
 
@@ -23,7 +24,6 @@ the format MAVProxy and Mission Planner write).
 from __future__ import annotations
 
 import contextlib
-import math
 import select
 import time
 from collections.abc import Callable, Iterable
@@ -35,6 +35,7 @@ from advisor.physical.advisory import Command
 from advisor.physical.encounter import VehicleState
 
 from .announce import Severity, ThreatLevel, collision, statustext
+from .commands import CourseKeeper, attitude_target
 from .errors import LinkError
 from .mavlink import Identity, mavlink, open_endpoint, receive
 from .streams import StreamNegotiation
@@ -45,9 +46,6 @@ OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 MODE_ACK_TIMEOUT_S = 1.0
 MODE_RETRIES = 3
 SYSTEM_TIME_HZ = 1.0
-
-_ATT_TYPE_MASK = 0b0100_0111  # ignore body rates and thrust: attitude (roll) only
-_VEL_TYPE_MASK = 0b0000_0111 | 0b0001_1100_0000 | 0b0100_0000_0000  # velocity + yaw rate
 
 
 @dataclass
@@ -120,6 +118,7 @@ class PairLink:
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
         self.busy_s = 0.0  # time spent reading and decoding (not waiting)
         self.events: list[str] = []
+        self.courses = CourseKeeper()  # each multirotor's commanded course (link.commands)
         self.streams = StreamNegotiation(
             self._to,
             [
@@ -302,45 +301,22 @@ class PairLink:
                     self._send_mode(req.sysid, req.mode)
 
     def send_command(self, cmd: Command, state: VehicleState, now: float) -> None:
-        """One vehicle's half of the strategy, from its latest state.
+        """One vehicle's half of the strategy, translated for its autopilot (``link.commands``).
 
-        A bank command (fixed wing) becomes SET_ATTITUDE_TARGET with the roll; a turn-rate
-        command (multirotor) SET_POSITION_TARGET_LOCAL_NED with the velocity turned by the
-        rate over the state's age, and the yaw rate.
+        A bank command (fixed wing) becomes SET_ATTITUDE_TARGET with the roll only (ArduPlane's
+        type-mask rule); a turn-rate command (multirotor) SET_POSITION_TARGET_LOCAL_NED whose
+        velocity turns at the commanded rate from the course where the sequence of commands
+        began, with its centripetal acceleration and the yaw rate (ArduCopter's velocity does
+        not follow its yaw).
 
         :param cmd: the command (``value`` in rad for "bank", rad/s otherwise).
         :param state: the vehicle's latest state.
         :param now: the advisor's clock, s.
         """
         if cmd.kind == "bank":
-            r = cmd.value
-            q = [math.cos(0.5 * r), math.sin(0.5 * r), 0.0, 0.0]
-            msg = mavlink.MAVLink_set_attitude_target_message(
-                0, cmd.sysid, 1, _ATT_TYPE_MASK, q, 0.0, 0.0, 0.0, 0.0
-            )
+            msg = attitude_target(cmd)
         else:
-            speed = math.hypot(state.vn_mps, state.ve_mps)
-            course = math.atan2(state.ve_mps, state.vn_mps) + cmd.value * max(
-                0.0, now - state.time_s
-            )
-            msg = mavlink.MAVLink_set_position_target_local_ned_message(
-                0,
-                cmd.sysid,
-                1,
-                mavlink.MAV_FRAME_LOCAL_NED,
-                _VEL_TYPE_MASK,
-                0.0,
-                0.0,
-                0.0,
-                speed * math.cos(course),
-                speed * math.sin(course),
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                cmd.value,
-            )
+            msg = self.courses.velocity_target(cmd, state, now)
         self._to(cmd.sysid, msg)
 
     def announce(self, text: str, severity: Severity = Severity.NOTICE) -> None:
