@@ -52,10 +52,12 @@ def test_multirotor_gets_a_yaw_rate_command():
     run = scene.fly(cfg, v1, v3, 60.0)
     eng = run.first(S.RESOLUTION)
     c = eng.commands[3]
-    assert c.kind == "yaw_rate" and abs(c.value) == pytest.approx(math.radians(45.0))
+    # the quad's path limit at 15 m/s, by hand: min(45°/s, 2.5 m/s² / 15 m/s = 0.166667 rad/s)
+    # = 9.5493°/s (its packaged max_accel_mps2 = 2.5, ArduCopter's WPNAV_ACCEL)
+    assert c.kind == "yaw_rate" and abs(c.value) == pytest.approx(0.166667, abs=1e-6)
     assert c.to_dict() == {
         "kind": "yaw_rate",
-        "yaw_rate_dps": pytest.approx(math.copysign(45.0, c.value)),
+        "yaw_rate_dps": pytest.approx(math.copysign(9.5493, c.value), abs=1e-4),
     }
     assert run.min_separation_m >= 50.0
 

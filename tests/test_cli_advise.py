@@ -99,5 +99,7 @@ def test_the_shipped_example_file_works(tmp_path):
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert d["commands"]["2"]["kind"] == "yaw_rate"
-    assert abs(d["commands"]["2"]["yaw_rate_dps"]) == pytest.approx(45.0)
+    # the quad's path limit at its 16 m/s, by hand: min(45°/s, 2.5 m/s² / 16 m/s) = 0.15625
+    # rad/s = 8.9525°/s (the example's max_accel_mps2 = 2.5)
+    assert abs(d["commands"]["2"]["yaw_rate_dps"]) == pytest.approx(8.9525, abs=1e-4)
     assert math.isfinite(d["predicted_miss_m"])
