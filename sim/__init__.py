@@ -8,7 +8,10 @@ Modules:
 
 - ``vehicle_spec``: the simulated airframe (``VehicleSpec``, SI units) and the simulator's own
   reader of airframe-table TOML text;
-- ``dynamics``: ``VehicleModel``, one vehicle's equations of motion integrated by RK4;
+- ``dynamics``: ``VehicleModel``, one vehicle's equations of motion integrated by RK4 (a
+  multirotor's velocity controlled apart from its yaw, as ArduCopter's GUIDED does);
+- ``targets``: GUIDED targets read by ArduPilot's own rules (ArduPlane's attitude type mask,
+  ArduCopter's velocity + acceleration + yaw rate);
 - ``vehicle``: ``SimVehicle``, a ``VehicleModel`` as a MAVLink 2 system (modes, GUIDED
   targets, AUTO missions, telemetry streams), without sockets;
 - ``scenarios``: the named encounters and seeded random ones;

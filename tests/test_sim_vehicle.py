@@ -214,3 +214,16 @@ def test_every_listed_scenario_builds_and_no_other():
         t = -(d * v.conjugate()).real / abs(v) ** 2  # straight-line closest approach
         assert t > 0, sc.name
         assert abs(d + v * t) < sc.config().alerting.required_miss_m, sc.name
+
+
+def test_extended_sys_state_says_in_air_and_the_link_reads_it(plane, copter):
+    """ArduPilot sends EXTENDED_SYS_STATE in its EXTENDED_STATUS stream; flying, the landed
+    state is MAV_LANDED_STATE_IN_AIR (2), which ``link.telemetry`` reads as not landed."""
+    from link.telemetry import LinkVehicle, decode
+
+    for v in (plane, copter):
+        (msg,) = _decode([dict(v.due(0.0))["EXTENDED_SYS_STATE"]])
+        assert msg.landed_state == 2 == mavlink.MAV_LANDED_STATE_IN_AIR
+        lv = LinkVehicle(v.sysid)
+        decode(lv, msg, 0.0)
+        assert lv.landed is False
