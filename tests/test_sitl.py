@@ -220,5 +220,7 @@ def test_airframe_file_from_parameters_is_valid_and_says_what_was_read():
     # path turn limited by a/V = 5 m/s² / 15 m/s (ATC_RATE_Y_MAX 0: no yaw limit)
     assert quad["max_yaw_rate_dps"] == pytest.approx(math.degrees(5.0 / 15.0), rel=1e-6)
     assert quad["yaw_accel_dps2"] == 270.0
+    assert quad["max_accel_mps2"] == 5.0
+    assert cfg.airframes["sitl_copter_2"].max_turn_rate(15.0) == pytest.approx(5.0 / 15.0)
     assert data["alerting"]["latency_s"] == airframes.LATENCY_S
     assert sorted(cfg.vehicles) == [1, 2]

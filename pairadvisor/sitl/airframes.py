@@ -47,6 +47,7 @@ def copter_table(name: str, p: dict[str, float]) -> str:
         f'[airframes.{name}]\nkind = "multirotor"\n'
         f"max_yaw_rate_dps = {copter_turn_rate_dps(p):.6g}\n"
         f"yaw_accel_dps2 = {p['ATC_ACCEL_Y_MAX'] / 100.0:.6g}\n"
+        f"max_accel_mps2 = {p['WPNAV_ACCEL'] / 100.0:.6g}\n"
         f'command = "yaw_rate"\ncruise_speed_mps = {p["WPNAV_SPEED"] / 100.0:.6g}\n'
     )
 
