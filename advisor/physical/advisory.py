@@ -76,6 +76,20 @@ __all__ = [
 Pair = tuple[Track, Track]
 
 
+#: The tangent plane is moved to the vehicles when the first is farther than this from its
+#: origin (m): the flat-plane error is ≈ s³/(6R²), 4 mm at 10 km (``geodesy``). ArduPilot
+#: reports positions before its first GPS fix (here 0.0003°, -0.00006°: near 0, 0), then
+#: the true one, 15 000 km away; a plane kept at the first origin turned SITL's courses by
+#: 20° and its speeds by 13 % and predicted a 106 m miss that came out 31 m.
+ANCHOR_RANGE_M = 10_000.0
+
+
+def _far_from(plane: TangentPlane, s: VehicleState) -> bool:
+    """True when state ``s`` is more than ``ANCHOR_RANGE_M`` from ``plane``'s origin."""
+    n, e, _ = plane.to_ned(s.lat_rad, s.lon_rad, 0.0)
+    return math.hypot(n, e) > ANCHOR_RANGE_M
+
+
 def _reference_first(a: Track, b: Track, reference: int | None) -> Pair:
     ref = min(a.sysid, b.sysid) if reference is None else reference
     return (a, b) if a.sysid == ref else (b, a)
@@ -133,7 +147,7 @@ class Advisor:
             raise InvalidInputError(f"both vehicles have system id {a.sysid}")
         for s in states:
             s.validate()
-        if self.plane is None:
+        if self.plane is None or _far_from(self.plane, a):
             # the origin on a 0.001° grid: where the first fix happened to fall (GPS noise,
             # which sample came first) must not change the arithmetic of the whole run
             self.plane = TangentPlane(
