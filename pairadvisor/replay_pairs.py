@@ -11,8 +11,6 @@ and UTC times come.
 from __future__ import annotations
 
 import math
-import re
-from collections import Counter
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
@@ -22,6 +20,7 @@ from advisor.physical.airframes import Config
 from advisor.physical.encounter import VehicleState
 
 from .recorder import LinkStats
+from .refusals import Refusals
 
 #: States that mean the pair was in conflict.
 CONFLICT_STATES = frozenset({AlertState.TRAFFIC, AlertState.RESOLUTION})
@@ -33,16 +32,6 @@ def utc(unix_s: float | None) -> str | None:
         return None
     d = datetime.fromtimestamp(round(unix_s, 1), UTC)
     return d.strftime("%Y-%m-%dT%H:%M:%S.") + f"{d.microsecond // 100000}Z"
-
-
-def refusal_key(adv: Advisory) -> str | None:
-    """Why the cycle of ``adv`` gave no advice (its error, numbers elided, or the stale
-    vehicles), None when it was advised."""
-    if adv.error:
-        return re.sub(r"(?<!vehicle )(?<![\w.])-?\d+(\.\d+)?(e[-+]?\d+)?", "#", adv.error)
-    if adv.stale:
-        return "stale state of vehicle " + ", ".join(str(s) for s in adv.stale)
-    return None
 
 
 @dataclass
@@ -69,7 +58,7 @@ class PairRun:
     config: Config
     advisor: Advisor = field(init=False)
     cycles: list[Cycle] = field(default_factory=list)
-    refused: Counter = field(default_factory=Counter)
+    refused: Refusals = field(default_factory=Refusals)
     slots: int = 0  # cycle instants, advised or not
 
     def __post_init__(self):
@@ -82,13 +71,12 @@ class PairRun:
         pair = [states.get(s) for s in self.sysids]
         missing = [s for s, st in zip(self.sysids, pair, strict=True) if st is None]
         if missing:
-            self.refused[f"no position yet from vehicle {missing[0]}"] += 1
+            why = f"no position yet from vehicle {missing[0]}"
+            self.refused.note(why, why, log_t)
             return
         adv = self.advisor.update(pair, t)
         self.cycles.append(Cycle(t, log_t, adv, pair, link))
-        key = refusal_key(adv)
-        if key is not None:
-            self.refused[key] += 1
+        self.refused.advisory(adv, log_t)
 
     @property
     def advisories(self) -> list[Advisory]:
@@ -131,7 +119,7 @@ class PairRun:
             "strategy": None if engage is None else engage.advisory.strategy.value,
             "states": state_sequence(self.advisories, stale_label=True),
             "cycles": self.slots,
-            "refused": dict(self.refused.most_common()),
+            "refused": self.refused.counts(),
         }
 
 
