@@ -1,8 +1,11 @@
 """What the advisor tells the ground station: STATUSTEXT severities and COLLISION threat levels.
 
 IntEnums whose values are MAVLink's own (MAV_SEVERITY, MAV_COLLISION_THREAT_LEVEL), so that the
-wiring above the link can name them without importing pymavlink, and the two messages built
-from them (``statustext``, ``collision``), which ``link.pair.PairLink`` sends.
+wiring above the link can name them without importing pymavlink, and the messages built from
+them (``statustext``, ``collision``), which ``link.pair.PairLink`` sends; besides, the advisor's
+own HEARTBEAT (``heartbeat``: an onboard controller with no autopilot, so that nothing takes it
+for a vehicle) and the marker of a lockstep run (``lockstep_marker``, NAMED_VALUE_INT
+``PA_LOCK`` = 1, sent once at the first tick: how ``replay`` knows a lockstep run's tlog).
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ class ThreatLevel(IntEnum):
     NONE = mavlink.MAV_COLLISION_THREAT_LEVEL_NONE
     LOW = mavlink.MAV_COLLISION_THREAT_LEVEL_LOW
     HIGH = mavlink.MAV_COLLISION_THREAT_LEVEL_HIGH
+
+
+#: The NAMED_VALUE_INT name of the lockstep marker.
+LOCKSTEP_MARKER = "PA_LOCK"
 
 
 def statustext(text: str, severity: Severity):
@@ -62,3 +69,32 @@ def collision(threat_id: int, threat: ThreatLevel, t_min: float, d_alt: float, d
         float(d_alt),
         float(d_horiz),
     )
+
+
+def heartbeat(active: bool):
+    """The advisor's HEARTBEAT: MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID (a
+    vehicle's names a real autopilot: this one is never taken for a vehicle).
+
+    :param active: MAV_STATE_ACTIVE (advising both vehicles), else MAV_STATE_STANDBY.
+    :returns: the pymavlink message.
+    """
+    state = mavlink.MAV_STATE_ACTIVE if active else mavlink.MAV_STATE_STANDBY
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, state, 3
+    )
+
+
+def lockstep_marker():
+    """The marker of a lockstep run: NAMED_VALUE_INT ``LOCKSTEP_MARKER`` = 1 (time 0).
+
+    :returns: the pymavlink message.
+    """
+    return mavlink.MAVLink_named_value_int_message(0, LOCKSTEP_MARKER.encode("ascii"), 1)
+
+
+def is_lockstep_marker(msg) -> bool:
+    """True if ``msg`` (a decoded pymavlink message) is the lockstep marker."""
+    if msg.get_type() != "NAMED_VALUE_INT":
+        return False
+    name = msg.name.decode("ascii", "replace") if isinstance(msg.name, bytes) else msg.name
+    return name.rstrip("\x00") == LOCKSTEP_MARKER and msg.value == 1

@@ -364,6 +364,15 @@ class PairLink:
         """
         self._send(collision(threat_id, threat, t_min, d_alt, d_horiz), gcs=True)
 
+    def send_own(self, msg, *, gcs: bool = True) -> None:
+        """One of the advisor's own messages (``link.announce``: its HEARTBEAT, the lockstep
+        marker) on every vehicle link, and to the ground station if ``gcs``.
+
+        :param msg: the message, as ``link.announce`` builds it.
+        :param gcs: to the ground station too.
+        """
+        self._send(msg, gcs=gcs)
+
     def listening(self) -> list[str]:
         """The UDP endpoints this link listens on, as ``udpin:HOST:PORT`` with the port the OS
         chose where 0 was asked for (so a peer can be pointed at it)."""

@@ -4,9 +4,12 @@ characters, MAVLink's limit): which way each vehicle turns, by its system id, an
     PA V1 turn LEFT, V2 turn RIGHT, miss 119 m     (engage)
     PA switch: V1 RIGHT V2 RIGHT                   (switch)
     PA clear of conflict: resume mission           (release)
+    PA no advisory V1-V2: speed ratio 0.43         (a refusal in front of a conflict)
 """
 
 from __future__ import annotations
+
+import re
 
 from advisor.physical.advisory import Advisory
 from advisor.physical.airframes import Recovery
@@ -56,3 +59,28 @@ def release_text(recovery: Recovery) -> str:
     :param recovery: the recovery action both vehicles take.
     """
     return f"PA clear of conflict: {_RECOVERY.get(recovery, str(recovery))}"[:50]
+
+
+_TOO_SLOW = re.compile(r"vehicle (\d+): ground speed (\S+) m/s is below")
+_RATIO = re.compile(r"speed ratio (\S+)")
+
+
+def no_advisory_text(adv: Advisory, sysids) -> str:
+    """The announcement of a conflict the advisor cannot advise on, e.g. "PA no advisory
+    V1-V2: speed ratio 0.43", "PA no advisory V1-V2: V2 too slow (0.3 m/s)", "PA no advisory
+    V1-V2: stale data from V2", or the advisory's error cut to fit.
+
+    :param adv: the refusing advisory (its ``error``, or its ``stale`` vehicles).
+    :param sysids: the pair's system ids.
+    """
+    head = "PA no advisory " + "-".join(f"V{s}" for s in sorted(sysids)) + ": "
+    err = adv.error or ""
+    if (m := _RATIO.search(err)) is not None:
+        why = f"speed ratio {float(m.group(1)):.2f}"
+    elif (m := _TOO_SLOW.search(err)) is not None:
+        why = f"V{m.group(1)} too slow ({m.group(2)} m/s)"
+    elif not err and adv.stale:
+        why = "stale data from " + ",".join(f"V{s}" for s in adv.stale)
+    else:
+        why = err
+    return (head + why)[:50]

@@ -8,8 +8,15 @@ deterministic and the advisor's clock is telemetry time only.
 Per cycle: the advisory; on ``engage`` both vehicles to GUIDED (their previous modes noted),
 COLLISION and STATUSTEXT; while in ``resolution`` the commands, which exist only when the
 states are fresh (the advisor's rule, checked again here); on ``switch`` a STATUSTEXT; on
-``release`` the recovery action (previous mode, AUTO, or stay). The recorder is fed data,
-never asked to decide.
+``release`` the recovery action (previous mode, AUTO, or stay). COLLISION goes out on each
+change into or within a conflict (traffic LOW, resolution HIGH) and once with threat NONE
+when the conflict ends, however it ends. A conflict the advisor refuses to advise on (speed
+ratio out of range, too slow, bad or stale data) is said in a WARNING STATUSTEXT once per
+onset of its reason (again when the reason changes or was absent ``NO_ADVICE_REPEAT_S``).
+Every refused cycle is counted by reason in the summary. The advisor's own HEARTBEAT goes
+out every ``HEARTBEAT_S`` of its clock (in lockstep: every 10 ticks, so runs repeat), and a
+lockstep run marks itself once at its first tick (``link.announce.lockstep_marker``: how
+``replay`` knows it). The recorder is fed data, never asked to decide.
 """
 
 from __future__ import annotations
@@ -20,16 +27,21 @@ from collections.abc import Callable
 
 from advisor.physical.advisory import Advisor, Advisory, AlertState
 from advisor.physical.airframes import Config, Recovery
-from link.announce import Severity, ThreatLevel
+from link.announce import Severity, ThreatLevel, heartbeat, lockstep_marker
 from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
 from link.pair import PairLink
 
-from .announcements import engage_text, release_text, switch_text
+from .announcements import engage_text, no_advisory_text, release_text, switch_text
 from .loop_summary import LoopSummary
 from .recorder import LinkStats
+from .refusals import CONFLICT
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
 FIRST_TICK_S = 30.0
+#: The advisor's HEARTBEAT period, s of its clock.
+HEARTBEAT_S = 1.0
+#: A refusal's reason absent this long (s) is announced again when it comes back.
+NO_ADVICE_REPEAT_S = 5.0
 
 
 class AdvisoryLoop:
@@ -79,6 +91,9 @@ class AdvisoryLoop:
         self._last_state: AlertState | None = None
         self._seen_both = False
         self._cycled_tick: int | None = None  # the lockstep tick (ns) last cycled
+        self._next_heartbeat = -math.inf  # the advisor's clock, s
+        self._no_advice: tuple[str, float] | None = None  # the reason said, last seen (s)
+        self._marked = False  # the lockstep marker sent
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.advisories: list[Advisory] = []
@@ -97,17 +112,18 @@ class AdvisoryLoop:
         t0 = time.perf_counter()
         states = [self.link.state(s) for s in self.sysids]
         present = [s for s in states if s is not None]
+        self._heartbeat(now, active=len(present) >= 2)
         if len(present) < 2:
             self._record_cycle(t0)
             return None
         if len(self.sysids) > 2:
             present = present[:2]
         adv = self.advisor.update(present, now)
-        if adv.error and (not self.summary.errors or self.summary.errors[-1] != adv.error):
-            self.summary.errors.append(adv.error)
+        refused = self.summary.refusals.advisory(adv, now)
         for sysid in adv.stale:
             self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1
         self._act(adv, now, present)
+        self._no_advisory(adv, now, refused, present)
         if self.recorder is not None:
             stats = LinkStats(
                 {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
@@ -138,6 +154,28 @@ class AdvisoryLoop:
         self.summary.cycles += 1
         self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
 
+    def _heartbeat(self, now: float, *, active: bool) -> None:
+        """The advisor's HEARTBEAT when one is due at ``now`` (s, its clock): ``active`` once
+        both vehicles are known, standby before."""
+        if now < self._next_heartbeat - 1e-6:
+            return
+        self.link.send_own(heartbeat(active))
+        late = now - self._next_heartbeat > HEARTBEAT_S  # the first, or after a pause
+        self._next_heartbeat = now + HEARTBEAT_S if late else self._next_heartbeat + HEARTBEAT_S
+
+    def _no_advisory(self, adv: Advisory, now: float, refused: str | None, states) -> None:
+        """A conflict without advice (reason ``refused``): said once per onset of the reason,
+        with a COLLISION of the threat."""
+        if refused is None or adv.state not in CONFLICT or adv.commands:
+            return
+        said = self._no_advice
+        self._no_advice = (refused, now)
+        if said is not None and said[0] == refused and now - said[1] < NO_ADVICE_REPEAT_S:
+            return
+        self.link.announce(no_advisory_text(adv, self.sysids), Severity.WARNING)
+        if adv.state is self._last_state and not adv.events:  # else ``_act`` sent it
+            self._collision(adv, {st.sysid: st for st in states})
+
     def _act(self, adv: Advisory, now: float, states) -> None:
         """Carry out one advisory: mode changes, announcements, and the commands."""
         by_id = {st.sysid: st for st in states}
@@ -146,9 +184,10 @@ class AdvisoryLoop:
         if "switch" in adv.events:
             self.summary.switches = adv.switches
             self.link.announce(switch_text(adv), Severity.WARNING)
-        announce = bool(adv.events) and adv.state in (AlertState.TRAFFIC, AlertState.RESOLUTION)
-        if announce or "release" in adv.events:
-            self._collision(adv, by_id)
+        was = self._last_state
+        changed = bool(adv.events) or adv.state is not was
+        if (adv.state in CONFLICT and changed) or (was in CONFLICT and adv.state not in CONFLICT):
+            self._collision(adv, by_id)  # a new threat level, or the threat cleared
         if "release" in adv.events:
             self._release(adv, now, by_id)
         if adv.state is AlertState.RESOLUTION and adv.commands:
@@ -188,7 +227,8 @@ class AdvisoryLoop:
         link.announce(engage_text(adv), Severity.WARNING)
 
     def _collision(self, adv: Advisory, by_id) -> None:
-        """COLLISION to the ground station about each vehicle's threat."""
+        """COLLISION to the ground station about each vehicle's threat (NONE out of conflict:
+        the threat cleared)."""
         threat = {
             AlertState.TRAFFIC: ThreatLevel.LOW,
             AlertState.RESOLUTION: ThreatLevel.HIGH,
@@ -248,6 +288,9 @@ class AdvisoryLoop:
         """A cycle at the latest tick's time, the ticks answered after it; None while the
         simulator is held (until both vehicles are known) or the tick repeats one already
         cycled (the simulator resends a tick it waits for: one cycle per instant)."""
+        if not self._marked:  # this run is lockstep: the tlog says so (for replay)
+            self.link.send_own(lockstep_marker(), gcs=False)
+            self._marked = True
         latest = max(t.ts1 for t in ticks)
         if latest == self._cycled_tick:
             for t in ticks:

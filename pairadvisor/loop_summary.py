@@ -7,11 +7,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .refusals import Refusals
+
 
 @dataclass
 class LoopSummary:
     """What the run looked like from the advisor's side. ``stale_cycles``: by system id, the
-    cycles in which that vehicle's state was too old (or too far ahead) to act on."""
+    cycles in which that vehicle's state was too old (or too far ahead) to act on;
+    ``refusals``: every cycle that gave no advice, by reason (``pairadvisor.refusals``)."""
 
     strategy: str | None = None
     tie_break: bool | None = None
@@ -30,11 +33,13 @@ class LoopSummary:
     cycle_ms: list[float] = field(default_factory=list)
     states: list[str] = field(default_factory=list)
     link: dict = field(default_factory=dict)
-    errors: list[str] = field(default_factory=list)
+    refusals: Refusals = field(default_factory=Refusals)
     min_believed_range_m: float = math.inf
 
     def to_dict(self) -> dict:
-        """The summary as JSON-ready values (cycle times as p50 and p99, ms)."""
+        """The summary as JSON-ready values (cycle times as p50 and p99, ms; ``errors`` the
+        first message of each reason that was an advisory error, ``refusals`` every reason's
+        count, first and last time, last message and cycles in conflict)."""
         ms = np.array(self.cycle_ms) if self.cycle_ms else np.array([math.nan])
         return {
             "strategy": self.strategy,
@@ -55,5 +60,6 @@ class LoopSummary:
             "cycle_ms_p99": float(np.percentile(ms, 99)),
             "states": self.states,
             "link": self.link,
-            "errors": self.errors[:20],
+            "errors": self.refusals.errors(),
+            "refusals": self.refusals.to_dict(),
         }

@@ -55,6 +55,7 @@ _DEMO_ALL = (
     "link",
     "sim",
     "errors",
+    "refusals",
 )
 
 #: ``run --json``, in order.
@@ -75,6 +76,7 @@ _RUN = (
     "states",
     "link",
     "errors",
+    "refusals",
     "engage_time_s",
     "min_believed_range_m",
     "recording",
@@ -89,6 +91,7 @@ _EVAL_ROW = (
     "ideal_miss_m",
     "predicted_miss_m",
     "switches",
+    "refusals",
 )
 
 
@@ -104,9 +107,12 @@ class EncounterResult:
     ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, ``stale_cycles``
     (by system id: the cycles its state was too old to act on), the cycle time
     percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
-    ``states`` in order, the ``link`` counters, ``errors`` (at most 20), and the ``recording``
-    (.rrd) and ``tlog`` paths (None when not recorded). ``min_believed_range_m`` (m, None when
-    never seen) is reported by ``run`` only.
+    ``states`` in order, the ``link`` counters, ``errors`` (the first message of each reason
+    that was an advisory error), ``refusals`` (every cycle that gave no advice, by reason:
+    ``count``, ``first_s`` and ``last_s``, the last full ``message`` and how many of them were
+    ``in_conflict``, in traffic or resolution; ``pairadvisor.refusals``), and the
+    ``recording`` (.rrd) and ``tlog`` paths (None when not recorded).
+    ``min_believed_range_m`` (m, None when never seen) is reported by ``run`` only.
 
     The truth of a demo: ``achieved_miss_m`` (m, the closest approach while the advisory held),
     ``min_separation_m`` and ``time_of_min_s`` over the whole run, ``expected_strategy`` of the
@@ -143,6 +149,7 @@ class EncounterResult:
     required_miss_m: float | None = None
     sim: dict[str, Any] | None = None
     stale_cycles: dict[str, int] = field(default_factory=dict)
+    refusals: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def simulated(self) -> bool:
@@ -191,7 +198,8 @@ class EvalResult:
     runs: list[EncounterResult]
 
     def to_dict(self) -> dict[str, Any]:
-        """``eval --json``: the totals and six keys of each encounter."""
+        """``eval --json``: the totals and seven keys of each encounter (``refusals`` the
+        last)."""
         return {
             "n": self.n,
             "faults": self.faults,

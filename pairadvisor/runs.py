@@ -224,6 +224,11 @@ def _encounter(
         **_loop_fields(d),
         engage_time_s=since(d["engage_time_s"]),
         release_time_s=since(d["release_time_s"]),
+        refusals={
+            k: r
+            | {"first_s": round(since(r["first_s"]), 3), "last_s": round(since(r["last_s"]), 3)}
+            for k, r in d["refusals"].items()
+        },
         recording=None if rrd is None else str(rrd),
         tlog=None if tlog_path is None else str(tlog_path),
         scenario=scenario.name,
@@ -324,6 +329,7 @@ def run_advisor(
         min_believed_range_m=(
             s.min_believed_range_m if math.isfinite(s.min_believed_range_m) else None
         ),
+        refusals=d["refusals"],
     )
 
 

@@ -151,8 +151,9 @@ def print_encounter(r: EncounterResult, out: TextIO) -> None:
     w(f"over {r.cycles} cycles\n")
     if r.recording:
         w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
-    for e in r.errors:
-        w(f"note       {e}\n")
+    for why in r.refusals.values():
+        n, hot = why["count"], why["in_conflict"]
+        w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
 
 
 def print_eval(r: EvalResult, out: TextIO) -> None:
