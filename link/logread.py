@@ -14,11 +14,13 @@ from pathlib import Path
 
 from advisor.formats.tlog import open_tlog, packet_msgid
 
+from .announce import is_lockstep_marker
 from .mavlink import mavlink
 from .modes import kind_of
 
 _HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
 _TIMESYNC = mavlink.MAVLINK_MSG_ID_TIMESYNC
+_NAMED_VALUE_INT = mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT
 
 
 @dataclass
@@ -118,22 +120,23 @@ def vehicles_in(
 
 @dataclass
 class LogSurvey:
-    """A first pass over a whole log (HEARTBEAT and TIMESYNC only).
+    """A first pass over a whole log (HEARTBEAT, TIMESYNC and NAMED_VALUE_INT only).
 
     :param vehicles: system id → airframe kind of every vehicle (see ``vehicles_in``), in the
         order first heard.
     :param start_s: the earliest record's time (unix s), None for an empty log.
     :param end_s: the latest record's time (unix s).
-    :param own_tick_answers: TIMESYNC answers from ``own_sysid`` whose ``tc1`` equals the
-        request's ``ts1`` (within 1 µs): the answerer's clock *was* the requester's, which is
-        how this project's advisor answers the simulator's ticks in a lockstep run.
+    :param lockstep_markers: lockstep markers (``link.announce.lockstep_marker``) from
+        ``own_sysid``: this project's advisor sends one at the first tick of a lockstep run.
+        (Logs older than the marker were told by TIMESYNC answers with ``tc1 == ts1``; that
+        rule is gone: it cannot tell a lockstep run from any answerer that echoes the clock.)
     :param requests: TIMESYNC requests (``tc1 == 0``) from the vehicles.
     """
 
     vehicles: dict[int, str]
     start_s: float | None
     end_s: float | None
-    own_tick_answers: int
+    lockstep_markers: int
     requests: int
 
     @property
@@ -145,25 +148,25 @@ class LogSurvey:
 
 
 def survey(path: str | Path, *, own_sysid: int) -> LogSurvey:
-    """The vehicles, the time span and the lockstep marker of the tlog at ``path``.
+    """The vehicles, the time span and the lockstep markers of the tlog at ``path``.
 
     :param path: the tlog file.
-    :param own_sysid: the advisor's system id (never a vehicle; its TIMESYNC answers counted).
+    :param own_sysid: the advisor's system id (never a vehicle; its lockstep markers counted).
     :returns: the ``LogSurvey``.
     """
-    log = TlogMessages(path, msgids={_HEARTBEAT, _TIMESYNC})
+    log = TlogMessages(path, msgids={_HEARTBEAT, _TIMESYNC, _NAMED_VALUE_INT})
     found: dict[int, str] = {}
-    answers = requests = 0
+    markers = requests = 0
     for e in log:
         m = e.msg
         if e.kind == "HEARTBEAT":
             if m.autopilot != mavlink.MAV_AUTOPILOT_INVALID and e.sysid != own_sysid:
                 found.setdefault(e.sysid, kind_of(m.type == mavlink.MAV_TYPE_FIXED_WING))
+        elif e.kind == "NAMED_VALUE_INT":
+            markers += e.sysid == own_sysid and is_lockstep_marker(m)
         elif m.tc1 == 0:
             requests += e.sysid != own_sysid
-        elif e.sysid == own_sysid and abs(int(m.tc1) - int(m.ts1)) <= 1000:
-            answers += 1
-    return LogSurvey(found, log.first_s, log.last_s, answers, requests)
+    return LogSurvey(found, log.first_s, log.last_s, markers, requests)
 
 
 def statustext(msg) -> str | None:

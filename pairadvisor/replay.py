@@ -7,15 +7,18 @@ chooses a pair, otherwise every pair is examined (one ``Advisor`` each, ``replay
 the summary says which pair it resolves and why. Without an airframe file, fixed wings get the
 example trainer's limits and multirotors the quad's.
 
-The clock. A lockstep run of this project is recognised by its marker: the advisor (system
-250) answers each of the simulator's TIMESYNC ticks with its own clock equal to the tick's
-(``tc1 == ts1``, ``link.logread.survey``). Then cycles run at the ticks, the states are timed
-as the live link timed them, and the advisories are those of the live run, cycle for cycle.
-Any other log — ArduPilot sends TIMESYNC requests too, every ~10 s — cycles every 0.1 s of
-the log's own receipt clock, from its first record, and each state is timed by its receipt in
-the log: vehicle clocks (SYSTEM_TIME, time_boot_ms) that lag or lead the receive clock never
-make a state stale, and no age is negative (a cycle only sees what was received before it).
-How far each vehicle's SYSTEM_TIME is from the receive clock is measured and reported.
+The clock. A lockstep run of this project is recognised by its marker only: the advisor
+(system 250) sends NAMED_VALUE_INT ``PA_LOCK`` = 1 at its first tick (``link.announce``,
+``link.logread.survey``). Then cycles run at the ticks, the states are timed as the live link
+timed them, and the advisories are those of the live run, cycle for cycle. Any other log —
+ArduPilot sends TIMESYNC requests too, every ~10 s; and a log with TIMESYNC answers whose
+``tc1`` equals ``ts1`` but no marker, which older runs of the project were told by, is not
+taken for lockstep either (that rule is dropped) — cycles every 0.1 s of the log's own
+receipt clock, from its first record (a silence over ``SILENCE_S`` skipped), and each state
+is timed by its receipt in the log: vehicle clocks (SYSTEM_TIME, time_boot_ms) that lag or
+lead the receive clock never make a state stale, and no age is negative (a cycle only sees
+what was received before it). How far each vehicle's SYSTEM_TIME is from the receive clock
+is measured and reported.
 A GLOBAL_POSITION_INT at exactly (0, 0) is ArduPilot's "no fix yet" and not a position.
 
 What the live advisor sent (its commands and STATUSTEXT, system 250) is read too, and
@@ -52,6 +55,10 @@ from .results import ReplayResult
 from .runs import RunError
 
 CYCLE_S = 0.1
+#: A silence in a log longer than this (s) is skipped, not cycled through (the cycles resume
+#: at the next record): records stamped before a clock existed (0, in 1970) never make a
+#: replay cycle for decades of log time.
+SILENCE_S = 60.0
 #: A SYSTEM_TIME within this of the receive clock (s) is said to agree with it.
 CLOCK_AGREES_S = 0.25
 
@@ -97,7 +104,7 @@ def _merged_survey(paths: list[Path]) -> LogSurvey:
         vehicles,
         min(starts) if starts else None,
         max(ends) if ends else None,
-        sum(f.own_tick_answers for f in parts) if len(parts) == 1 else 0,
+        sum(f.lockstep_markers for f in parts) if len(parts) == 1 else 0,
         sum(f.requests for f in parts),
     )
 
@@ -188,7 +195,7 @@ class _Replay:
         self.receipt: dict[int, float] = {}  # log time of each vehicle's latest position
         self.clock_offsets: dict[int, list[float]] = {s: [] for s in sysids}
         self.live = {"commands": 0, "statustext": [], "first_command_s": None}
-        self.lockstep = found.own_tick_answers > 0
+        self.lockstep = found.lockstep_markers > 0
         self.last_ts1: int | None = None
         self.updated = False
         self.next_cycle = found.start_s
@@ -196,10 +203,14 @@ class _Replay:
         self.now = math.nan
         self.foreign = 0
         self.no_fix = 0
+        self.silences = 0
 
     def feed(self, entry) -> None:
         """One decoded log entry (``link.logread.LogEntry``)."""
         if not self.lockstep and self.next_cycle is not None:
+            if entry.time_s - self.next_cycle > SILENCE_S:
+                self.silences += 1
+                self.next_cycle = entry.time_s
             while entry.time_s >= self.next_cycle:  # before this entry is known
                 self._cycle(self.next_cycle, self.next_cycle)
                 self.next_cycle += CYCLE_S
@@ -262,7 +273,7 @@ class _Replay:
     def clock_note(self) -> str:
         """How the states were timed, and each vehicle's SYSTEM_TIME against the log."""
         if self.lockstep:
-            return "lockstep ticks (the advisor's tick answers in the log mark a lockstep run)"
+            return "lockstep ticks (the advisor's lockstep marker PA_LOCK is in the log)"
         parts = []
         for s, offs in self.clock_offsets.items():
             if not offs:
@@ -272,4 +283,6 @@ class _Replay:
             way = "ahead of" if off > 0 else "behind"
             agrees = "agrees" if abs(off) <= CLOCK_AGREES_S else "disagrees"
             parts.append(f"vehicle {s}'s SYSTEM_TIME is {abs(off):.2f} s {way} it ({agrees})")
+        if self.silences:
+            parts.append(f"{self.silences} silence(s) over {SILENCE_S:g} s skipped")
         return "states timed by their receipt in the log; " + "; ".join(parts)
