@@ -64,6 +64,7 @@ def summarise(rp, chosen: PairRun, why: str, path, out, *, messages: int) -> Rep
         pair_reason=why,
         advised=chosen.slots - chosen.refused.total(),
         refused=chosen.refused.counts(),
+        refusals=chosen.refused.to_dict(since=start),
         engage_s=None if engaged is None else round(engaged.log_t - start, 3),
         engage_utc=None if engaged is None else utc(engaged.log_t),
         timeline=timeline(chosen, start),

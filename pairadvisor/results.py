@@ -226,7 +226,8 @@ class ReplayResult:
     Added for logs of others: every vehicle (``vehicles_found``), the log's start
     (``start_utc``) and ``duration_s`` (s), how the states were timed (``clock_note``), why
     this pair was resolved (``pair_reason``), its cycles ``advised`` and ``refused`` (count by
-    reason), its engagement in seconds since the log's start (``engage_s``) and UTC
+    reason; ``refusals`` the same reasons as ``run`` gives them, times in seconds since the
+    log's start), its engagement in seconds since the log's start (``engage_s``) and UTC
     (``engage_utc``), its ``timeline`` of events (``event``, ``t_s`` since the start, ``utc``),
     every pair examined (``pairs``: system ids, first conflict time and state, closest
     believed range in m, engagement, states, refusals) and those in conflict (``conflicts``),
@@ -253,6 +254,7 @@ class ReplayResult:
     pair_reason: str = ""
     advised: int = 0
     refused: dict[str, int] = field(default_factory=dict)
+    refusals: dict[str, dict[str, Any]] = field(default_factory=dict)
     engage_s: float | None = None
     engage_utc: str | None = None
     timeline: list[dict[str, Any]] = field(default_factory=list)

@@ -202,6 +202,7 @@ def test_replay_knows_the_lockstep_run_by_its_marker_only(refused_run, tmp_path)
     assert r.clock == "lockstep ticks" and r.states == d["states"]
     key, live = _speed_ratio(d["refusals"])
     assert r.refused[key] == live["count"]  # one implementation counts both, cycle for cycle
+    assert r.refusals[key]["in_conflict"] == live["in_conflict"]
     # the same log without the marker: TIMESYNC answers with tc1 == ts1 are no longer a mark
     bare = tmp_path / "bare.tlog"
     _without_marker(tlog, bare)
