@@ -20,11 +20,15 @@ from pathlib import Path
 import pytest
 
 from advisor.formats.tlog import TlogWriter, open_tlog, packet_msgid
+from advisor.physical.advisory import Advisory, AlertState
+from advisor.physical.encounter import too_slow_reason
+from advisor.synthesis.domain import SPEED_RATIO_MESSAGE
 from link.announce import heartbeat, is_lockstep_marker, lockstep_marker
 from link.logread import TlogMessages, survey, vehicles_in
 from link.mavlink import Identity, mavlink
 from link.pair import OWN_SYSID
 from link.telemetry import LinkVehicle, decode
+from pairadvisor.announcements import no_advisory_text
 from pairadvisor.loop import AdvisoryLoop
 from pairadvisor.refusals import Refusals
 from pairadvisor.replay import replay
@@ -239,3 +243,22 @@ def test_lockstep_marker_round_trip():
     msg = mavlink.MAVLink(None).decode(bytearray(me.pack(lockstep_marker())))
     assert is_lockstep_marker(msg)
     assert re.fullmatch(r"PA_LOCK", msg.name)
+
+
+@pytest.mark.parametrize(
+    ("error", "stale", "text"),
+    [
+        (SPEED_RATIO_MESSAGE.format(nu=0.4321), (), "PA no advisory V1-V2: speed ratio 0.43"),
+        (too_slow_reason(2, 0.31), (), "PA no advisory V1-V2: V2 too slow (0.31 m/s)"),
+        (None, (2,), "PA no advisory V1-V2: stale data from V2"),
+        ("vehicle 1: ground speed 120 m/s is not plausible", (), None),
+    ],
+)
+def test_the_no_advisory_words_fit_a_statustext(error, stale, text):
+    adv = Advisory(0.0, AlertState.TRAFFIC, error=error, stale=stale)
+    said = no_advisory_text(adv, [2, 1])
+    assert len(said) <= 50
+    if text is None:  # anything else: the advisory's own words, cut to fit
+        assert said == ("PA no advisory V1-V2: " + error)[:50]
+    else:
+        assert said == text
