@@ -235,8 +235,9 @@ def print_sitl(r: SitlResult, out: TextIO) -> None:
     w(f"cycle      p50 {r.cycle_ms_p50:.2f} ms, p99 {r.cycle_ms_p99:.2f} ms\n")
     if r.recording:
         w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
-    for e in r.errors:
-        w(f"note       {e}\n")
+    for why in r.refusals.values():
+        n, hot = why["count"], why["in_conflict"]
+        w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
 
 
 def _num(x) -> str:

@@ -25,7 +25,8 @@ class SitlResult:
     """One SITL encounter. The advisor's side as in ``demo``: ``strategy``, ``tie_break``,
     ``unresolved_miss_m``/``predicted_miss_m``/``ideal_miss_m`` (m, at the engagement),
     ``engage_time_s``/``release_time_s`` (s from the arming), ``switches``,
-    ``stale_commands``, ``commands_sent``, ``cycle_ms_p50``/``p99``, ``states``, ``errors``.
+    ``stale_commands``, ``commands_sent``, ``cycle_ms_p50``/``p99``, ``states``, ``errors``,
+    ``refusals`` (the cycles without advice by reason, times from the arming).
     SITL's truth: ``achieved_miss_m`` (m, closest approach of SIMSTATE positions from the
     engagement to ``RELEASE_HOLD_S`` after the release), ``min_separation_m`` and
     ``time_of_min_s`` over the whole flight, and ``sitl``: per vehicle its kind, ArduPilot
@@ -52,6 +53,7 @@ class SitlResult:
     states: list[str]
     recording: str | None
     errors: list[str]
+    refusals: dict = field(default_factory=dict)
     sitl: dict = field(default_factory=dict)
     advisor: dict = field(default_factory=dict)
 
@@ -95,9 +97,22 @@ class SitlResult:
             states=summary.get("states", []),
             recording=summary.get("recording"),
             errors=summary.get("errors", []),
+            refusals=_refusals_since(summary.get("refusals", {}), t0),
             sitl={"isolation": how, "vehicles": vehicles},
             advisor=summary,
         )
+
+
+def _refusals_since(refusals: dict, t0: float) -> dict:
+    """The advisor's refusals by reason with their first/last times from the arming (s)."""
+    out = {}
+    for key, why in refusals.items():
+        why = dict(why)
+        for k in ("first_s", "last_s"):
+            if isinstance(why.get(k), float):
+                why[k] = why[k] - t0
+        out[key] = why
+    return out
 
 
 def _vehicle(ln, kind: str, commands: list[tuple[float, float]], t0: float) -> dict:
