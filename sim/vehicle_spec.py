@@ -14,6 +14,11 @@ would be taken from (``[airframes.NAME]`` tables, units in the key names, angles
     yaw_accel_dps2 = 90.0         # or yaw_time_constant_s
     max_accel_mps2 = 2.5          # horizontal acceleration (WPNAV_ACCEL); 2.5 when absent
 
+A fixed wing may also give ``loiter_radius_m`` (ArduPlane's WP_LOITER_RAD: the GUIDED loiter
+when no attitude target is in force, ``sim.guided``; 60 when absent, negative for
+counter-clockwise). It is the simulator's key only: the advisor's airframe reader refuses it,
+so it goes in simulator-only airframe text (``spec_named``'s ``text``) or the spec itself.
+
 Only the data is shared with the advisor: this module parses the text with ``tomllib`` itself
 and never uses the advisor's airframe model, so that a mistake there (units, g, a sign) is not
 repeated in the simulator's truth. Keys the simulator does not need (``command``,
@@ -37,6 +42,10 @@ G_MPS2 = 9.80665
 #: default WPNAV_ACCEL, 250 cm/s², which limits GUIDED's velocity shaping.
 DEFAULT_MAX_ACCEL_MPS2 = 2.5
 
+#: A fixed wing's loiter radius when its table gives none (m): ArduPlane's default
+#: WP_LOITER_RAD, 60 m, clockwise seen from above (negative: counter-clockwise).
+DEFAULT_LOITER_RADIUS_M = 60.0
+
 FIXED_WING = "fixed_wing"
 MULTIROTOR = "multirotor"
 
@@ -51,6 +60,9 @@ class VehicleSpec:
     (yaw-acceleration limit, rad/s²) or ``yaw_time_constant_s`` (s), and
     ``max_accel_mps2``, the limit of its horizontal acceleration (m/s²; the velocity is
     controlled apart from the yaw, as in ArduCopter's GUIDED), which a fixed wing ignores.
+    ``loiter_radius_m`` is a fixed wing's GUIDED loiter radius (m, at least 1 m in size;
+    positive clockwise seen from above, negative counter-clockwise: ArduPlane's
+    WP_LOITER_RAD), which a multirotor ignores.
     """
 
     name: str
@@ -62,6 +74,7 @@ class VehicleSpec:
     yaw_accel_rps2: float | None = None
     yaw_time_constant_s: float | None = None
     max_accel_mps2: float = DEFAULT_MAX_ACCEL_MPS2
+    loiter_radius_m: float = DEFAULT_LOITER_RADIUS_M
 
     def __post_init__(self) -> None:
         if self.kind == FIXED_WING:
@@ -85,6 +98,10 @@ class VehicleSpec:
             raise VehicleSpecError(f"airframe {self.name!r}: the response must be positive")
         if not self.max_accel_mps2 > 0.0:
             raise VehicleSpecError(f"airframe {self.name!r}: max_accel_mps2 must be positive")
+        if not abs(self.loiter_radius_m) >= 1.0:  # ArduPlane takes |WP_LOITER_RAD| <= 1 as unset
+            raise VehicleSpecError(
+                f"airframe {self.name!r}: loiter_radius_m must be >= 1 m in size"
+            )
 
     @property
     def is_fixed_wing(self) -> bool:
@@ -135,7 +152,7 @@ class VehicleSpec:
 _FIXED_WING_KEYS = {"max_bank_deg": "max_bank_rad", "roll_rate_dps": "roll_rate_rps"}
 _MULTIROTOR_KEYS = {"max_yaw_rate_dps": "max_yaw_rate_rps", "yaw_accel_dps2": "yaw_accel_rps2"}
 _SECONDS_KEYS = ("roll_time_constant_s", "yaw_time_constant_s")
-_SI_KEYS = ("max_accel_mps2",)
+_SI_KEYS = ("max_accel_mps2", "loiter_radius_m")
 
 
 def _number(name: str, key: str, value: Any) -> float:
@@ -150,9 +167,9 @@ def spec_from_table(name: str, table: Mapping[str, Any]) -> VehicleSpec:
 
     ``name``: the airframe's name (NAME), used in the spec and in error messages. ``table``:
     its keys; ``*_deg``, ``*_dps`` and ``*_dps2`` are converted to rad, rad/s and rad/s², the
-    ``*_time_constant_s`` kept in s and ``max_accel_mps2`` in m/s², ``kind`` read as text,
-    others ignored. Raises ``VehicleSpecError`` for a non-numeric value or an inconsistent
-    spec."""
+    ``*_time_constant_s`` kept in s, ``max_accel_mps2`` in m/s² and ``loiter_radius_m`` in m,
+    ``kind`` read as text, others ignored. Raises ``VehicleSpecError`` for a non-numeric
+    value or an inconsistent spec."""
     fields: dict[str, float] = {}
     for key, field in (_FIXED_WING_KEYS | _MULTIROTOR_KEYS).items():
         if key in table:
