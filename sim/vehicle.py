@@ -22,14 +22,19 @@ Behaviour copied from ArduPilot (field notes):
   hold that pitch and yaw, the simulator holds its altitude anyway); a multirotor flies
   SET_POSITION_TARGET_LOCAL_NED's velocity and feed-forward acceleration
   (``sim.targets.copter_target``) and, apart from them, its yaw rate (``sim.dynamics``). A
-  target not refreshed for 3 s (GUID_TIMEOUT) lapses: the wing levels; the multirotor's
-  velocity target becomes zero, it decelerates and stops, and its yaw rate stops;
+  target not refreshed for 3 s (GUID_TIMEOUT) lapses (``sim.guided``): without one in force
+  (lapsed, or none since entering GUIDED) a fixed wing loiters round the point where it
+  entered GUIDED at its ``loiter_radius_m`` (WP_LOITER_RAD, sign = direction), banking
+  within its limit; the multirotor's velocity target becomes zero, it decelerates and
+  stops, and its yaw rate stops. A mode change to the mode already flown changes nothing
+  (ArduPlane's ``set_mode`` returns early): the target and the entry point stay;
 - AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
 - HEARTBEAT, EXTENDED_SYS_STATE (landed state IN_AIR: they are flying) among the streams;
 - TIMESYNC requests are answered; messages addressed to another system are ignored.
 
 Simplifications, stated: a fixed wing's speed is constant, no altitude control (altitude
-held), no wind.
+held), no wind; the GUIDED loiter is the simulator's own guidance law, not ArduPlane's L1
+(``sim.guided`` states its model and simplifications).
 """
 
 from __future__ import annotations
@@ -42,9 +47,9 @@ from link.mavlink import Identity, mavlink
 from link.modes import auto_mode, guided_mode
 
 from .dynamics import VehicleModel
+from .guided import fly_guided
 from .targets import STOP, CopterTarget, copter_target, plane_attitude_axes, quaternion_roll
 
-GUIDED_TIMEOUT_S = 3.0
 LOOP_RATE_HZ = 50  # ArduPlane's default SCHED_LOOP_RATE
 STEER_GAIN = 0.6  # 1/s: turn-rate command per radian of course error in AUTO
 DEFAULT_INTERVALS_S = {  # ArduPilot-like default stream rates (low; clients ask for more)
@@ -100,6 +105,7 @@ class SimVehicle:
         self.identity = Identity(self.sysid, 1)
         self._next_due = {k: 0.0 for k in self.intervals}
         self._target: tuple[float, float] | CopterTarget | None = None  # (roll, t) | copter
+        self._entry: tuple[float, float] | None = None  # where it entered GUIDED (n, e m)
         self._wp = 0
         self.home = self.model.plane.from_ned([self.model.north_m, self.model.east_m, 0.0])
         self.counts = {"foreign": 0, "handled": 0, "attitude_pitch_yaw": 0}
@@ -127,8 +133,7 @@ class SimVehicle:
         if kind == "COMMAND_LONG":
             return self._command(msg, now_s)
         if kind == "SET_MODE":  # ArduPilot acknowledges it as "command" SET_MODE (11)
-            self.mode = int(msg.custom_mode)
-            self._target = None
+            self._set_mode(int(msg.custom_mode))
             return [self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, mavlink.MAV_RESULT_ACCEPTED, msg)]
         if kind == "SET_ATTITUDE_TARGET" and self.fixed_wing and self.in_guided:
             roll, pitch, yaw = plane_attitude_axes(int(msg.type_mask))
@@ -149,6 +154,14 @@ class SimVehicle:
             return [self.identity.pack(mavlink.MAVLink_timesync_message(t_ns, msg.ts1))]
         return []
 
+    def _set_mode(self, mode: int) -> None:
+        """A mode change as ArduPilot makes it: none to the mode flown; entering a mode drops
+        the GUIDED target (``Mode::enter``), entering GUIDED notes where (the loiter centre)."""
+        if mode != self.mode:
+            self.mode, self._target, self._entry = mode, None, None
+            if self.in_guided:
+                self._entry = (self.model.north_m, self.model.east_m)
+
     def _ack(self, command: int, result: int, msg) -> bytes:
         return self.identity.pack(
             mavlink.MAVLink_command_ack_message(
@@ -160,8 +173,7 @@ class SimVehicle:
         c = int(msg.command)
         ok = mavlink.MAV_RESULT_ACCEPTED
         if c == mavlink.MAV_CMD_DO_SET_MODE:
-            self.mode = int(msg.param2)
-            self._target = None
+            self._set_mode(int(msg.param2))
             return [self._ack(c, ok, msg)]
         if c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             return self._set_interval(msg, now_s)
@@ -226,15 +238,20 @@ class SimVehicle:
     def control(self, now_s: float) -> None:
         """Set the model's control target from the mode (called before each physics step).
 
-        ``now_s``: simulator time (s), against which a GUIDED target lapses after
-        ``GUIDED_TIMEOUT_S`` and a multirotor's velocity target is projected. In AUTO it
-        steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course error,
-        limited to the maximum turn rate; a multirotor's velocity at its starting speed turns
-        at that rate, its nose with it); other modes fly straight. Returns nothing."""
+        ``now_s``: simulator time (s), against which a GUIDED target lapses (after
+        ``sim.guided.GUIDED_TIMEOUT_S``) and a multirotor's velocity target is projected. In
+        AUTO it steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course
+        error, limited to the maximum turn rate; a multirotor's velocity at its starting
+        speed turns at that rate, its nose with it); in GUIDED it flies the target in force,
+        else loiters round the entry point or stops (``sim.guided.fly_guided``); other modes
+        fly straight. Returns nothing."""
         m = self.model
         if self.in_guided:
-            self._guided(now_s)
+            if self._entry is None:  # the mode was set directly, not by a message: from here
+                self._entry = (m.north_m, m.east_m)
+            self._target = fly_guided(m, self._target, self._entry, now_s)
             return
+        self._entry = None
         if self.in_auto and self._wp < len(self.mission):
             wp = self.mission[self._wp]
             dn, de = wp.north_m - m.north_m, wp.east_m - m.east_m
@@ -255,22 +272,6 @@ class SimVehicle:
         m.command(0.0)
         if not self.fixed_wing:
             m.command_velocity(None)  # straight on at the velocity it has
-
-    def _guided(self, now_s: float) -> None:
-        """GUIDED: the target while fresh; after ``GUIDED_TIMEOUT_S`` (or before any) the wing
-        levels, the multirotor's velocity target is zero (it stops) and its yaw rate too."""
-        m, t = self.model, self._target
-        stamp = None if t is None else t[-1] if self.fixed_wing else t.time_s
-        if stamp is None or now_s - stamp > GUIDED_TIMEOUT_S:
-            self._target = None
-            m.command(0.0)
-            if not self.fixed_wing:
-                m.command_velocity((0.0, 0.0))
-        elif self.fixed_wing:
-            m.command(t[0])
-        else:
-            m.command(t.yaw_rate)
-            m.command_velocity(t.velocity_at(now_s), (t.an, t.ae))
 
     # --- outgoing ------------------------------------------------------------------------
 
