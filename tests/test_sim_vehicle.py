@@ -171,8 +171,12 @@ def test_attitude_targets_only_in_guided_and_they_lapse_after_3_s(plane):
     assert plane.model.target == pytest.approx(math.radians(45))
     plane.control(3.9)
     assert plane.model.target == pytest.approx(math.radians(45))
-    plane.control(4.1)  # 3.1 s after the last target: lapsed, wings level
-    assert plane.model.target == 0.0
+    # 3.1 s after the last target: lapsed, it loiters round where it entered GUIDED (60 m,
+    # clockwise): put on that circle, flying along it, it banks for a 60 m right turn
+    m = plane.model
+    m.north_m, m.course = m.north_m + 60.0, 0.5 * math.pi
+    plane.control(4.1)
+    assert m.target == pytest.approx(math.atan(m.speed_mps**2 / (9.80665 * 60.0)), abs=1e-9)
 
 
 def test_copter_follows_velocity_and_yaw_rate(copter):
