@@ -12,6 +12,9 @@ Modules:
   multirotor's velocity controlled apart from its yaw, as ArduCopter's GUIDED does);
 - ``targets``: GUIDED targets read by ArduPilot's own rules (ArduPlane's attitude type mask,
   ArduCopter's velocity + acceleration + yaw rate);
+- ``guided``: GUIDED without a target in force (ArduPlane loiters round where it entered
+  GUIDED at the spec's ``loiter_radius_m``, by the simulator's own guidance law; ArduCopter
+  stops) and the 3 s lapse of a target;
 - ``vehicle``: ``SimVehicle``, a ``VehicleModel`` as a MAVLink 2 system (modes, GUIDED
   targets, AUTO missions, telemetry streams), without sockets;
 - ``scenarios``: the named encounters and seeded random ones;
