@@ -189,6 +189,8 @@ REPLAY_MSGIDS = frozenset(
         "SYSTEM_TIME",
         "GLOBAL_POSITION_INT",
         "ATTITUDE",
+        "EKF_STATUS_REPORT",
+        "GPS_RAW_INT",
         "TIMESYNC",
         "STATUSTEXT",
         *sorted(COMMAND_KINDS),

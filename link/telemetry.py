@@ -47,8 +47,12 @@ class LinkVehicle:
 
     Times are on the advisor's clock in seconds; ``gpi`` is (boot s, lat deg, lon deg, alt m,
     vn, ve, vd m/s, heading cdeg) and ``att`` (boot s, roll rad, yaw rate rad/s). ``fixed_wing``
-    is None until a HEARTBEAT from the vehicle's autopilot arrives. ``no_fix``: positions at
-    exactly (0, 0) — ArduPilot's "no position estimate yet" — not taken as positions.
+    is None until a HEARTBEAT from the vehicle's autopilot arrives. ``no_fix``: positions not
+    taken as positions — at exactly (0, 0), or while the vehicle says it has never had an
+    absolute horizontal position (``absolute``: None until EKF_STATUS_REPORT or GPS_RAW_INT
+    says; False while its EKF lacks EKF_POS_HORIZ_ABS and no 3D fix was seen; True, for good,
+    once either was). ArduPilot reports dead-reckoned positions near (0, 0) before its first
+    GPS fix (0.0003°, -0.00006° on SITL): two such vehicles looked 50 m apart, in conflict.
     """
 
     sysid: int
@@ -73,6 +77,7 @@ class LinkVehicle:
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
     no_fix: int = 0
+    absolute: bool | None = None
 
     @property
     def recv_offset(self) -> float | None:
@@ -161,7 +166,8 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
 
     :param v: the vehicle the message came from.
     :param msg: a decoded pymavlink message (HEARTBEAT, EXTENDED_SYS_STATE, SYSTEM_TIME,
-        GLOBAL_POSITION_INT and ATTITUDE are used, anything else is ignored).
+        EKF_STATUS_REPORT, GPS_RAW_INT, GLOBAL_POSITION_INT and ATTITUDE are used, anything
+        else is ignored).
     :param now: the advisor's clock at receipt, s.
     """
     kind = msg.get_type()
@@ -182,11 +188,16 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
             # in whole µs first: the same clock gives the same offset from every message
             v.boot_offset = (msg.time_unix_usec - msg.time_boot_ms * 1000) * 1e-6
         v.choose_clock()
+    elif kind == "EKF_STATUS_REPORT" and not v.absolute:
+        v.absolute = bool(msg.flags & mavlink.EKF_POS_HORIZ_ABS)
+    elif kind == "GPS_RAW_INT" and not v.absolute:
+        if msg.fix_type >= mavlink.GPS_FIX_TYPE_3D_FIX:
+            v.absolute = True
     elif kind == "GLOBAL_POSITION_INT":
         t_boot = msg.time_boot_ms * 1e-3
         v.note_receipt(t_boot, now)
         v.choose_clock()
-        if msg.lat == 0 and msg.lon == 0:  # ArduPilot before its first position estimate
+        if (msg.lat == 0 and msg.lon == 0) or v.absolute is False:  # before the first fix
             v.no_fix += 1
             return
         v.gpi = (

@@ -18,7 +18,7 @@ _WORD = {"L": "LEFT", "R": "RIGHT"}
 _RECOVERY = {
     Recovery.PREVIOUS_MODE: "previous mode",
     Recovery.RESUME_MISSION: "resume mission",
-    Recovery.STAY: "hold course",
+    Recovery.STAY: "stay in GUIDED",
 }
 
 

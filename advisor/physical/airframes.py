@@ -25,7 +25,10 @@ G = 9.80665  # standard gravity, m/s²
 class Recovery(StrEnum):
     """What a vehicle does once the encounter is over."""
 
-    STAY = "stay"  # keep the guided mode, straight and level
+    # keep the guided mode, commands stop: ArduPlane then loiters round the point where it
+    # entered GUIDED (WP_LOITER_RAD), ArduCopter stops after GUID_TIMEOUT (seen on SITL) —
+    # not "straight and level"; the advisor keeps watching both as any pair
+    STAY = "stay"
     PREVIOUS_MODE = "previous_mode"  # return to the mode it was in before the advisory
     RESUME_MISSION = "resume_mission"  # switch to AUTO
 
