@@ -88,19 +88,18 @@ class SitlScenario:
 
 
 #: ArduCopter parameters for a copter that cruises like a slow plane: AUTO may arm and take
-#: off without throttle (AUTO_OPTIONS 3), 17 m/s legs (ArduPlane at AIRSPEED_CRUISE 16 flew
-#: 17.4 m/s over the ground: at 15 m/s the speed ratio 0.88 is refused until the synthesis
-#: covers unequal speeds), 5 m/s climb, 5 m/s² horizontal acceleration (the limit of its
-#: path's turn: a/V).
+#: off without throttle (AUTO_OPTIONS 3), 15 m/s legs (it flew 15.2 m/s; asked for 17 it still
+#: flew 15.2), 5 m/s climb, 5 m/s² horizontal acceleration (the limit of its path's turn: a/V).
 _COPTER = {
     "AUTO_OPTIONS": 3,
-    "WPNAV_SPEED": 1700,
+    "WPNAV_SPEED": 1500,
     "WPNAV_SPEED_UP": 500,
     "WPNAV_ACCEL": 500,
     "ANGLE_MAX": 4500,
 }
-#: ArduPlane at 16 m/s to fly with that copter.
-_SLOW_PLANE = {"AIRSPEED_CRUISE": 16}
+#: ArduPlane slow enough to fly with that copter: at AIRSPEED_CRUISE 16 it flew 17.0 m/s over
+#: the ground, a speed ratio of 0.89 that is refused until the synthesis covers unequal speeds.
+_SLOW_PLANE = {"AIRSPEED_CRUISE": 14}
 
 SCENARIOS: dict[str, SitlScenario] = {
     s.name: s
@@ -130,7 +129,7 @@ SCENARIOS: dict[str, SitlScenario] = {
                 SitlVehicle(2, "copter", (2200.0, 0.0), 180.0, 6000.0, -5.0, _COPTER),
             ),
             170.0,
-            "an ArduPlane at 16 m/s airspeed head-on with an ArduCopter at 17 m/s",
+            "an ArduPlane at 14 m/s airspeed head-on with an ArduCopter at 15 m/s",
         ),
     )
 }
