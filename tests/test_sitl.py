@@ -99,6 +99,20 @@ def test_sitl_plane_plane_crossing_resolved():
         _check_roll(d["sitl"]["vehicles"][sysid])
 
 
+@needs_sitl
+def test_sitl_plane_copter_resolved_and_the_copter_path_turns():
+    """ArduPlane with ArduCopter head-on: resolved, and the copter's ground track turns at
+    the commanded path rate (before the velocity target turned with the command, ArduCopter's
+    nose yawed while its track stayed put): same sign, at least 70 % of it."""
+    d = _fly("plane_copter")
+    _check_resolved(d)
+    _check_roll(d["sitl"]["vehicles"]["1"])
+    turn = d["sitl"]["vehicles"]["2"]["turn_tracking"]
+    commanded, flown = turn["commanded_dps"], turn["flown_course_rate_dps"]
+    assert flown is not None and flown * commanded > 0, turn
+    assert abs(flown) >= 0.7 * abs(commanded), turn
+
+
 def test_demo_sitl_without_a_tree_says_what_to_do(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != ENV}
     r = subprocess.run(
