@@ -57,11 +57,11 @@ def test_a_speed_ratio_drift_mid_resolution_keeps_the_commands_flowing():
     assert "engage" in engaged.events and 0.9 < engaged.nondimensional.speed_ratio < 1.0
     drifted = [a for a in res if a.tracks[1].speed_mps / a.tracks[0].speed_mps < 0.9]
     assert len(drifted) >= 10, "the drift happened during the resolution"
-    # past the maneuver's closest approach both fly straight (commands 0) until released
-    straight = [a for a in drifted if "both fly straight" in a.reason]
-    for a in straight:
-        assert {c.value for c in a.commands.values()} == {0.0} and set(a.commands) == {1, 3}
-    drifted = [a for a in drifted if a not in straight]
+    # past the maneuver's closest approach: the held turns or straight flight, both commanded
+    done = [a for a in drifted if "closest approach passed" in a.reason]
+    for a in done:
+        assert set(a.commands) == {1, 3}
+    drifted = [a for a in drifted if a not in done]
     assert len(drifted) >= 5, "cycles still turning after the drift (here 9, at 10 Hz)"
     for a in drifted:
         assert a.nondimensional.speed_ratio == pytest.approx(NU_DRIFT, rel=1e-6)

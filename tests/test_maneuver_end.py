@@ -1,9 +1,10 @@
 """Two defects found flying ArduPlane SITL (crossing_90), held here on the project's own
 simulator and on hand-made states.
 
-1. The maneuver ends at its first closest approach: from then on both fly straight
-   (commands 0) until released. Holding the max-rate turn instead kept the pair in GUIDED
-   and turning; a switch later reversed one turn and the planes passed 31 m apart.
+1. The maneuver ends at its first closest approach: from then on each holds its turn only
+   while the turns held on stay the required miss apart, else both fly straight, until
+   released (a released or uncommanded ArduPlane in GUIDED loiters; a turn held on blindly
+   can come round).
 2. The tangent plane follows the vehicles: ArduPilot reports positions near (0, 0) before its
    first GPS fix, and a plane anchored there put SITL's encounter 15 000 km from its origin
    (courses 20° off, speeds 13 % low).
@@ -11,40 +12,55 @@ simulator and on hand-made states.
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import pytest
 
 from advisor.physical.advisory import ANCHOR_RANGE_M, Advisor
 from advisor.physical.advisory import AlertState as S
-from advisor.physical.encounter import VehicleState
+from advisor.physical.encounter import Track, VehicleState
+from advisor.physical.release import circling_miss_m
 
 import scene
 
 
 @pytest.mark.parametrize("crossing_deg", [60.0, 90.0, 120.0])
-def test_past_the_closest_approach_both_fly_straight_and_are_released(crossing_deg):
+def test_past_the_closest_approach_the_pair_never_closes_below_the_required_miss(crossing_deg):
     """Two trainers (65° bank, 16 m/s) crossing: after the engagement the commands are the
-    strategy's turns until the range opens, then 0 (wings level) with one
-    ``maneuver_complete`` event, and the pair is released; the range never closes again
-    while straight (the truth: sim.dynamics)."""
+    strategy's turns until the range opens; from then on (one ``maneuver_complete`` event)
+    each holds its turn only while the turns held on stay apart (``circling_miss_m``), else
+    both fly straight (commands 0); the pair is released, and never comes within the
+    required miss (the truth: sim.dynamics)."""
     cfg = scene.config()
     v1, v4 = scene.meeting(cfg, 1, 4, crossing_deg, 16.0, 16.0, t_meet=30.0, miss_m=2.0)
-    run = scene.fly(cfg, v1, v4, 90.0)  # 60°: opening at 5.6 m/s, released at 300 m (62 s)
+    run = scene.fly(cfg, v1, v4, 90.0)
     assert run.states[:2] == [S.TRAFFIC, S.RESOLUTION]
     assert S.CLEAR_OF_CONFLICT in run.states
     res = [a for a in run.advisories if a.state is S.RESOLUTION]
-    straight = [a for a in res if "both fly straight" in a.reason]
-    turning = [a for a in res if a not in straight]
-    assert turning and straight
-    assert turning[-1].time_s < straight[0].time_s  # turns first, then straight
-    assert all(abs(c.value) > 0 for a in turning for c in a.commands.values())
-    assert all(c.value == 0.0 for a in straight for c in a.commands.values())
+    done = [a for a in res if "closest approach passed" in a.reason]
+    assert done and res[0] not in done
+    for a in done:
+        if "both fly straight" in a.reason:
+            assert all(c.value == 0.0 for c in a.commands.values())
+        else:
+            assert circling_miss_m(*a.tracks) >= 50.0
     assert sum("maneuver_complete" in a.events for a in run.advisories) == 1
-    ranges = [a.range_m for a in straight]
-    assert all(r2 >= r1 - 1e-6 for r1, r2 in itertools.pairwise(ranges))
     assert run.min_separation_m >= 50.0
+
+
+def test_circling_miss_of_a_turn_round_a_point_by_hand():
+    """A vehicle circling clockwise from (0, 0) heading north at 10 m/s, 0.5 rad/s (radius
+    20 m, centre (0, 20)) and a vehicle standing at (0, 60): closest 60 - 40 = 20 m (at the
+    circle's far side, half a turn later); with the other at (0, 100): 60 m."""
+    cfg = scene.config()
+    af = cfg.airframe_of(3)
+    a = Track(1, 0.0, 0.0, 0.0, 100.0, 0.0, 10.0, 0.0, 0.5, af)
+    for east, want in ((60.0, 20.0), (100.0, 60.0)):
+        b = Track(3, 0.0, 0.0, east, 100.0, 0.0, 0.0, 0.0, 0.0, af)
+        # sampled every 0.05 s: the nearest sample is at most 0.0125 rad of turn from the
+        # closest point, 20 m·(1 - cos 0.0125) ... ≈ 1.6e-3 m off at most (above, never below)
+        got = circling_miss_m(a, b)
+        assert want <= got <= want + 2e-3
 
 
 def _state(sysid, lat_deg, lon_deg, vn, ve, t):

@@ -15,6 +15,8 @@ from sim.faults import parse_faults
 
 HOST0 = 1_765_000_000.0  # the host's unix time when the feed starts
 BOOT0 = 37.0  # the vehicle's time since boot then, s
+#: somewhere real: a position at exactly (0, 0) is ArduPilot's "no fix", not a position
+LAT_E7, LON_E7 = -353632610, 1491652300
 
 _mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 _mav.robust_parsing = True
@@ -114,7 +116,7 @@ def test_a_leap_of_the_boot_clock_never_makes_stale_data_fresh():
         t = k / 20
         boot = BOOT0 + t + (100.0 if k >= 50 else 0.0)
         msg = mavlink.MAVLink_global_position_int_message(
-            round(boot * 1000), 0, 0, 0, 0, 0, 0, 0, 0
+            round(boot * 1000), LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0
         )
         decode(v, _wire(msg), HOST0 + t + 0.01)
         assert abs(_age(v, HOST0 + t + 0.01) - 0.0) < 1e-6
@@ -142,7 +144,9 @@ def test_lockstep_stamps_keep_the_exact_system_time_mapping():
         decode(
             v, _wire(mavlink.MAVLink_system_time_message(round((HOST0 + t) * 1e6), boot_ms)), stamp
         )
-        msg = mavlink.MAVLink_global_position_int_message(boot_ms, 0, 0, 0, 0, 0, 0, 0, 0)
+        msg = mavlink.MAVLink_global_position_int_message(
+            boot_ms, LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0
+        )
         decode(v, _wire(msg), stamp)
         assert abs(vehicle_state(v).time_s - (HOST0 + t)) < 1e-6
     assert v.clock_source == "system_time" and not v.events

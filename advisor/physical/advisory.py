@@ -27,8 +27,9 @@
    being admissible or another's predicted miss beats it by more than ``switch_margin_m``,
    at any speed ratio (``committed``: the range limits choosing, not flying, a strategy).
    The maneuver ends at its first closest approach (the range opening: the paper's terminal
-   condition): from then on both fly straight (``maneuver_complete``, an event) until
-   released — a max-rate turn held on would bring them round into each other again.
+   condition; ``maneuver_complete``, an event): until released each holds its turn where the
+   turns held on keep the pair ``required_miss_m`` apart, else both fly straight (which
+   never closes the range again).
 7. Release (``release``): the range is opening, straight flight from here has no closest
    approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
    flown before does not close again: ``clear_of_conflict`` (the recovery action), and
@@ -58,7 +59,7 @@ from .freshness import stale_conflict, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
 from .outcomes import Outcome, outcomes, speed_ratio_note
-from .release import release_check
+from .release import circling_miss_m, release_check
 
 #: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
 #: re-exported: other packages import them from here.
@@ -112,7 +113,7 @@ class Advisor:
         self.released_at: float | None = None
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
-        self._straight = False  # the committed maneuver is past its closest approach
+        self._straight_since: float | None = None  # when the maneuver passed its CPA
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
 
@@ -251,7 +252,7 @@ class Advisor:
         self.state = AlertState.RESOLUTION
         self.strategy, self.tie_break = strategy, tie
         self.engaged_courses = {t.sysid: t.course for t in tracks}
-        self._straight = False
+        self._straight_since = None
         late = ""
         if moment.best_now_m < settings.required_miss_m + settings.engage_margin_m:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
@@ -265,7 +266,8 @@ class Advisor:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
         settings = self.settings
         ref, other = tracks
-        release = release_check(ref, other, seen, settings, self.engaged_courses)
+        straight_s = 0.0 if self._straight_since is None else now_s - self._straight_since
+        release = release_check(ref, other, seen, settings, self.engaged_courses, straight_s)
         if release.release:
             self.state = AlertState.CLEAR_OF_CONFLICT
             self.released_at = now_s
@@ -300,19 +302,28 @@ class Advisor:
 
     def _maneuver_done(self, tracks: Pair, seen: Detection, now_s: float, hold: str) -> Advisory:
         """Past the maneuver's first closest approach (the range opening: the paper's terminal
-        condition ṙ = 0 crossed) but not yet released: both fly straight, which never closes
-        the range again — holding the max-rate turn would (on ArduPlane SITL two planes
-        turning at 65° circled back into each other: 0.8 m after a 105 m prediction)."""
-        events = () if self._straight else ("maneuver_complete",)
-        self._straight = True
+        condition ṙ = 0 crossed) but not yet released: each holds its turn while the turns,
+        held on, keep the pair ``required_miss_m`` apart (turning on brings the way back
+        nearer); otherwise both fly straight, which never closes the range again (on
+        ArduPlane SITL a crossing pair held in GUIDED without commands loitered into each
+        other: 0.8 m)."""
+        events = () if self._straight_since is not None else ("maneuver_complete",)
+        if self._straight_since is None:
+            self._straight_since = now_s
+        circling = circling_miss_m(*tracks)
+        if circling >= self.settings.required_miss_m:
+            cmds = strategy_commands(self.strategy, *tracks)
+            how = f"holding {self.strategy.value} (held on, the turns stay {circling:.0f} m apart)"
+        else:
+            cmds = straight_commands(*tracks)
+            how = f"both fly straight (held turns would come {circling:.0f} m close)"
         return self._answer(
             now_s,
             tracks=tracks,
             seen=seen,
             tie_break=self.tie_break,
-            commands=straight_commands(*tracks),
-            reason=f"closest approach passed, {seen.range_m:.0f} m apart and opening: "
-            f"both fly straight{hold}",
+            commands=cmds,
+            reason=f"closest approach passed, {seen.range_m:.0f} m apart and opening: {how}{hold}",
             events=events,
         )
 

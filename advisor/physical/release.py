@@ -4,8 +4,10 @@ The advisory is released (``clear_of_conflict``, the recovery action) when the r
 opening, straight flight from here has no closest approach ahead, the range is at least
 ``required_miss_m``, and, unless the recovery is ``stay``, turning back to the courses flown
 when the advisory engaged would not bring the pair within ``required_miss_m`` again — or the
-pair is already ``RELEASE_RANGE_FACTOR`` alert ranges apart (then a way back that closes is a
-new encounter). Until then both fly straight (``Advisor``: the maneuver is over).
+pair is already ``RELEASE_RANGE_FACTOR`` alert ranges apart or has flown straight past the
+closest approach for ``MAX_STRAIGHT_S`` (then a way back that closes is a new encounter).
+Until then each holds its turn where the turns keep the pair ``required_miss_m`` apart
+(``circling_miss_m``), else both fly straight (``Advisor``: the maneuver is over).
 """
 
 from __future__ import annotations
@@ -21,11 +23,13 @@ from .airframes import AlertSettings, Recovery
 from .detection import Detection
 from .encounter import Track, range_rate_mps
 
-#: Opening and this many alert ranges apart, the pair is released even when the way back
-#: would close again: flying straight on (the maneuver is over) would take both away from
-#: their missions for ever in a symmetric crossing; the way back, if it closes, is a new
-#: encounter, detected and resolved as one.
+#: Opening and this many alert ranges apart, or flying straight past the maneuver's closest
+#: approach for ``MAX_STRAIGHT_S``, the pair is released even when the way back would close
+#: again: flying straight on would take both away from their missions for ever (a symmetric
+#: crossing; a pair left nearly parallel opens at 2.7 m/s); the way back, if it closes, is a
+#: new encounter, detected and resolved as one.
 RELEASE_RANGE_FACTOR = 2.0
+MAX_STRAIGHT_S = 20.0
 RECOVERY_HORIZON_S = 60.0  # the way back is sampled over this long (s) ...
 RECOVERY_STEP_S = 0.05  # ... at this step (s)
 
@@ -72,12 +76,30 @@ def recovery_miss_m(
     return float(np.abs(paths[0] - paths[1]).min())
 
 
+def circling_miss_m(ref: Track, other: Track) -> float:
+    """Closest approach (m) if both held their current turns (rate, speed) from now: sampled
+    at ``RECOVERY_STEP_S`` over one full circle of the slower turner (at most
+    ``RECOVERY_HORIZON_S``), along exact arcs (``kinematics.advance``); a straight flier's
+    part of it is a line.
+
+    ``ref`` and ``other``: the two vehicles' ``Track`` (m, rad, s) now."""
+    rates = [abs(t.turn_rate) for t in (ref, other) if abs(t.turn_rate) > 1e-9]
+    period = 2.0 * math.pi / min(rates) if rates else RECOVERY_HORIZON_S
+    t = np.arange(0.0, min(period, RECOVERY_HORIZON_S) + RECOVERY_STEP_S, RECOVERY_STEP_S)
+    paths = [
+        advance(complex(tr.north_m, tr.east_m), tr.course, tr.speed_mps, tr.turn_rate, t)[0]
+        for tr in (ref, other)
+    ]
+    return float(np.abs(paths[0] - paths[1]).min())
+
+
 def release_check(
     ref: Track,
     other: Track,
     seen: Detection,
     settings: AlertSettings,
     engaged_courses: Mapping[int, float],
+    straight_s: float = 0.0,
 ) -> Release:
     """The release criteria (module docstring) for two tracks at one instant, with the
     conflict test ``seen`` at that instant.
@@ -85,7 +107,8 @@ def release_check(
     ``ref`` and ``other``: the two vehicles' ``Track`` (m, rad, s) at that instant.
     ``settings``: the alerting settings; ``required_miss_m`` (m) and ``recovery`` are read.
     ``engaged_courses``: by system id, the courses (rad) flown when the advisory engaged, for
-    the way back (``recovery_miss_m``). Returns the ``Release``, with a ``hold_note`` when only
+    the way back (``recovery_miss_m``). ``straight_s``: how long (s) both have flown straight
+    past the maneuver's closest approach. Returns the ``Release``, with a ``hold_note`` when only
     the way back holds it."""
     if not (
         range_rate_mps(ref, other) > 0.0
@@ -95,7 +118,7 @@ def release_check(
         return Release(False)
     back = recovery_miss_m(ref, other, engaged_courses, settings.recovery)
     far = RELEASE_RANGE_FACTOR * settings.alert_range_m
-    if back < settings.required_miss_m and seen.range_m < far:
+    if back < settings.required_miss_m and seen.range_m < far and straight_s < MAX_STRAIGHT_S:
         # returning to the courses flown before would close again
         return Release(
             False, f"; holding: the way back to the previous courses comes {back:.0f} m close"
