@@ -144,9 +144,7 @@ def test_lockstep_stamps_keep_the_exact_system_time_mapping():
         decode(
             v, _wire(mavlink.MAVLink_system_time_message(round((HOST0 + t) * 1e6), boot_ms)), stamp
         )
-        msg = mavlink.MAVLink_global_position_int_message(
-            boot_ms, LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0
-        )
+        msg = mavlink.MAVLink_global_position_int_message(boot_ms, LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0)
         decode(v, _wire(msg), stamp)
         assert abs(vehicle_state(v).time_s - (HOST0 + t)) < 1e-6
     assert v.clock_source == "system_time" and not v.events
