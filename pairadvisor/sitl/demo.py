@@ -11,7 +11,8 @@ The steps, in order, each with a deadline and a message when it is missed:
    on both SERIAL1 ports for the scenario's duration;
 5. when both pass their pre-arm checks: AUTO, then arm both in the same instant (t = 0);
 6. watch until the advisor's run ends; then stop everything and measure (``truth``); what
-   each vehicle showed is kept in ``vehicles.json`` beside the advisor's recording and tlog.
+   each vehicle showed is kept in ``vehicles.json`` and the result in ``result.json``, beside
+   the advisor's recording and tlog.
 """
 
 from __future__ import annotations
@@ -199,7 +200,9 @@ def fly(
         for p in procs:
             p.stop()
     _keep(workdir / "vehicles.json", links, t0)
-    return SitlResult.measure(scen, summary, links, _commands(workdir / "advisor.tlog"), t0, how)
+    result = SitlResult.measure(scen, summary, links, _commands(workdir / "advisor.tlog"), t0, how)
+    (workdir / "result.json").write_text(json.dumps(result.to_dict(), default=str))
+    return result
 
 
 def _keep(path: Path, links: list[VehicleSetup], t0: float) -> None:
