@@ -202,6 +202,9 @@ def test_roll_tracking_of_a_rate_limited_response():
     assert tr.overshoot_deg == pytest.approx(0.0, abs=1e-9)
     assert tr.rms_error_deg == pytest.approx(0.0, abs=1e-9)
     assert tr.commands == 40
+    # a second engagement later (the autopilot flew its mission in between) is not counted
+    later = [(30.0 + 0.1 * k, math.radians(-60.0)) for k in range(10)]
+    assert truth.roll_tracking(cmd + later, roll) == tr
 
 
 def test_course_rate_of_a_circle():

@@ -62,7 +62,7 @@ def closest(a: np.ndarray, b: np.ndarray, t0: float = -math.inf, t1: float = mat
 
 @dataclass(frozen=True)
 class RollTracking:
-    """How a fixed wing flew its first commanded bank (degrees, seconds from that command).
+    """How a fixed wing flew its first engagement's bank (degrees, s from its first command).
 
     ``commanded_deg`` the first command; ``t10_s``/``t90_s`` to 10 % / 90 % of it (None when
     never reached); ``peak_deg`` the largest roll the same way before the commands end;
@@ -82,6 +82,16 @@ class RollTracking:
         return dict(self.__dict__)
 
 
+def first_block(commands: list[tuple[float, float]], gap_s: float = 1.0):
+    """The first engagement's commands: ``commands`` (host s, value) up to the first pause
+    longer than ``gap_s`` (s) — a later engagement is another maneuver, and the autopilot
+    flies its own mission in between."""
+    for i in range(1, len(commands)):
+        if commands[i][0] - commands[i - 1][0] > gap_s:
+            return commands[:i]
+    return commands
+
+
 def roll_tracking(commands: list[tuple[float, float]], roll: list[tuple[float, float]]):
     """Roll tracking of one fixed wing, or None without commands or attitude.
 
@@ -90,6 +100,7 @@ def roll_tracking(commands: list[tuple[float, float]], roll: list[tuple[float, f
     """
     if not commands or len(roll) < 2:
         return None
+    commands = first_block(commands)
     t_cmd0, c0 = commands[0]
     t_last = commands[-1][0]
     r = np.array(roll)
