@@ -189,7 +189,6 @@ REPLAY_MSGIDS = frozenset(
         "SYSTEM_TIME",
         "GLOBAL_POSITION_INT",
         "ATTITUDE",
-        "EKF_STATUS_REPORT",
         "GPS_RAW_INT",
         "TIMESYNC",
         "STATUSTEXT",

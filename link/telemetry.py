@@ -48,11 +48,10 @@ class LinkVehicle:
     Times are on the advisor's clock in seconds; ``gpi`` is (boot s, lat deg, lon deg, alt m,
     vn, ve, vd m/s, heading cdeg) and ``att`` (boot s, roll rad, yaw rate rad/s). ``fixed_wing``
     is None until a HEARTBEAT from the vehicle's autopilot arrives. ``no_fix``: positions not
-    taken as positions — at exactly (0, 0), or while the vehicle says it has never had an
-    absolute horizontal position (``absolute``: None until EKF_STATUS_REPORT or GPS_RAW_INT
-    says; False while its EKF lacks EKF_POS_HORIZ_ABS and no 3D fix was seen; True, for good,
-    once either was). ArduPilot reports dead-reckoned positions near (0, 0) before its first
-    GPS fix (0.0003°, -0.00006° on SITL): two such vehicles looked 50 m apart, in conflict.
+    taken as positions — at exactly (0, 0), or within ``NULL_ISLAND_DEG`` of it before the
+    vehicle's first 3D GPS fix (``gps_fixed``, from GPS_RAW_INT): ArduPilot without an EKF
+    origin reports its dead reckoning from (0, 0) (0.0003°, -0.00006° on SITL), and two such
+    vehicles looked 50 m apart, in conflict, 15 000 km from where they stood.
     """
 
     sysid: int
@@ -77,7 +76,7 @@ class LinkVehicle:
     counts: dict[str, int] = field(default_factory=dict)
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
     no_fix: int = 0
-    absolute: bool | None = None
+    gps_fixed: bool = False
 
     @property
     def recv_offset(self) -> float | None:
@@ -161,13 +160,21 @@ def tick_ns(msg) -> int | None:
     return None
 
 
+#: Positions this close to (0, 0) (degrees) before a 3D fix are ArduPilot's origin-less dead
+#: reckoning, not positions (1.1 km at the equator).
+NULL_ISLAND_DEG = 0.01
+
+
+def _near_null_island(msg) -> bool:
+    return abs(msg.lat) < NULL_ISLAND_DEG * 1e7 and abs(msg.lon) < NULL_ISLAND_DEG * 1e7
+
+
 def decode(v: LinkVehicle, msg, now: float) -> None:
     """Update ``v`` from one of its messages.
 
     :param v: the vehicle the message came from.
     :param msg: a decoded pymavlink message (HEARTBEAT, EXTENDED_SYS_STATE, SYSTEM_TIME,
-        EKF_STATUS_REPORT, GPS_RAW_INT, GLOBAL_POSITION_INT and ATTITUDE are used, anything
-        else is ignored).
+        GPS_RAW_INT, GLOBAL_POSITION_INT and ATTITUDE are used, anything else is ignored).
     :param now: the advisor's clock at receipt, s.
     """
     kind = msg.get_type()
@@ -188,16 +195,13 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
             # in whole µs first: the same clock gives the same offset from every message
             v.boot_offset = (msg.time_unix_usec - msg.time_boot_ms * 1000) * 1e-6
         v.choose_clock()
-    elif kind == "EKF_STATUS_REPORT" and not v.absolute:
-        v.absolute = bool(msg.flags & mavlink.EKF_POS_HORIZ_ABS)
-    elif kind == "GPS_RAW_INT" and not v.absolute:
-        if msg.fix_type >= mavlink.GPS_FIX_TYPE_3D_FIX:
-            v.absolute = True
+    elif kind == "GPS_RAW_INT" and msg.fix_type >= mavlink.GPS_FIX_TYPE_3D_FIX:
+        v.gps_fixed = True
     elif kind == "GLOBAL_POSITION_INT":
         t_boot = msg.time_boot_ms * 1e-3
         v.note_receipt(t_boot, now)
         v.choose_clock()
-        if (msg.lat == 0 and msg.lon == 0) or v.absolute is False:  # before the first fix
+        if (msg.lat == 0 and msg.lon == 0) or (not v.gps_fixed and _near_null_island(msg)):
             v.no_fix += 1
             return
         v.gpi = (

@@ -109,10 +109,10 @@ def test_the_tangent_plane_follows_the_vehicles_after_their_first_fix():
 
 
 def test_positions_before_the_first_fix_are_not_positions():
-    """ArduPilot's dead-reckoned positions before its first GPS fix (EKF_STATUS_REPORT
-    without EKF_POS_HORIZ_ABS) are dropped and counted; from the first absolute position (the
-    flag, or a 3D fix in GPS_RAW_INT) every position is taken, even if the flag drops later
-    (a dead-reckoned position is better than none in flight)."""
+    """ArduPilot's origin-less dead reckoning near (0, 0) before its first 3D GPS fix is
+    dropped and counted; after a 3D fix (GPS_RAW_INT) every position is taken, near (0, 0)
+    too (a boat at Null Island); a real position before the fix is taken (pre-flight at
+    home: the EKF's origin came from elsewhere)."""
     from link.mavlink import mavlink
     from link.telemetry import LinkVehicle, decode, vehicle_state
 
@@ -121,22 +121,19 @@ def test_positions_before_the_first_fix_are_not_positions():
             t_ms, lat, lon, 684000, 100000, 2350, 0, 0, 0
         )
 
-    def ekf(flags):
-        return mavlink.MAVLink_ekf_status_report_message(flags, 0, 0, 0, 0, 0)
+    def gps(fix):
+        return mavlink.MAVLink_gps_raw_int_message(0, fix, 0, 0, 0, 0, 0, 0, 0, 10)
 
     v = LinkVehicle(1)
-    decode(v, ekf(mavlink.EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_REL), 1.0)
+    decode(v, gps(mavlink.GPS_FIX_TYPE_NO_FIX), 1.0)
     decode(v, gpi(1000, 2840, -635), 1.0)
-    assert v.absolute is False and v.no_fix == 1 and vehicle_state(v) is None
-    decode(v, ekf(mavlink.EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_ABS), 1.1)
-    decode(v, gpi(1100), 1.1)
-    assert v.absolute is True and vehicle_state(v) is not None
-    decode(v, ekf(mavlink.EKF_ATTITUDE), 1.2)  # flag lost in flight: positions still taken
-    decode(v, gpi(1200), 1.2)
-    assert v.no_fix == 1 and v.gpi[0] == 1.2
-    w = LinkVehicle(2)  # no EKF report at all (the project's simulator): positions taken
-    decode(w, gpi(1000), 1.0)
-    assert w.absolute is None and w.gpi is not None
-    g = LinkVehicle(3)
-    decode(g, mavlink.MAVLink_gps_raw_int_message(0, 3, 0, 0, 0, 0, 0, 0, 0, 10), 1.0)
-    assert g.absolute is True
+    assert v.no_fix == 1 and vehicle_state(v) is None
+    decode(v, gpi(1100), 1.1)  # a real position before the fix: taken
+    assert vehicle_state(v) is not None and v.no_fix == 1
+    decode(v, gps(mavlink.GPS_FIX_TYPE_3D_FIX), 1.2)
+    decode(v, gpi(1200, 2840, -635), 1.2)
+    assert v.no_fix == 1 and v.gpi[1] == pytest.approx(0.000284)
+    w = LinkVehicle(2)  # never a GPS_RAW_INT (the project's simulator): the same rule
+    decode(w, gpi(1000, 0, 0), 1.0)
+    decode(w, gpi(1100, 50000, 50000), 1.1)
+    assert w.no_fix == 2 and w.gpi is None
