@@ -30,8 +30,14 @@ States: ``tests/helpers.conflict_states`` (1-6 R1 apart, straight-line miss < 1 
 in ``RATIOS`` and ω in ``OMEGAS``, ``PER_CELL`` per cell, seeded per cell.
 
 Run (whole sample, one process): ``python studies/unequal_speed_controls.py``; shards:
-``--shard 0/2 --save a.json`` ... then ``--merge a.json b.json``. Cost: about 1.5-2 s of CPU
-per state (315 states: about 9-10 minutes on one core of the shared machine).
+``--shard 0/2 --save a.json`` ... then ``--merge a.json b.json``. Cost, measured on the shared
+2-core machine under ``nice``: 2-3 s of CPU a state, 954 s for the 315 states of the default
+sample (``PER_CELL`` = 9; issue 10 asks for >= 2000 later). Two follow-up checks read the saved
+rows: ``--reference-check a.json b.json [--shard i/n --save r.json]`` (``reference_check``:
+``reference_ocp.best_piecewise_control`` as shipped, unseeded, about 12 s a state, 712 s for
+60 states) and ``--two-switch a.json b.json`` (``two_switch_check``: schedules with two
+switches, reversals, straight starts, both vehicles straight; 241 s for 96 states). Results
+and their reading: ``docs/unequal_speeds.md``.
 """
 
 from __future__ import annotations
@@ -492,6 +498,16 @@ def report(rows, seconds=None):
         print(f"{nu:5.2f}  " + "  ".join(f"{c:>12}" for c in cells))
     print("family switcher: " + _tally(rows, lambda r: r["fam"]["vehicle"]))
     print("  and the other vehicle: " + _tally(rows, lambda r: (0, 2, 1)[r["fam"]["vehicle"]]))
+    cls = {}
+    for r in rows:
+        slow = 2 if r["nu"] < 1 else 1
+        k = _who(r, slow)[2]
+        n_sw, n = cls.get(k, (0, 0))
+        cls[k] = (n_sw + bool(r["fam"]["vehicle"]), n + 1)
+    print(
+        "states with a switch / states, by the slower vehicle's turn radius vs the faster's: "
+        + ", ".join(f"{k}: {a}/{b}" for k, (a, b) in sorted(cls.items()))
+    )
     gain = [
         (r["fam"]["miss"] - r["no_switch"]["miss"]) / r["no_switch"]["miss"]
         for r in rows
@@ -573,6 +589,82 @@ def report(rows, seconds=None):
         print(f"\n{seconds:.0f} s CPU for {len(rows)} states ({seconds / len(rows):.2f} s each)")
 
 
+def runs_cpa(x, y, theta, omega, nu, runs1, runs2, dt=DT):
+    """(miss, T) of per-vehicle schedules [(start time, σ level), ...] (first start 0)."""
+    cuts = sorted({t for t, _ in runs1} | {t for t, _ in runs2})
+
+    def level(runs, t):
+        return [lev for start, lev in runs if start <= t][-1]
+
+    l1 = [level(runs1, c) for c in cuts]
+    l2 = [omega * level(runs2, c) for c in cuts]
+    return piecewise_cpa(x, y, theta, nu, l1, l2, np.diff(cuts), dt)
+
+
+def _schedules(s1, s2, ta, tb):
+    """Two-switch schedules beyond the family, by name: (runs1, runs2), for ta ≤ tb."""
+    out = {}
+    for v, s in ((1, s1), (2, s2)):
+        other = [(0.0, s2)] if v == 1 else [(0.0, s1)]
+        for name, runs in (
+            ("turn-straight-turn", [(0.0, s), (ta, 0.0), (tb, s)]),
+            ("turn-straight-reverse", [(0.0, s), (ta, 0.0), (tb, -s)]),
+            ("turn-reverse", [(0.0, s), (ta, -s)]),
+            ("straight-turn", [(0.0, 0.0), (ta, s)]),
+            ("turn-reverse-straight", [(0.0, s), (ta, -s), (tb, 0.0)]),
+        ):
+            out[f"v{v} {name}"] = (runs, other) if v == 1 else (other, runs)
+    out["v1 straight at ta, v2 at tb"] = ([(0.0, s1), (ta, 0.0)], [(0.0, s2), (tb, 0.0)])
+    out["v2 straight at ta, v1 at tb"] = ([(0.0, s1), (tb, 0.0)], [(0.0, s2), (ta, 0.0)])
+    return out
+
+
+def two_switch_check(rows, grid=16):
+    """Every state whose family best switches, and as many others: the best two-switch
+    schedule of ``_schedules`` (a grid over 0 ≤ ta ≤ tb ≤ 1.5 T_family, the best cell
+    refined by Nelder-Mead) against the family's best."""
+    sw = [r for r in rows if r["fam"]["vehicle"]]
+    plain = [r for r in rows if not r["fam"]["vehicle"]]
+    chosen = sw + plain[:: max(1, len(plain) // len(sw))][: len(sw)]
+    out = []
+    for r in chosen:
+        x, y, th, w, nu = r["x"], r["y"], r["theta"], r["omega"], r["nu"]
+        top = 1.5 * r["fam"]["T"]
+        ts = np.linspace(0.0, top, grid + 1)
+        best = (-1.0, None)
+        for pair, (s1, s2) in PAIRS.items():
+            for ta, tb in itertools.combinations_with_replacement(ts, 2):
+                for name, (a, b) in _schedules(s1, s2, ta, tb).items():
+                    m = runs_cpa(x, y, th, w, nu, a, b)[0]
+                    if m > best[0]:
+                        best = (m, (pair, name, ta, tb))
+        pair, name, ta, tb = best[1]
+        s1, s2 = PAIRS[pair]
+
+        def f(z, s1=s1, s2=s2, name=name, x=x, y=y, th=th, w=w, nu=nu):
+            a, b = sorted(np.abs(z))
+            return -runs_cpa(x, y, th, w, nu, *_schedules(s1, s2, a, b)[name])[0]
+
+        res = minimize(f, [ta, tb + 1e-3], method="Nelder-Mead", options={"maxfev": 400})
+        m2 = max(best[0], -float(res.fun))
+        out.append(
+            dict(
+                x=x,
+                y=y,
+                theta=th,
+                omega=w,
+                nu=nu,
+                switch=r["fam"]["vehicle"],
+                fam=r["fam"]["miss"],
+                two=m2,
+                pair=pair,
+                schedule=name,
+                gap=(m2 - r["fam"]["miss"]) / r["fam"]["miss"],
+            )
+        )
+    return out
+
+
 def reference_check(rows, shard="0/1", n_plain=12, starts=16):
     """``reference_ocp.best_piecewise_control`` as shipped (6 segments, tanh controls, its own
     evaluator and starts: the constant corners, perturbed, and random; NOT seeded with the
@@ -644,7 +736,22 @@ def main(argv=None) -> None:
     ap.add_argument("--merge", nargs="+", help="print the tables of saved rows")
     ap.add_argument("--reference-check", nargs="+", help="run reference_check on saved rows")
     ap.add_argument("--reference-merge", nargs="+", help="print saved reference_check rows")
+    ap.add_argument("--two-switch", nargs="+", help="run two_switch_check on saved rows")
     a = ap.parse_args(argv)
+    if a.two_switch:
+        rows = [r for f in a.two_switch for r in json.loads(Path(f).read_text())["rows"]]
+        rows.sort(key=lambda r: (RATIOS.index(r["nu"]), OMEGAS.index(r["omega"]), r["x"]))
+        t0 = time.process_time()
+        out = two_switch_check(rows)
+        g = np.array([r["gap"] for r in out])
+        print(
+            f"two-switch schedules on {len(out)} states: largest gain over the family "
+            f"{g.max():.2e}, above 1e-9: {(g > 1e-9).sum()}, above 1e-6: {(g > 1e-6).sum()}"
+        )
+        for r in sorted(out, key=lambda r: -r["gap"])[:3]:
+            print(f"  {r['gap']:.2e} ν={r['nu']} ω={r['omega']} {r['pair']} {r['schedule']}")
+        print(f"{time.process_time() - t0:.0f} s CPU")
+        return
     if a.reference_merge:
         data = [json.loads(Path(f).read_text()) for f in a.reference_merge]
         reference_report([r for d in data for r in d["rows"]], sum(d["cpu_s"] for d in data))
