@@ -412,14 +412,14 @@ def study_state(x, y, theta, omega, nu, seed):
     )  # fmt: skip
 
 
-def sample(per_cell=PER_CELL):
-    """[(x, y, θ, ω, ν, seed)] over the RATIOS x OMEGAS grid, seeded per cell."""
+def sample(per_cell=PER_CELL, seed=SEED, omegas=OMEGAS):
+    """[(x, y, θ, ω, ν, seed)] over the RATIOS x ``omegas`` grid, seeded per cell."""
     out = []
     for i, nu in enumerate(RATIOS):
-        for j, w in enumerate(OMEGAS):
-            rng = np.random.default_rng(SEED + 100 * i + j)
+        for j, w in enumerate(omegas):
+            rng = np.random.default_rng(seed + 100 * i + j)
             for k, (x, y, th, _) in enumerate(conflict_states(rng, per_cell, nu)):
-                out.append((float(x), float(y), float(th), w, nu, SEED + 1000 * (10 * i + j) + k))
+                out.append((float(x), float(y), float(th), w, nu, seed + 1000 * (10 * i + j) + k))
     return out
 
 
@@ -484,14 +484,16 @@ def report(rows, seconds=None):
     print(
         "by ω: "
         + ", ".join(
-            f"{w:g}: max {max(r['gap'] for r in rows if r['omega'] == w):.1e}" for w in OMEGAS
+            f"{w:g}: max {max(r['gap'] for r in rows if r['omega'] == w):.1e}"
+            for w in sorted({r["omega"] for r in rows})
         )
     )
     print("\nfamily's best member: who goes straight (by ν, ω) — none / vehicle 1 / vehicle 2")
-    print(f"{'ν':>5}  " + "  ".join(f"{'ω=' + format(w, 'g'):>12}" for w in OMEGAS))
+    omegas = sorted({r["omega"] for r in rows})
+    print(f"{'ν':>5}  " + "  ".join(f"{'ω=' + format(w, 'g'):>12}" for w in omegas))
     for nu in RATIOS:
         cells = []
-        for w in OMEGAS:
+        for w in omegas:
             sub = [r for r in rows if r["nu"] == nu and r["omega"] == w]
             c = [sum(r["fam"]["vehicle"] == v for r in sub) for v in (0, 1, 2)]
             cells.append(f"{c[0]:>4}/{c[1]:>2}/{c[2]:>2}")
@@ -731,6 +733,8 @@ def _jsonable(row):
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-cell", type=int, default=PER_CELL)
+    ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--omegas", type=float, nargs="+", default=list(OMEGAS))
     ap.add_argument("--shard", default="0/1", help="i/n: every n-th state from the i-th")
     ap.add_argument("--save", help="write the rows as JSON")
     ap.add_argument("--merge", nargs="+", help="print the tables of saved rows")
@@ -740,7 +744,7 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     if a.two_switch:
         rows = [r for f in a.two_switch for r in json.loads(Path(f).read_text())["rows"]]
-        rows.sort(key=lambda r: (RATIOS.index(r["nu"]), OMEGAS.index(r["omega"]), r["x"]))
+        rows.sort(key=lambda r: (r["nu"], r["omega"], r["x"]))
         t0 = time.process_time()
         out = two_switch_check(rows)
         g = np.array([r["gap"] for r in out])
@@ -758,7 +762,7 @@ def main(argv=None) -> None:
         return
     if a.reference_check:
         rows = [r for f in a.reference_check for r in json.loads(Path(f).read_text())["rows"]]
-        rows.sort(key=lambda r: (RATIOS.index(r["nu"]), OMEGAS.index(r["omega"]), r["x"]))
+        rows.sort(key=lambda r: (r["nu"], r["omega"], r["x"]))
         t0 = time.process_time()
         out = [_jsonable(r) for r in reference_check(rows, a.shard)]
         secs = time.process_time() - t0
@@ -775,7 +779,7 @@ def main(argv=None) -> None:
         report(rows, secs)
         return
     i, n = map(int, a.shard.split("/"))
-    states = sample(a.per_cell)[i::n]
+    states = sample(a.per_cell, a.seed, tuple(a.omegas))[i::n]
     t0 = time.process_time()
     rows = []
     for k, (x, y, th, w, nu, seed) in enumerate(states):
