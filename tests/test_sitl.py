@@ -124,7 +124,7 @@ def test_demo_sitl_without_a_tree_says_what_to_do(tmp_path):
         timeout=60,
     )
     assert r.returncode == 2
-    assert ENV in r.stderr and "waf" in r.stderr and "Traceback" not in r.stderr
+    assert ENV in r.stderr and "ardupilot.org" in r.stderr and "Traceback" not in r.stderr
     r = subprocess.run(
         [sys.executable, "-m", "pairadvisor", "demo", "--sitl", "--sitl-dir", str(tmp_path)],
         capture_output=True,

@@ -1,8 +1,8 @@
 """Finding and starting ArduPilot SITL vehicles (the user's own build; nothing of ArduPilot is in
 this project).
 
-The SITL tree is an ArduPilot checkout built for SITL as ArduPilot documents it
-(``./waf configure --board sitl && ./waf plane copter``), named by ``--sitl-dir`` or the
+The SITL tree is an ArduPilot checkout with ArduPlane and ArduCopter built for SITL as
+ArduPilot documents it (``DOCS``), named by ``--sitl-dir`` or the
 environment variable ``PAIRADVISOR_SITL_DIR``. From it: the binaries
 ``build/sitl/bin/arduplane`` and ``arducopter``, and the default parameter files
 ``sim_vehicle.py`` loads for the "plane" and "quad" models
@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ENV = "PAIRADVISOR_SITL_DIR"
+DOCS = "https://ardupilot.org/dev/docs/sitl-simulator-software-in-the-loop.html"
 _BINARY = {"plane": "arduplane", "copter": "arducopter"}
 _MODEL = {"plane": "plane", "copter": "quad"}
 _DEFAULTS = {
@@ -59,16 +60,15 @@ def find_tree(sitl_dir: str | None = None, kinds: tuple[str, ...] = ("plane",)) 
     where = sitl_dir or os.environ.get(ENV)
     if not where:
         raise SitlNotFoundError(
-            f"no ArduPilot SITL: set {ENV} (or --sitl-dir) to an ArduPilot checkout built with "
-            "`./waf configure --board sitl && ./waf plane copter` "
-            "(https://ardupilot.org/dev/docs/building-setup-linux.html)"
+            f"no ArduPilot SITL: set {ENV} (or --sitl-dir) to an ArduPilot checkout with "
+            f"ArduPlane and ArduCopter built for SITL, as ArduPilot documents it ({DOCS})"
         )
     root = Path(where).expanduser().resolve()
     found = {}
     for kind in kinds:
         exe = root / "build" / "sitl" / "bin" / _BINARY[kind]
         if not os.access(exe, os.X_OK):
-            raise SitlNotFoundError(f"{exe} is missing: build it with `./waf {kind}` in {root}")
+            raise SitlNotFoundError(f"{exe} is missing: build it for SITL in {root} ({DOCS})")
         if not (root / _DEFAULTS[kind]).is_file():
             raise SitlNotFoundError(f"{root / _DEFAULTS[kind]} is missing (not an ArduPilot tree?)")
         found[kind] = exe
