@@ -31,8 +31,40 @@ def test_solve_json_contract():
     assert d["candidates"]["RL"] == {
         "miss": s.candidates["RL"].miss,
         "time": s.candidates["RL"].time,
+        "switch": None,
     }
+    assert d["switch"] is None and d["state"]["speed_ratio"] == 1.0
     assert d["candidates"]["RL"]["time"] == pytest.approx(0.8, abs=1e-12)  # θ0/(1 + ω)
+
+
+def test_solve_at_a_speed_ratio_reports_the_switch():
+    """ν = 0.8 at a crossing where the slower vehicle's switch to straight flight wins (the
+    brute force of tests/test_speed_ratio.py finds the same miss): JSON and table say so."""
+    args = ("--x", "-0.1228", "--y", "1.8196", "--theta", "1.7149", "--omega", "3.7309")
+    p = run("solve", *args, "--speed-ratio", "0.8", "--json")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    s = solve(-0.1228, 1.8196, 1.7149, 3.7309, speed_ratio=0.8)
+    assert s.switch is not None
+    assert d["switch"] == {"vehicle": 2, "time": s.switch.time} and d["miss"] == s.miss
+    assert d["candidates"][s.strategy.value]["switch"] == d["switch"]
+    p = run("solve", *args, "--speed-ratio", "0.8")
+    assert "switch    vehicle 2 (the slower) flies straight" in p.stdout
+    p = run("solve", *args, "--speed-ratio", "5")
+    assert p.returncode == 2 and "outside [0.25, 4]" in p.stderr
+
+
+def test_batch_speed_ratio_column(tmp_path):
+    f = tmp_path / "s.csv"
+    f.write_text(
+        "x,y,theta,omega,speed_ratio\n-0.1228,1.8196,1.7149,3.7309,0.8\n-0.5,1.2,2.0,1.5,1\n"
+    )
+    p = run("solve", "--batch", str(f), "--json")
+    assert p.returncode == 0, p.stderr
+    rows = [json.loads(line) for line in p.stdout.splitlines()]
+    assert rows[0]["miss"] == solve(-0.1228, 1.8196, 1.7149, 3.7309, speed_ratio=0.8).miss
+    assert rows[0]["switch"]["vehicle"] == 2
+    assert rows[1]["miss"] == solve(-0.5, 1.2, 2.0, 1.5).miss and rows[1]["switch"] is None
 
 
 def test_solve_table_and_pi_angles():

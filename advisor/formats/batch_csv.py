@@ -1,5 +1,6 @@
 """The CSV of ``pairadvisor solve --batch``: a header naming the columns x, y, theta, omega (in
-any order, among others), then one non-dimensional state per row.
+any order, among others) and optionally speed_ratio (ν = V2/V1; 1 where the column is absent),
+then one non-dimensional state per row.
 
 Rows are read in chunks of ``CHUNK``, so memory stays bounded however long the file is. A field
 that is not a number becomes NaN and its row carries a one-line reason; blank lines are skipped.
@@ -19,12 +20,15 @@ from ..errors import AdvisorError
 
 CHUNK = 4096
 COLUMNS = ("x", "y", "theta", "omega")
+#: Optional columns and the value a row gets when the header does not name them.
+OPTIONAL = (("speed_ratio", 1.0),)
 
 
 @dataclass(frozen=True)
 class Chunk:
-    """Consecutive rows of the file: ``rows`` of ``[x, y, theta, omega]`` (non-dimensional,
-    radians; NaN where unreadable) and, row for row, ``errors`` (the reason, or None)."""
+    """Consecutive rows of the file: ``rows`` of ``[x, y, theta, omega, speed_ratio]``
+    (non-dimensional, radians; NaN where unreadable; speed_ratio 1 without its column) and, row
+    for row, ``errors`` (the reason, or None)."""
 
     rows: list[list[float]]
     errors: list[str | None]
@@ -39,8 +43,9 @@ def _open(path: str) -> TextIO:
         raise AdvisorError(f"cannot read {path}: {e.strerror}") from None
 
 
-def _column_index(reader: Iterator[list[str]], path: str) -> list[int]:
-    """The positions of x, y, theta, omega in the header (the first record)."""
+def _column_index(reader: Iterator[list[str]], path: str) -> list[int | None]:
+    """The positions of x, y, theta, omega and the optional columns (None where absent) in the
+    header (the first record)."""
     try:
         header = [h.strip().lower() for h in next(reader)]
     except StopIteration:
@@ -50,10 +55,15 @@ def _column_index(reader: Iterator[list[str]], path: str) -> list[int]:
         raise AdvisorError(
             f"{path}: header must name the columns x,y,theta,omega; missing {','.join(missing)}"
         )
-    return [header.index(c) for c in COLUMNS]
+    index: list[int | None] = [header.index(c) for c in COLUMNS]
+    return index + [header.index(c) if c in header else None for c, _ in OPTIONAL]
 
 
-def _chunks(reader: Iterator[list[str]], index: list[int], path: str, size: int) -> Iterator[Chunk]:
+def _chunks(
+    reader: Iterator[list[str]], index: list[int | None], path: str, size: int
+) -> Iterator[Chunk]:
+    names = COLUMNS + tuple(c for c, _ in OPTIONAL)
+    defaults = (None,) * len(COLUMNS) + tuple(v for _, v in OPTIONAL)
     rows: list[list[float]] = []
     errors: list[str | None] = []
     line = 1
@@ -63,7 +73,10 @@ def _chunks(reader: Iterator[list[str]], index: list[int], path: str, size: int)
             continue
         vals: list[float] = []
         err = None
-        for name, k in zip(COLUMNS, index, strict=True):
+        for name, k, default in zip(names, index, defaults, strict=True):
+            if k is None:
+                vals.append(default)
+                continue
             try:
                 vals.append(float(record[k]))
             except (ValueError, IndexError):

@@ -52,12 +52,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 #: Convergence of the maneuver time: the last certified step is below this (non-dimensional).
 T_TOL = 1e-13
 #: Maneuver times closer than this count as equal in the tie-break (10x the root accuracy).
 TIME_TIE_TOL = 1e-12
+#: Turn rates this close (relative) count as nearly equal frequencies in the step bound.
+NEAR_FREQ = 1e-6
+#: The nearly-equal-frequency bound is used where it is this much tighter than the global one.
+NEAR_GAIN = 1e-3
 #: Iteration cap of the root search (never reached in the supported range; status 2 if it is).
 MAX_ITER = 200_000
 
@@ -114,6 +118,8 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
     q0 = complex(y0, x0)
     e20 = nu * complex(math.cos(theta0), math.sin(theta0))
     turning = s1 != 0.0 and s2 != 0.0
+    near = False
+    dS = aBC = cube1 = dcube = h_near = aP = aB = aC = 0.0
     if turning:
         # r² is a trigonometric polynomial: d = P + B e^{i s2 t} + C e^{i s1 t}
         B = e20 / complex(0.0, s2)
@@ -122,6 +128,15 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
         aP, aB, aC = abs(P), abs(B), abs(C)
         M_global = aP * aB * abs(s2) ** 3 + aP * aC * abs(s1) ** 3 + aB * aC * abs(s2 - s1) ** 3
         h = math.inf
+        # Nearly equal frequencies (RR, LL at ω ≈ 1): B e^{is2t} + C e^{is1t} = (B + C) e^{is1t}
+        # + B (e^{is2t} - e^{is1t}); when B + C is small (nearly parallel, formation flight)
+        # the bound on that form over a window of one radian is far tighter (module docstring).
+        dS = s2 - s1
+        near = abs(dS) <= NEAR_FREQ * abs(s1)
+        aBC = abs(B + C)
+        cube1 = abs(s1) ** 3
+        dcube = abs(s2**3 - s1**3)
+        h_near = 1.0 / abs(s1)
     else:
         B = C = P = complex(0.0, 0.0)
         M_global = 0.0
@@ -143,15 +158,29 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
             d = q0 + e20 * a2 - a1
             e2 = e20 * e2
         v = e2 - e1
+        acc = complex(0.0, s2) * e2 - complex(0.0, s1) * e1
+        if near:
+            # v = e^{is1t} (ν e^{iφ} - 1), φ = θ0 + (s2 - s1) t, without the cancellation of
+            # two unit vectors when v is tiny: ν e^{iφ} - 1 = (ν - 1) e^{iφ} + 2i sin(φ/2) e^{iφ/2}
+            phi = theta0 + dS * t
+            eh = complex(math.cos(0.5 * phi), math.sin(0.5 * phi))
+            w = (nu - 1.0) * (eh * eh) + complex(0.0, 2.0 * math.sin(0.5 * phi)) * eh
+            v = e1 * w
+            acc = complex(0.0, s1) * v + complex(0.0, dS) * e2
         g = d.real * v.real + d.imag * v.imag
         if it == 0 and g >= 0.0:
             return 0.0, abs(d), NOT_CONVERGING
-        acc = complex(0.0, s2) * e2 - complex(0.0, s1) * e1
         gp = v.real * v.real + v.imag * v.imag + d.real * acc.real + d.imag * acc.imag
         if g >= 0.0:
             return t, abs(d), OK  # landed exactly on the root
         if turning:
             M = M_global
+            h = math.inf
+            if near:
+                w = abs(complex(math.cos(dS * t), math.sin(dS * t)) - 1.0) + abs(dS) * h_near
+                M_near = aP * (aBC * cube1 + aB * (dcube + cube1 * w)) + aB * aC * abs(dS) ** 3
+                if M_near < NEAR_GAIN * M_global:
+                    M, h = M_near, h_near
         elif L2 > 0.0:
             M = K + L2 * (abs(d) + (1.0 + nu) * h)
         else:
@@ -227,116 +256,6 @@ def paper_rule(miss, time, status, tie_tol):
             if k != winner and status[k] == OK and miss[k] >= best - tie_tol:
                 advantage = min(advantage, time[k] - time[winner])
     return winner, n_tied >= 2, best - miss[winner], advantage
-
-
-@njit(cache=True)
-def evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status):
-    """Fill ``miss``, ``time``, ``status`` (length 4, order RR, LL, RL, LR) for one state.
-
-    (x, y) in R1, θ in rad, ω the turn-rate ratio, ν = V2/V1, ``t_max`` in 1/ω1max; each
-    strategy is ``first_cpa`` at rates (σ1, ω σ2). A start with ṙ(0) ≥ 0 (the first row of
-    (1)) marks all four NOT_CONVERGING with T = 0 and r_T the initial range.
-
-    Parameters
-    ----------
-    x, y : float
-        Vehicle 2's position in vehicle 1's body frame (x right, y ahead), in R1.
-    theta : float
-        Relative heading θ, rad (any value; reduced modulo 2π).
-    omega : float
-        Turn-rate ratio ω = ω2max/ω1max (dimensionless, in units of ω1max).
-    nu : float
-        Speed ratio ν = V2/V1.
-    t_max : float
-        Search horizon, in 1/ω1max.
-    miss, time, status : arrays of length 4
-        Filled in place: each strategy's r_T (R1), T (1/ω1max; the first ṙ = 0, (2), from
-        ṙ(0) < 0, (3)) and status code (OK, NOT_CONVERGING, NO_ROOT). Nothing is returned.
-    """
-    th = theta % TWO_PI
-    # r ṙ(0) is the same for every strategy: ν x sin θ + y (ν cos θ - 1)
-    if x * (nu * math.sin(th)) + y * (nu * math.cos(th) - 1.0) >= 0.0:
-        for k in range(4):
-            miss[k] = math.hypot(x, y)
-            time[k] = 0.0
-            status[k] = NOT_CONVERGING
-        return
-    for k in range(4):
-        T, rT, code = first_cpa(x, y, th, _S1[k], omega * _S2[k], nu, t_max)
-        miss[k] = rT
-        time[k] = T
-        status[k] = code
-
-
-@njit(cache=True)
-def solve_state(x, y, theta, omega, nu, t_max, tie_tol):
-    """Evaluate the four strategies and decide; returns a flat float array of length 16.
-
-    Arguments as in ``evaluate_state``, ``tie_tol`` as in ``paper_rule``. Layout: miss[0:4]
-    (R1), time[4:8] (1/ω1max), status[8:12], winner, tie_break, deficit, advantage.
-
-    ``x``, ``y`` (R1), ``theta`` (rad), ``omega`` (ω2max/ω1max), ``nu`` (V2/V1) and ``t_max``
-    (1/ω1max) as in ``evaluate_state``; ``tie_tol`` (R1) as in ``paper_rule`` (the Section VI
-    tie-break). Returns the 16 floats above: winner -1 when no strategy is admissible,
-    tie_break 1.0 or 0.0, deficit in R1, advantage in 1/ω1max (NaN without a tie).
-    """
-    flat = np.empty(16)
-    miss = flat[0:4]
-    time = flat[4:8]
-    status = np.empty(4, dtype=np.int64)
-    evaluate_state(x, y, theta, omega, nu, t_max, miss, time, status)
-    winner, tie, deficit, advantage = paper_rule(miss, time, status, tie_tol)
-    for k in range(4):
-        flat[8 + k] = status[k]
-    flat[12] = winner
-    flat[13] = 1.0 if tie else 0.0
-    flat[14] = deficit
-    flat[15] = advantage
-    return flat
-
-
-@njit(cache=True)
-def _solve_row(i, t_max, inputs, outputs):
-    x, y, theta, omega, nu, tie_tol, valid = inputs
-    miss, time, status, winner, tie, deficit, advantage = outputs
-    if not valid[i]:
-        winner[i] = -1
-        return
-    evaluate_state(x[i], y[i], theta[i], omega[i], nu[i], t_max, miss[i], time[i], status[i])
-    winner[i], tie[i], deficit[i], advantage[i] = paper_rule(
-        miss[i], time[i], status[i], tie_tol[i]
-    )
-
-
-@njit(cache=True)
-def solve_many(t_max, inputs, outputs):
-    """Batch form of :func:`solve_state` over flat arrays; rows with ``valid`` False skipped.
-
-    ``inputs`` = (x, y, theta, omega, nu, tie_tol, valid), ``outputs`` = (miss, time, status,
-    winner, tie, deficit, advantage), filled in place. ``solve_many_threaded`` is the same with
-    the rows split across threads; both run the same per-row code (``_solve_row``), so their
-    results are bitwise identical.
-
-    ``t_max``: the search horizon of every row, in 1/ω1max. ``inputs``: arrays of one length N,
-    in the units of ``solve_state`` (x, y and ``tie_tol`` in R1, theta in rad, omega and nu
-    dimensionless ratios, valid bool). ``outputs``: miss, time, status of shape (N, 4) (R1,
-    1/ω1max, status codes) and winner, tie, deficit (R1), advantage (1/ω1max) of length N;
-    a skipped row only gets winner -1, its other entries are left as they were. Returns
-    nothing.
-    """
-    for i in range(inputs[0].shape[0]):
-        _solve_row(i, t_max, inputs, outputs)
-
-
-@njit(cache=True, parallel=True)
-def solve_many_threaded(t_max, inputs, outputs):
-    """:func:`solve_many` with the rows split across numba's threads.
-
-    ``t_max`` (1/ω1max), ``inputs`` and ``outputs`` as in ``solve_many``; the outputs are
-    filled in place, bitwise identical to ``solve_many``'s. Returns nothing.
-    """
-    for i in prange(inputs[0].shape[0]):
-        _solve_row(i, t_max, inputs, outputs)
 
 
 @njit(cache=True)

@@ -4,6 +4,11 @@ Non-dimensional, as in the paper: ranges in R1 = V1/ω1max, times in 1/ω1max, �
 ν = V2/V1. ``optimal`` re-exports every name here; import them from there.
 """
 
+#: Default tie tolerance on the miss distance: numerical noise (the kernel resolves r_T to
+#: about 1e-15 and the dispersal continuation to about 1e-12), so the tie-break applies on the
+#: dispersal curves and nowhere else. The physical layer sets a practical one.
+DEFAULT_TIE_TOL = 1e-9
+
 #: Supported ω range (relabeling maps ω to 1/ω, so the range is symmetric).
 OMEGA_MIN = 1e-3
 OMEGA_MAX = 1e3
@@ -23,21 +28,18 @@ E_NO_ROOT = 6
 E_TIE_TOL = 7
 E_SPEED_RATIO = 8
 
-#: Speed ratios ν = V2/V1 for which the physical advisory is given. The paper proves constant
-#: max-rate turns optimal for equal speeds only; at ν ≠ 1 each strategy's miss is still exact
-#: for what is commanded, but a better control may exist. Measured by brute force
-#: (studies/speed_ratio_shortfall.py, tests/test_speed_ratio.py) on conflict geometries: inside
-#: this range the shortfall is confined to crossing angles below 90° — up to 44 % for nearly
-#: parallel, slowly closing (overtaking) starts, where a gentler turn reaches the closest approach
-#: farther apart, up to 15 % at 5-45° (ν = 0.9); at 90° and beyond none was found. At ν = 0.8 a
-#: switching control wins by 8.6 % at θ = 98°, so beyond this range ``solve`` refuses. The range
-#: is symmetric because relabeling maps ν to 1/ν.
-SPEED_RATIO_MIN = 0.9
-SPEED_RATIO_MAX = 1.0 / 0.9
+#: Speed ratios ν = V2/V1 for which ``solve`` and the physical advisory answer. At ν ≠ 1 the
+#: strategy family is the four max-rate pairs, each with the slower vehicle's optional switch to
+#: straight flight at an optimised time (Maurer, Tarnopolskaya & Fulton 2012 for equal turn
+#: rates; for unequal ones the brute-force study in docs/unequal_speeds.md). That family was
+#: checked against a 6-segment brute force over this range and ω in [1/8, 8]; beyond it
+#: nothing has been checked, so ``solve`` refuses. Symmetric because relabeling maps ν to 1/ν.
+SPEED_RATIO_MIN = 0.25
+SPEED_RATIO_MAX = 4.0
 SPEED_RATIO_MESSAGE = (
-    "speed ratio {nu:.4g} is outside [0.9, 1.111]: constant max-rate turns are the paper's "
-    "optimum for equal speeds only, and beyond about 10 % speed difference better turns exist "
-    "even in ordinary crossing geometries (brute-force search), so no advisory is given"
+    "speed ratio {nu:.4g} is outside [0.25, 4]: the strategy family (max-rate turns, the slower "
+    "vehicle possibly switching to straight flight) is checked against a brute-force search "
+    "only there, so no strategy is chosen"
 )
 
 ERROR_MESSAGES: dict[int, str] = {
@@ -48,5 +50,5 @@ ERROR_MESSAGES: dict[int, str] = {
     E_DIVERGING: "diverging start: the range rate at t = 0 is >= 0, no maneuver is needed",
     E_NO_ROOT: "no closest approach found within the search horizon",
     E_TIE_TOL: "tie tolerance must be finite and >= 0",
-    E_SPEED_RATIO: "speed ratio outside the supported range [0.9, 1.111]",
+    E_SPEED_RATIO: "speed ratio outside the supported range [0.25, 4]",
 }

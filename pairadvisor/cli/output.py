@@ -41,6 +41,10 @@ def dump_json(obj: Any, out: TextIO) -> None:
     out.write("\n")
 
 
+def _nu_text(nu: float) -> str:
+    return "" if nu == 1.0 else f"  speed ratio={nu:g}"
+
+
 def print_solution(s: Solution, out: TextIO) -> None:
     """``solve``'s table for the solution ``s`` on ``out``: the state, the optimal strategy and
     every candidate's miss and time (non-dimensional)."""
@@ -48,9 +52,16 @@ def print_solution(s: Solution, out: TextIO) -> None:
 
     out.write(
         f"state     x={s.x:g}  y={s.y:g}  theta={s.theta:g} rad ({math.degrees(s.theta):.1f} deg)"
-        f"  omega={s.omega:g}\n"
+        f"  omega={s.omega:g}"
+        + ("" if s.speed_ratio == 1.0 else f"  speed ratio={s.speed_ratio:g}")
+        + "\n"
     )
     out.write(f"optimal   {s.strategy.value}  miss r_T = {s.miss:.6f}  time T = {s.time:.6f}\n")
+    if s.switch is not None:
+        out.write(
+            f"switch    vehicle {s.switch.vehicle} (the slower) flies straight from "
+            f"t = {s.switch.time:.6f}\n"
+        )
     if s.tie_break:
         out.write(
             f"tie-break the maneuver time decided (misses within {s.tie_tol:g}); "
@@ -63,7 +74,12 @@ def print_solution(s: Solution, out: TextIO) -> None:
         if c is None:
             out.write(f"{strat.value:<9} not admissible\n")
         else:
-            out.write(f"{strat.value:<9} {c.miss:<11.6f} {c.time:.6f}{mark}\n")
+            sw = (
+                ""
+                if c.switch is None
+                else f"  (v{c.switch.vehicle} straight at {c.switch.time:.6f})"
+            )
+            out.write(f"{strat.value:<9} {c.miss:<11.6f} {c.time:.6f}{sw}{mark}\n")
 
 
 def print_dispersal_point(p: DispersalPoint, out: TextIO) -> None:

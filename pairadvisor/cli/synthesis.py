@@ -42,7 +42,16 @@ def add_solve(sub: argparse._SubParsersAction) -> None:
         help=f"misses this close tie; the shorter maneuver wins (default {TIE_TOL_SHOWN})",
     )
     s.add_argument(
-        "--batch", metavar="FILE.csv", help="CSV with columns x,y,theta,omega ('-' = stdin)"
+        "--speed-ratio",
+        type=parse_number,
+        default=1.0,
+        metavar="NU",
+        help="nu = V2/V1 in [0.25, 4] (default 1, the paper's equal speeds)",
+    )
+    s.add_argument(
+        "--batch",
+        metavar="FILE.csv",
+        help="CSV with columns x,y,theta,omega[,speed_ratio] ('-' = stdin)",
     )
     s.add_argument(
         "--json", action="store_true", help="JSON output (one line per row with --batch)"
@@ -101,7 +110,7 @@ def cmd_solve(args: argparse.Namespace, out: TextIO) -> int:
     missing = [n for n in ("x", "y", "theta", "omega") if getattr(args, n) is None]
     if missing:
         raise AdvisorError("missing " + ", ".join("--" + n for n in missing) + " (or --batch FILE)")
-    s = solve(args.x, args.y, args.theta, args.omega, tie_tol=tie_tol)
+    s = solve(args.x, args.y, args.theta, args.omega, tie_tol=tie_tol, speed_ratio=args.speed_ratio)
     if args.json:
         dump_json(s.to_dict(), out)
     else:
@@ -122,7 +131,7 @@ def solve_csv(path: str, out: TextIO, *, tie_tol: float) -> int:
     n_rows = n_bad = 0
     for chunk in batch_csv.read_chunks(path):
         a = np.array(chunk.rows, dtype=np.float64)
-        sol = solve_batch(a[:, 0], a[:, 1], a[:, 2], a[:, 3], tie_tol=tie_tol)
+        sol = solve_batch(a[:, 0], a[:, 1], a[:, 2], a[:, 3], tie_tol=tie_tol, speed_ratio=a[:, 4])
         lines = []
         for i, perr in enumerate(chunk.errors):
             row = sol.row(i)
