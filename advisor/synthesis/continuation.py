@@ -20,7 +20,7 @@ R1 = V1/ω1max, times in 1/ω1max, angles in radians, ω = ω2max/ω1max.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,9 +32,12 @@ from .loci import (
     newton_rr_ll,
     newton_triple,
     rl_center,
+    rl_orientation,
+    rr_ll_orientation,
     rr_ll_time_omega_one,
     same_turn_starts,
     triple_omega_one,
+    triple_orientation,
 )
 
 #: |θ0 - π| below this is treated as exactly head-on (rad).
@@ -45,8 +48,7 @@ TRIPLE_MAX = 1e3
 #: JUMP_FLOOR for components near zero).
 MAX_JUMP = 0.2
 JUMP_FLOOR = 1e-12
-#: Largest step in log ω of the ω path, and largest r_T step of the curves as a fraction of
-#: max(r_T^tp, 1).
+#: Largest step in log ω of the ω path, and in log r_T of the curves.
 OMEGA_STEP = 0.1
 MISS_STEP = 0.05
 
@@ -60,33 +62,65 @@ def follow(
     state: Any,
     max_step: float,
     what: str,
+    orientation: Callable[[float, Any], float] | None = None,
 ) -> Any:
     """Follow ``solve_at(param, guess)`` from ``start`` to ``stop`` with adaptive steps.
 
-    Linear predictor from the last two solutions. A step is accepted only when Newton
-    converges and the solution moved smoothly: no component changed by more than
-    ``MAX_JUMP`` of its size, and the corrector stayed within ``MAX_JUMP`` of the predictor.
-    Otherwise the step halves (this keeps the path on one branch where the triple point moves
-    fast, e.g. near θ0 = π); after a success it grows again.
+    ``follow_all`` with the single stop ``stop``; see there for the parameters.
+
+    Returns
+    -------
+    float or tuple of float
+        The solution at ``stop``.
+    """
+    return follow_all(solve_at, start, [stop], state, max_step, what, orientation)[0]
+
+
+def follow_all(
+    solve_at: Callable[[float, Any], Any | None],
+    start: float,
+    stops: Sequence[float],
+    state: Any,
+    max_step: float,
+    what: str,
+    orientation: Callable[[float, Any], float] | None = None,
+) -> list[Any]:
+    """Follow ``solve_at(param, guess)`` from ``start`` through ``stops`` with adaptive steps.
+
+    One continuation through all the stops (ordered away from ``start``): the step size and the
+    predictor carry over from one stop to the next, a stop only shortens the step that reaches
+    it, so the branch followed does not depend on how many stops are asked for. Linear
+    predictor from the last two solutions. A step is accepted only when Newton converges on
+    the branch being followed: no component changed by more than ``MAX_JUMP`` of its size,
+    the corrector stayed within ``MAX_JUMP`` of the predictor, and ``orientation`` (the
+    Jacobian determinant of the equations, ``loci.*_orientation``) kept the sign it has at
+    ``start``. A sign change means Newton converged to a neighbouring root, another
+    intersection of the loci (from which, for small θ0, the RL path violates (3)) only a
+    fraction of a percent away, which the size checks cannot see. Otherwise the step halves;
+    after a success it grows again.
 
     Parameters
     ----------
     solve_at : callable
         Corrector: ``solve_at(param, guess)`` returns the solution at ``param`` (a float or a
         tuple of floats, like ``state``) or None when it does not converge.
-    start, stop : float
-        Continuation parameter at the known solution and at the one wanted (log ω or r_T).
+    start : float
+        Continuation parameter at the known solution (log ω or log r_T).
+    stops : sequence of float
+        Parameters at which the solution is wanted, monotone away from ``start``.
     state : float or tuple of float
         The solution at ``start``.
     max_step : float
         Largest step in the parameter.
     what : str
         What is being followed, for the error message.
+    orientation : callable, optional
+        ``orientation(param, solution)``: a quantity whose sign identifies the branch.
 
     Returns
     -------
-    float or tuple of float
-        The solution at ``stop``.
+    list
+        The solutions at ``stops``.
 
     Raises
     ------
@@ -95,28 +129,48 @@ def follow(
     """
     p, x = start, state
     prev: tuple[float, Any] | None = None
-    h = math.copysign(min(max_step, abs(stop - start)), stop - start) if stop != start else 0.0
-    while p != stop:
-        nxt = stop if abs(stop - p) <= abs(h) else p + h
-        guess = x
-        if prev is not None and p != prev[0]:
-            k = (nxt - p) / (p - prev[0])
-            guess = _extrapolate(prev[1], x, k)
-        sol = solve_at(nxt, guess)
-        if sol is None and guess is not x:
-            sol = solve_at(nxt, x)
-        if sol is not None and (_jump(x, sol) > MAX_JUMP or _jump(guess, sol) > MAX_JUMP):
-            sol = None
-        if sol is None:
-            h *= 0.5
-            if abs(h) < 1e-9 * max(1.0, abs(stop - start)):
-                raise ContinuationError(
-                    f"{what}: continuation stalled at {p:.6g} on its way to {stop:.6g}"
-                )
-            continue
-        prev, p, x = (p, x), nxt, sol
-        h = math.copysign(min(max_step, abs(h) * 1.5), h)
-    return x
+    span = max(1.0, max((abs(s - start) for s in stops), default=0.0))
+    sign0 = 0.0 if orientation is None else math.copysign(1.0, orientation(start, state))
+    if orientation is not None and orientation(start, state) == 0.0:
+        sign0 = 0.0
+    h = max_step
+    out = []
+    for stop in stops:
+        direction = math.copysign(1.0, stop - p)
+        while p != stop:
+            nxt = stop if abs(stop - p) <= h else p + direction * h
+            guess = x
+            if prev is not None and p != prev[0]:
+                k = (nxt - p) / (p - prev[0])
+                guess = _extrapolate(prev[1], x, k)
+            sol = solve_at(nxt, guess)
+            if sol is None and guess is not x:
+                sol = solve_at(nxt, x)
+            if sol is not None and not _on_branch(x, guess, sol, nxt, orientation, sign0):
+                sol = None
+            if sol is None:
+                h = 0.5 * abs(nxt - p)
+                if h < 1e-9 * span:
+                    raise ContinuationError(
+                        f"{what}: continuation stalled at {p:.6g} on its way to {stop:.6g}"
+                    )
+                continue
+            # a step cut short by the stop does not set the size of the next one
+            full = abs(nxt - p) >= h
+            prev, p, x = (p, x), nxt, sol
+            if full:
+                h = min(max_step, h * 1.5)
+        out.append(x)
+    return out
+
+
+def _on_branch(x, guess, sol, param, orientation, sign0) -> bool:
+    """The step's solution ``sol`` is a smooth continuation of ``x`` (see ``follow_all``)."""
+    if _jump(x, sol) > MAX_JUMP or _jump(guess, sol) > MAX_JUMP:
+        return False
+    if orientation is None or sign0 == 0.0:
+        return True
+    return orientation(param, sol) * sign0 > 0.0
 
 
 def _jump(a, b) -> float:
@@ -132,7 +186,14 @@ def _extrapolate(a, b, k: float):
     return b + k * (b - a)
 
 
-def omega_path(theta: float, omega: float, start: Any, solver: Callable, what: str) -> Any:
+def omega_path(
+    theta: float,
+    omega: float,
+    start: Any,
+    solver: Callable,
+    what: str,
+    orientation: Callable[[float, float, Any], float] | None = None,
+) -> Any:
     """Follow ``solver(θ0, ω, guess)`` in log ω from ω = 1 (solution ``start``) to ``omega``.
 
     Parameters
@@ -147,6 +208,9 @@ def omega_path(theta: float, omega: float, start: Any, solver: Callable, what: s
         Newton corrector ``solver(theta, omega, guess)``, e.g. ``loci.newton_triple``.
     what : str
         What is being followed, for the error message.
+    orientation : callable, optional
+        ``orientation(theta, omega, solution)``, whose sign identifies the branch (``follow_all``),
+        e.g. ``loci.triple_orientation``.
 
     Returns
     -------
@@ -154,7 +218,10 @@ def omega_path(theta: float, omega: float, start: Any, solver: Callable, what: s
         The solution at ``omega``.
     """
     u_end = math.log(omega)
-    return follow(lambda u, g: solver(theta, math.exp(u), g), 0.0, u_end, start, OMEGA_STEP, what)
+    orient = None if orientation is None else (lambda u, x: orientation(theta, math.exp(u), x))
+    return follow(
+        lambda u, g: solver(theta, math.exp(u), g), 0.0, u_end, start, OMEGA_STEP, what, orient
+    )
 
 
 def head_on(theta: float) -> bool:
@@ -206,8 +273,9 @@ def triple_canonical(theta: float, omega: float) -> Triple:
     start = triple_omega_one(theta)
     what = f"triple point for theta={theta:.6g}, omega={omega:.6g}"
     if omega >= 1.0:
-        return omega_path(theta, omega, start, newton_triple, what)
-    mapped = _swap_omega(1.0 / omega, *omega_path(theta, 1.0 / omega, start, newton_triple, what))
+        return omega_path(theta, omega, start, newton_triple, what, triple_orientation)
+    above = omega_path(theta, 1.0 / omega, start, newton_triple, what, triple_orientation)
+    mapped = _swap_omega(1.0 / omega, *above)
     return newton_triple(theta, omega, mapped) or mapped
 
 
@@ -249,6 +317,7 @@ def trace_rr_ll_head_on(
             (T1, T1),
             lambda t, ww, g, r=r: newton_rr_ll(t, ww, r, *g),
             f"RR-LL point r_T={r:.6g} (head-on)",
+            lambda t, ww, g, r=r: rr_ll_orientation(t, ww, r, *g),
         )
     return same_turn_starts(-1.0, TLs, targets, theta, omega), TLs, TRs
 
@@ -277,22 +346,19 @@ def trace_rr_ll(
         The starts q = y0 + i x0 in R1 and the maneuver times in 1/ω1max.
     """
     TL0, TR0, rtp = triple
-    n = targets.size
-    TLs, TRs = np.empty(n), np.empty(n)
-    state = (TL0, TR0)
-    p = rtp
-    for i in range(n - 1, -1, -1):
-        r = float(targets[i])
-        state = follow(
-            lambda rr, g: newton_rr_ll(theta, omega, rr, *g),
-            p,
-            r,
-            state,
-            MISS_STEP * max(rtp, 1.0),
-            f"RR-LL curve for theta={theta:.6g}, omega={omega:.6g}",
-        )
-        p = r
-        TLs[i], TRs[i] = state
+    # followed in log r_T: near the triple point the loci vary on the scale of r_T itself,
+    # which for small θ0 is many orders below one radius
+    states = follow_all(
+        lambda u, g: newton_rr_ll(theta, omega, math.exp(u), *g),
+        math.log(rtp),
+        [math.log(float(r)) for r in targets[::-1]],
+        (TL0, TR0),
+        MISS_STEP,
+        f"RR-LL curve for theta={theta:.6g}, omega={omega:.6g}",
+        lambda u, g: rr_ll_orientation(theta, omega, math.exp(u), *g),
+    )[::-1]
+    TLs = np.array([s[0] for s in states])
+    TRs = np.array([s[1] for s in states])
     return same_turn_starts(-1.0, TLs, targets, theta, omega), TLs, TRs
 
 
@@ -325,20 +391,16 @@ def trace_rl(
     TL0, TR0, rtp = triple
     name = "RL-LL" if sigma < 0 else "RL-RR"
     C, T_rl = rl_center(theta, omega)
-    n = targets.size
-    Ts = np.empty(n)
-    T = TL0 if sigma < 0 else TR0
-    p = rtp
-    for i in range(n):
-        r = float(targets[i])
-        T = follow(
-            lambda rr, g: newton_rl(sigma, theta, omega, rr, g, C),
-            p,
-            r,
-            T,
-            MISS_STEP * max(rtp, 1.0),
+    # followed in log r_T (see ``trace_rr_ll``)
+    Ts = np.array(
+        follow_all(
+            lambda u, g: newton_rl(sigma, theta, omega, math.exp(u), g, C),
+            math.log(rtp),
+            [math.log(float(r)) for r in targets],
+            TL0 if sigma < 0 else TR0,
+            MISS_STEP,
             f"{name} curve for theta={theta:.6g}, omega={omega:.6g}",
+            lambda u, g: rl_orientation(sigma, theta, omega, math.exp(u), g, C),
         )
-        p = r
-        Ts[i] = T
+    )
     return same_turn_starts(sigma, Ts, targets, theta, omega), Ts, T_rl

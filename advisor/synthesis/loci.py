@@ -44,6 +44,10 @@ NEWTON_TOL = 1e-13
 NEWTON_STALL = 1e-11
 #: Iteration cap of each Newton corrector.
 NEWTON_ITER = 30
+#: ... and a residual this many rounding units of its terms is a root: at large r_T the RL
+#: circle and the spiral meet at a shallow angle, the time is then fixed only to about 1e-11
+#: and the Newton steps stay at that level of noise without ever getting below NEWTON_STALL.
+RESIDUAL_ROUNDING = 32.0 * 2.0**-52
 
 
 def _arcs(rates: tuple[float, ...], times: float | tuple[float, ...]) -> list[complex]:
@@ -322,10 +326,14 @@ def newton_rl(
         The maneuver time, or None without convergence or when it is not positive.
     """
     C = rl_center(theta, omega)[0] if center is None else center
+    step = math.inf
     for _ in range(NEWTON_ITER):
         q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
         D = q - C
         f = abs(D) ** 2 - r * r
+        if abs(f) <= RESIDUAL_ROUNDING * (abs(D) ** 2 + r * r):
+            step = 0.0  # a root to rounding: T is as good as it gets
+            break
         fp = 2.0 * (D.conjugate() * dT).real
         if fp == 0.0:
             return None
@@ -338,3 +346,45 @@ def newton_rl(
     if abs(step) >= NEWTON_STALL:
         return None
     return T if T > 0 else None
+
+
+# --- orientation of the roots: which branch a continuation is on ------------------------------
+#
+# Neighbouring simple roots of the same equations have Jacobian determinants of opposite sign
+# (a scalar f(T) crosses zero upwards, then downwards; in several unknowns the same holds for
+# the degree). Along one branch the sign is constant until a fold, where the determinant
+# vanishes. ``continuation.follow`` refuses a step whose root has the other sign: Newton has
+# then converged to a neighbouring branch (a nearby intersection of the loci from which one of
+# the strategies violates (3)), not to the one being followed.
+
+
+def triple_orientation(theta: float, omega: float, state: tuple[float, float, float]) -> float:
+    """Determinant of the Jacobian of ``newton_triple``'s equations at ``state``.
+
+    ``state`` is (T_LL, T_RR, r_T); the sign identifies the branch of roots (section comment).
+    """
+    TL, TR, r = state
+    C, _ = rl_center(theta, omega)
+    (qL, dL, rL), (_, dR, rR) = _same_turn_pair(TL, TR, r, theta, omega)
+    D = qL - C
+    J = [
+        [dL.real, -dR.real, (rL - rR).real],
+        [dL.imag, -dR.imag, (rL - rR).imag],
+        [2.0 * (D.conjugate() * dL).real, 0.0, 2.0 * (D.conjugate() * rL).real - 2.0 * r],
+    ]
+    return float(np.linalg.det(np.array(J)))
+
+
+def rr_ll_orientation(theta: float, omega: float, r: float, T_LL: float, T_RR: float) -> float:
+    """Determinant of the Jacobian of ``newton_rr_ll``'s equations (21) in (T_LL, T_RR)."""
+    (_, dL, _), (_, dR, _) = _same_turn_pair(T_LL, T_RR, r, theta, omega)
+    return -dL.real * dR.imag + dR.real * dL.imag
+
+
+def rl_orientation(
+    sigma: float, theta: float, omega: float, r: float, T: float, center: complex | None = None
+) -> float:
+    """Derivative in T of ``newton_rl``'s residual |q_σ(T, r) - C|² - r² ((22) or (23))."""
+    C = rl_center(theta, omega)[0] if center is None else center
+    q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
+    return 2.0 * ((q - C).conjugate() * dT).real
