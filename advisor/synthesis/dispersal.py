@@ -18,10 +18,11 @@ Head-on, and within about 1e-3 rad of it (r_T^tp at ω = 1 beyond ``continuation
 = 1000 radii): no triple point and no RL curves (r_T^tp → ∞ as θ0 → π); the RR-LL curve is
 computed for any r_T by continuation in ω at fixed r_T from (24), and at θ0 = π exactly it is
 the half-line x = 0, y > 0 with equal maneuver times (mirror symmetry). θ0 = 0 (equal headings,
-equal speeds) has no closing geometry and is refused. Very small θ0 (below about 0.1 rad for
-ω = 4 or 1/4, 0.02 for ω near 1) changes the structure: parts of the RL curves, or the triple
-point itself, fail the cross-check because the RL path from them violates (3); these requests
-raise ``ContinuationError`` saying so.
+equal speeds) has no closing geometry and is refused. For small θ0 the equations have other
+roots next to the curves and the triple point (a fraction of a percent away): intersections of
+the loci from which the RL path closes and opens again before T_RL, violating (3). The
+continuation stays on its branch (``continuation.follow_all``); a point that still fails the
+direct cross-check raises ``ContinuationError`` instead of being returned.
 
 Units are the paper's: positions (x, y) and misses in R1 = V1/ω1max, times in 1/ω1max, θ0 in
 radians (clockwise), ω = ω2max/ω1max. The curves hold for equal speeds (ν = 1) only.
@@ -340,8 +341,11 @@ def _targets(canon_curve: Curve, canon: Triple | None, points: int, miss_max: fl
     if not (math.isfinite(top) and 0.0 < top <= RANGE_MAX):
         raise InvalidInputError(f"miss_max must be a finite number in (0, {RANGE_MAX:g}]")
     if lo is None:
-        return top * np.arange(1, points + 1) / points
-    return lo + (top - lo) * np.arange(points) / (points - 1)
+        targets = top * np.arange(1, points + 1) / points
+    else:
+        targets = lo + (top - lo) * np.arange(points) / (points - 1)
+    targets[-1] = top  # exactly: on RR-LL the last sample is the triple point
+    return targets
 
 
 def dispersal_curve(
