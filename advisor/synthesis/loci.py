@@ -44,10 +44,11 @@ NEWTON_TOL = 1e-13
 NEWTON_STALL = 1e-11
 #: Iteration cap of each Newton corrector.
 NEWTON_ITER = 30
-#: ... and a residual this many rounding units of its terms is a root: at large r_T the RL
-#: circle and the spiral meet at a shallow angle, the time is then fixed only to about 1e-11
-#: and the Newton steps stay at that level of noise without ever getting below NEWTON_STALL.
-RESIDUAL_ROUNDING = 32.0 * 2.0**-52
+#: ... and ``newton_rl`` also converges when its step is within this many rounding units of
+#: the residual's terms, over its slope: the resolution of T in double precision. At large r_T
+#: the RL circle and the spiral meet at a shallow angle, that resolution is a few 1e-11, and
+#: the steps, noise by then, never got below NEWTON_STALL.
+NEWTON_NOISE = 4.0 * 2.0**-52
 
 
 def _arcs(rates: tuple[float, ...], times: float | tuple[float, ...]) -> list[complex]:
@@ -326,24 +327,22 @@ def newton_rl(
         The maneuver time, or None without convergence or when it is not positive.
     """
     C = rl_center(theta, omega)[0] if center is None else center
-    step = math.inf
+    step, noise = math.inf, 0.0
     for _ in range(NEWTON_ITER):
         q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
         D = q - C
         f = abs(D) ** 2 - r * r
-        if abs(f) <= RESIDUAL_ROUNDING * (abs(D) ** 2 + r * r):
-            step = 0.0  # a root to rounding: T is as good as it gets
-            break
         fp = 2.0 * (D.conjugate() * dT).real
         if fp == 0.0:
             return None
         step = -f / fp
+        noise = NEWTON_NOISE * (abs(D) ** 2 + r * r) / abs(fp)
         T += step
         if not math.isfinite(T):
             return None
-        if abs(step) < NEWTON_TOL:
+        if abs(step) < max(NEWTON_TOL, noise):
             break
-    if abs(step) >= NEWTON_STALL:
+    if abs(step) >= max(NEWTON_STALL, noise):
         return None
     return T if T > 0 else None
 
