@@ -122,19 +122,6 @@ def test_rl_ll_curve_theta_02_omega_10_for_any_number_of_points(points):
         assert_ties(p.x, p.y, theta, omega, p.miss, p.times)
 
 
-def test_rl_ll_curve_is_the_same_for_any_number_of_points():
-    """The 8-point curve's misses are every 7th of the 50-point curve's: same starts, and the
-    same as the single points asked for at those misses."""
-    theta, omega = 0.2, 10.0
-    a = dispersal_curve("rl-ll", theta, omega, points=8)
-    b = dispersal_curve("rl-ll", theta, omega, points=50)
-    assert np.allclose(a.miss, b.miss[::7], rtol=1e-14)
-    assert np.allclose(a.x + 1j * a.y, (b.x + 1j * b.y)[::7], rtol=0, atol=1e-11)
-    for p in list(a.points())[1::3]:
-        q = dispersal_point("rl-ll", theta, omega, p.miss)
-        assert abs(complex(q.x, q.y) - complex(p.x, p.y)) < 1e-11
-
-
 @pytest.mark.parametrize(
     ("theta", "omega", "curve", "miss"),
     [
@@ -186,3 +173,26 @@ def test_rr_ll_curve_theta_002_exists(omega):
     pts = list(c.points())
     for p in (pts[0], pts[14], pts[-1]):
         assert_ties(p.x, p.y, theta, omega, p.miss, p.times, rel=1e-8)
+
+
+@pytest.mark.parametrize(("theta", "omega"), [(0.02, 10.0), (0.1, 4.0), (0.2, 10.0), (2.0, 0.5)])
+@pytest.mark.parametrize("curve", ["rr-ll", "rl-ll", "rl-rr"])
+def test_curves_do_not_depend_on_the_number_of_points(theta, omega, curve):
+    """Nested samplings give the same points: 8 and 50 on the RL curves (every 7th), 8 and 48
+    on RR-LL (every 6th), and a single point asked for agrees.
+
+    "The same" to 1e-6 in the times: the neighbouring roots the continuation used to reach are
+    0.4 % to 3 % away. Far out on the RL curves at θ0 = 0.02 the spiral meets the RL circle
+    almost tangentially, and double precision fixes the times there only to a few 1e-8
+    relative (the misses of both strategies to 1e-14), so closer agreement is not a property of
+    the computation.
+    """
+    few = dispersal_curve(curve, theta, omega, points=8)
+    many = dispersal_curve(curve, theta, omega, points=50 if curve != "rr-ll" else 48)
+    sub = slice(None, None, 7) if curve != "rr-ll" else slice(5, None, 6)
+    assert np.allclose(few.miss, many.miss[sub], rtol=1e-14, atol=0)
+    for s, t in few.times.items():
+        assert np.allclose(t, many.times[s][sub], rtol=1e-6, atol=0), s
+    p = dispersal_point(curve, theta, omega, float(few.miss[3]))
+    for s, t in p.times.items():
+        assert t == pytest.approx(float(few.times[s][3]), rel=1e-6), s
