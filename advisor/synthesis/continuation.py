@@ -2,7 +2,10 @@ r"""Continuation of the triple point in ω and of the dispersal curves in r_T (S
 
 The paper solves (18) "incrementally, starting with ω = 1" from the closed forms (19)-(20), and
 (21)-(23) incrementally in r_T from the triple point; this module does that with an adaptive
-predictor-corrector (``follow``) around the Newton correctors of ``loci``.
+predictor-corrector (``follow_all``) around the Newton correctors of ``loci``, in log ω and
+log r_T, refusing any step whose root has the other orientation (Jacobian sign): for small θ0
+a second root of the same equations lies a fraction of a percent away, an intersection of the
+loci from which the RL path violates (3).
 
 The triple point is followed in ω from (19)-(20) at ω = 1. For ω < 1 it is followed to 1/ω
 instead and mapped back by relabeling-with-mirror, an exact symmetry of the problem that takes
@@ -105,7 +108,8 @@ def follow_all(
         Corrector: ``solve_at(param, guess)`` returns the solution at ``param`` (a float or a
         tuple of floats, like ``state``) or None when it does not converge.
     start : float
-        Continuation parameter at the known solution (log ω or log r_T).
+        Continuation parameter at the known solution: log ω or log r_T (the error message
+        shows its exponential, ω or r_T).
     stops : sequence of float
         Parameters at which the solution is wanted, monotone away from ``start``.
     state : float or tuple of float
@@ -130,9 +134,8 @@ def follow_all(
     p, x = start, state
     prev: tuple[float, Any] | None = None
     span = max(1.0, max((abs(s - start) for s in stops), default=0.0))
-    sign0 = 0.0 if orientation is None else math.copysign(1.0, orientation(start, state))
-    if orientation is not None and orientation(start, state) == 0.0:
-        sign0 = 0.0
+    o0 = 0.0 if orientation is None else orientation(start, state)
+    sign0 = 0.0 if o0 == 0.0 else math.copysign(1.0, o0)  # 0: no branch test (a fold)
     h = max_step
     out = []
     for stop in stops:
@@ -152,7 +155,8 @@ def follow_all(
                 h = 0.5 * abs(nxt - p)
                 if h < 1e-9 * span:
                     raise ContinuationError(
-                        f"{what}: continuation stalled at {p:.6g} on its way to {stop:.6g}"
+                        f"{what}: continuation stalled at {math.exp(p):.6g} on its way to "
+                        f"{math.exp(stop):.6g}"
                     )
                 continue
             # a step cut short by the stop does not set the size of the next one
