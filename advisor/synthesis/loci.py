@@ -44,6 +44,11 @@ NEWTON_TOL = 1e-13
 NEWTON_STALL = 1e-11
 #: Iteration cap of each Newton corrector.
 NEWTON_ITER = 30
+#: ... and ``newton_rl`` also converges when its step is within this many rounding units of
+#: the residual's terms, over its slope: the resolution of T in double precision. At large r_T
+#: the RL circle and the spiral meet at a shallow angle, that resolution is a few 1e-11, and
+#: the steps, noise by then, never got below NEWTON_STALL.
+NEWTON_NOISE = 4.0 * 2.0**-52
 
 
 def _arcs(rates: tuple[float, ...], times: float | tuple[float, ...]) -> list[complex]:
@@ -322,6 +327,7 @@ def newton_rl(
         The maneuver time, or None without convergence or when it is not positive.
     """
     C = rl_center(theta, omega)[0] if center is None else center
+    step, noise = math.inf, 0.0
     for _ in range(NEWTON_ITER):
         q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
         D = q - C
@@ -330,11 +336,54 @@ def newton_rl(
         if fp == 0.0:
             return None
         step = -f / fp
+        noise = NEWTON_NOISE * (abs(D) ** 2 + r * r) / abs(fp)
         T += step
         if not math.isfinite(T):
             return None
-        if abs(step) < NEWTON_TOL:
+        if abs(step) < max(NEWTON_TOL, noise):
             break
-    if abs(step) >= NEWTON_STALL:
+    if abs(step) >= max(NEWTON_STALL, noise):
         return None
     return T if T > 0 else None
+
+
+# --- orientation of the roots: which branch a continuation is on ------------------------------
+#
+# Neighbouring simple roots of the same equations have Jacobian determinants of opposite sign
+# (a scalar f(T) crosses zero upwards, then downwards; in several unknowns the same holds for
+# the degree). Along one branch the sign is constant until a fold, where the determinant
+# vanishes. ``continuation.follow`` refuses a step whose root has the other sign: Newton has
+# then converged to a neighbouring branch (a nearby intersection of the loci from which one of
+# the strategies violates (3)), not to the one being followed.
+
+
+def triple_orientation(theta: float, omega: float, state: tuple[float, float, float]) -> float:
+    """Determinant of the Jacobian of ``newton_triple``'s equations at ``state``.
+
+    ``state`` is (T_LL, T_RR, r_T); the sign identifies the branch of roots (section comment).
+    """
+    TL, TR, r = state
+    C, _ = rl_center(theta, omega)
+    (qL, dL, rL), (_, dR, rR) = _same_turn_pair(TL, TR, r, theta, omega)
+    D = qL - C
+    J = [
+        [dL.real, -dR.real, (rL - rR).real],
+        [dL.imag, -dR.imag, (rL - rR).imag],
+        [2.0 * (D.conjugate() * dL).real, 0.0, 2.0 * (D.conjugate() * rL).real - 2.0 * r],
+    ]
+    return float(np.linalg.det(np.array(J)))
+
+
+def rr_ll_orientation(theta: float, omega: float, r: float, T_LL: float, T_RR: float) -> float:
+    """Determinant of the Jacobian of ``newton_rr_ll``'s equations (21) in (T_LL, T_RR)."""
+    (_, dL, _), (_, dR, _) = _same_turn_pair(T_LL, T_RR, r, theta, omega)
+    return -dL.real * dR.imag + dR.real * dL.imag
+
+
+def rl_orientation(
+    sigma: float, theta: float, omega: float, r: float, T: float, center: complex | None = None
+) -> float:
+    """Derivative in T of ``newton_rl``'s residual |q_σ(T, r) - C|² - r² ((22) or (23))."""
+    C = rl_center(theta, omega)[0] if center is None else center
+    q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
+    return 2.0 * ((q - C).conjugate() * dT).real
