@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from advisor import (
-    ContinuationError,
     Curve,
     InvalidInputError,
     Strategy,
@@ -260,7 +259,14 @@ def test_bad_requests_are_clear_errors(call, fragment):
         call()
 
 
-def test_structure_change_near_zero_is_reported_not_returned():
-    """θ0 = 0.05, ω = 4: part of the RL-LL curve fails condition (3) for RL; refuse."""
-    with pytest.raises(ContinuationError, match=r"condition \(3\)"):
-        dispersal_curve("rl-ll", 0.05, 4.0, points=50)
+def test_small_theta_rl_ll_curve_is_returned():
+    """θ0 = 0.05, ω = 4: this curve used to be refused for condition (3) — the continuation had
+    jumped to a neighbouring root (the audit of issue 10). On the true branch every point holds
+    (3) and ties RL with LL; ``test_dispersal_audit`` checks such curves by direct integration."""
+    c = dispersal_curve("rl-ll", 0.05, 4.0, points=50)
+    assert len(c) == 50
+    for q in list(c.points())[::10]:
+        s = solve(q.x, q.y, 0.05, 4.0)
+        assert s.candidates[Strategy.RL].miss == pytest.approx(
+            s.candidates[Strategy.LL].miss, abs=1e-9
+        )
