@@ -352,15 +352,16 @@ def newton_rl(
 # Neighbouring simple roots of the same equations have Jacobian determinants of opposite sign
 # (a scalar f(T) crosses zero upwards, then downwards; in several unknowns the same holds for
 # the degree). Along one branch the sign is constant until a fold, where the determinant
-# vanishes. ``continuation.follow`` refuses a step whose root has the other sign: Newton has
-# then converged to a neighbouring branch (a nearby intersection of the loci from which one of
-# the strategies violates (3)), not to the one being followed.
+# vanishes. ``predictor_corrector.follow_all`` refuses a step whose root has the other sign:
+# Newton has then converged to a neighbouring branch (a nearby intersection of the loci from
+# which one of the strategies violates (3)), not to the one being followed.
 
 
 def triple_orientation(theta: float, omega: float, state: tuple[float, float, float]) -> float:
     """Determinant of the Jacobian of ``newton_triple``'s equations at ``state``.
 
-    ``state`` is (T_LL, T_RR, r_T); the sign identifies the branch of roots (section comment).
+    At heading ``theta`` (θ0, rad) and turn-rate ratio ``omega`` (ω, dimensionless); ``state``
+    is (T_LL, T_RR, r_T) in 1/ω1max and R1. Its sign identifies the branch (section comment).
     """
     TL, TR, r = state
     C, _ = rl_center(theta, omega)
@@ -375,7 +376,11 @@ def triple_orientation(theta: float, omega: float, state: tuple[float, float, fl
 
 
 def rr_ll_orientation(theta: float, omega: float, r: float, T_LL: float, T_RR: float) -> float:
-    """Determinant of the Jacobian of ``newton_rr_ll``'s equations (21) in (T_LL, T_RR)."""
+    """Determinant of the Jacobian of ``newton_rr_ll``'s equations (21) in (T_LL, T_RR).
+
+    At heading ``theta`` (θ0, rad), turn-rate ratio ``omega`` (ω, dimensionless) and miss ``r``
+    (r_T, R1), for the maneuver times ``T_LL``, ``T_RR`` in 1/ω1max (sign: section comment).
+    """
     (_, dL, _), (_, dR, _) = _same_turn_pair(T_LL, T_RR, r, theta, omega)
     return -dL.real * dR.imag + dR.real * dL.imag
 
@@ -383,7 +388,12 @@ def rr_ll_orientation(theta: float, omega: float, r: float, T_LL: float, T_RR: f
 def rl_orientation(
     sigma: float, theta: float, omega: float, r: float, T: float, center: complex | None = None
 ) -> float:
-    """Derivative in T of ``newton_rl``'s residual |q_σ(T, r) - C|² - r² ((22) or (23))."""
+    """Derivative in T of ``newton_rl``'s residual |q_σ(T, r) - C|² - r² ((22) or (23)).
+
+    ``sigma`` is -1 for RL-LL, +1 for RL-RR; heading ``theta`` (θ0, rad), turn-rate ratio
+    ``omega`` (ω, dimensionless), miss ``r`` (r_T, R1), maneuver time ``T`` (1/ω1max);
+    ``center`` is ``rl_center(theta, omega)[0]`` (R1) if already known. In R1² ω1max.
+    """
     C = rl_center(theta, omega)[0] if center is None else center
     q, dT, _ = same_turn_start(sigma, T, r, theta, omega)
     return 2.0 * ((q - C).conjugate() * dT).real
