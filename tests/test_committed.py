@@ -1,10 +1,11 @@
 """A committed resolution is flown on when the speed ratio drifts outside the supported range
 (``advisor.physical.committed``); a new one is still not engaged there.
 
-The case seen on ArduPilot SITL: a plane (trainer, 16 m/s) and a copter (quad, 15.2 m/s),
-ν = 0.95, engaged; in its bank the plane speeds up (here to 17.5 m/s: ν = 15.2 / 17.5 =
-0.8686, below 0.9). The truth is the simulator's own dynamics (``sim.dynamics``), so the miss
-it measures is independent of the advisor's prediction.
+A plane (trainer, 18 m/s) and a slow copter (quad, 5 m/s), ν = 0.278, engaged; in its bank
+the plane speeds up (here to 23 m/s: ν = 5 / 23 = 0.2174, below 0.25). (On ArduPilot SITL the same
+happened inside the old [0.9, 1.111] range: a plane speeding up in its bank.) The truth is the
+simulator's own dynamics (``sim.dynamics``), so the miss it measures is independent of the
+advisor's prediction.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from advisor.synthesis.optimal import SPEED_RATIO_MESSAGE
 
 import scene
 
-NU_DRIFT = 15.2 / 17.5  # 0.868571...
+NU_DRIFT = 5.0 / 23.0  # 0.21739...
 
 
 def _fly_with_speed_change(cfg, v1, v3, duration_s, new_speed, after_s, rate_hz=10.0, dt=0.01):
@@ -50,12 +51,12 @@ def _fly_with_speed_change(cfg, v1, v3, duration_s, new_speed, after_s, rate_hz=
 
 def test_a_speed_ratio_drift_mid_resolution_keeps_the_commands_flowing():
     cfg = scene.config()
-    v1, v3 = scene.meeting(cfg, 1, 3, 90.0, 16.0, 15.2)
-    advs, min_sep = _fly_with_speed_change(cfg, v1, v3, 70.0, 17.5, after_s=0.5)
+    v1, v3 = scene.meeting(cfg, 1, 3, 90.0, 18.0, 5.0)
+    advs, min_sep = _fly_with_speed_change(cfg, v1, v3, 70.0, 23.0, after_s=0.5)
     res = [a for a in advs if a.state is S.RESOLUTION]
     engaged = res[0]
-    assert "engage" in engaged.events and 0.9 < engaged.nondimensional.speed_ratio < 1.0
-    drifted = [a for a in res if a.tracks[1].speed_mps / a.tracks[0].speed_mps < 0.9]
+    assert "engage" in engaged.events and 0.25 < engaged.nondimensional.speed_ratio < 0.3
+    drifted = [a for a in res if a.tracks[1].speed_mps / a.tracks[0].speed_mps < 0.25]
     assert len(drifted) >= 10, "the drift happened during the resolution"
     # past the maneuver's closest approach: the held turns or straight flight, both commanded
     done = [a for a in drifted if "closest approach passed" in a.reason]
@@ -68,15 +69,15 @@ def test_a_speed_ratio_drift_mid_resolution_keeps_the_commands_flowing():
         assert set(a.commands) == {1, 3} and a.error is None  # the old code: no command
         assert a.strategy is engaged.strategy and a.switches == 0
         s = engaged.strategy.value
-        assert f"speed ratio 0.8686 outside [0.9, 1.111]: holding the committed {s}" in a.note
+        assert f"speed ratio 0.2174 outside [0.25, 4]: holding the committed {s}" in a.note
         assert "optimality not guaranteed" in a.note
-        assert a.reason.startswith(f"holding {s}") and "outside [0.9, 1.111]" in a.reason
+        assert a.reason.startswith(f"holding {s}") and "outside [0.25, 4]" in a.reason
         assert a.to_dict()["note"] == a.note
     # while still converging, the predicted miss is evaluated at the actual ratio, not refused
     converging = [a for a in drifted if a.time_to_cpa_s > 0 and a.predicted_miss_m is not None]
     assert len(converging) >= 5
     # where the old code refused (this is that situation)
-    with pytest.raises(InvalidInputError, match=r"speed ratio 0\.8686 is outside"):
+    with pytest.raises(InvalidInputError, match=r"speed ratio 0\.2174 is outside"):
         outcomes(*pair_at(*drifted[0].tracks, drifted[0].time_s))
     # the pair was resolved, measured on the simulator's truth, and the prediction at the
     # drifted ratio was right (the kernel is exact at any ratio; the truth is integrated)
@@ -86,10 +87,10 @@ def test_a_speed_ratio_drift_mid_resolution_keeps_the_commands_flowing():
 
 
 def test_a_new_engagement_outside_the_range_is_still_refused():
-    """The same encounter with the plane at 17.5 m/s from the start: the conflict is reported
+    """The same encounter with the plane at 23 m/s from the start: the conflict is reported
     (``traffic``) and at the last moment the advisor refuses with the existing message."""
     cfg = scene.config()
-    v1, v3 = scene.meeting(cfg, 1, 3, 90.0, 17.5, 15.2)
+    v1, v3 = scene.meeting(cfg, 1, 3, 90.0, 23.0, 5.0)
     advisor = Advisor(cfg)
     advs = []
     for k in range(400):

@@ -3,8 +3,8 @@ refusals counted by reason (none crowded out), a refusal in front of a conflict 
 words, COLLISION with threat NONE when the conflict ends, the advisor's own HEARTBEAT (never
 taken for a vehicle), and the lockstep marker replay recognises a lockstep run by.
 
-The encounter: a trainer at 18 m/s head-on with a quadcopter at 8 m/s (speed ratio 0.44,
-outside the supported [0.9, 1.111]): a conflict the advisor refuses, every cycle. Real
+The encounter: a trainer at 18 m/s head-on with a quadcopter at 4 m/s (speed ratio 0.22,
+outside the supported [0.25, 4]): a conflict the advisor refuses, every cycle. Real
 processes and sockets on 127.0.0.1; the simulator runs in a thread of this process."""
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ from rig import ANY_PORT, cli_process, listening_port
 DURATION_S = 40.0
 SLOW_QUAD = Scenario(
     "slow_quad",
-    "trainer (18 m/s) head-on with a quadcopter (8 m/s): speed ratio 0.44",
-    (Start(1, "trainer", 0.0, 0.0, 0.0, 18.0), Start(2, "quad", 26.0 * 25, 12.0, 180.0, 8.0)),
+    "trainer (18 m/s) head-on with a quadcopter (4 m/s): speed ratio 0.22",
+    (Start(1, "trainer", 0.0, 0.0, 0.0, 18.0), Start(2, "quad", 22.0 * 25, 12.0, 180.0, 4.0)),
     duration_s=DURATION_S,
 )
 
@@ -117,11 +117,11 @@ def test_every_speed_ratio_refusal_is_counted_in_conflict(refused_run):
     d, _, _ = refused_run
     assert "traffic" in d["states"]
     key, r = _speed_ratio(d["refusals"])
-    assert "#" in key and "0.44" not in key  # the reason, its numbers generalised
-    assert r["message"].startswith("speed ratio 0.44")
+    assert "#" in key and "0.2222" not in key  # the reason, its numbers generalised
+    assert r["message"].startswith("speed ratio 0.2222")
     assert r["count"] > 100 and r["in_conflict"] == r["count"]  # every cycle, not the first 20
     assert r["last_s"] - r["first_s"] == pytest.approx((r["count"] - 1) * 0.1, abs=1e-6)
-    assert any(e.startswith("speed ratio 0.44") for e in d["errors"])
+    assert any(e.startswith("speed ratio 0.2222") for e in d["errors"])
 
 
 def test_a_refusal_in_front_of_a_conflict_is_said_once_and_the_threat_cleared(refused_run):
@@ -129,7 +129,7 @@ def test_a_refusal_in_front_of_a_conflict_is_said_once_and_the_threat_cleared(re
     texts = [m for m in got if m.get_type() == "STATUSTEXT"]
     said = [m for m in texts if m.text.startswith("PA no advisory")]
     assert len(said) == 1, [m.text for m in texts]  # once per onset, not once per cycle
-    assert said[0].text == "PA no advisory V1-V2: speed ratio 0.44"
+    assert said[0].text == "PA no advisory V1-V2: speed ratio 0.22"
     assert said[0].severity == mavlink.MAV_SEVERITY_WARNING
     for sysid in (1, 2):  # COLLISION about each vehicle: the threat, then NONE once
         levels = [m.threat_level for m in got if m.get_type() == "COLLISION" and m.id == sysid]

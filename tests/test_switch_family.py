@@ -42,11 +42,13 @@ def test_best_switch_beats_a_fine_grid_of_switch_times():
             T0, m0, code = ca.first_cpa(x, y, th, s1, s2, nu, T_MAX)
             if code != ca.OK:
                 continue
-            v, ts, T, r = sw.best_switch(x, y, th, s1, s2, nu, T0, T_MAX, buf)
-            assert v == vehicle
+            v, ts, T, r = sw.best_switch(x, y, th, s1, s2, nu, T0, m0, T_MAX, buf)
+            assert v in (0, vehicle)
+            if v == 0:  # no switch beats the constant pair: the grid must not find one
+                r, ts, T = m0, 0.0, T0
             assert 0.0 <= ts < T0 and ts <= T
-            # the reported outcome is the switched maneuver's own
-            assert (T, r) == sw.switched_cpa(x, y, th, s1, s2, nu, v, ts, T_MAX)[:2]
+            if v:  # the reported outcome is the switched maneuver's own
+                assert (T, r) == sw.switched_cpa(x, y, th, s1, s2, nu, v, ts, T_MAX)[:2]
             grid = np.linspace(0.0, T0, 1501)[:-1]
             best = max(sw.switched_cpa(x, y, th, s1, s2, nu, v, t, T_MAX)[1] for t in grid)
             worst = max(worst, (best - max(r, m0)) / best)
@@ -60,9 +62,9 @@ def test_only_the_slower_vehicle_has_stationary_switch_times():
     ν = 1 there are none, and the candidates are those of the slower vehicle."""
     buf = np.empty(sw.MAX_SWITCH_CANDIDATES)
     assert sw.switch_times(0.3, 2.0, 2.5, 1.0, -2.0, 1.0, 10.0, buf) == 0
-    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 1.0, 5.0, T_MAX, buf)[0] == 0
-    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 0.5, 5.0, T_MAX, buf)[0] == 2
-    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 2.0, 5.0, T_MAX, buf)[0] == 1
+    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 1.0, 5.0, 0.0, T_MAX, buf)[0] == 0
+    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 0.5, 5.0, 0.0, T_MAX, buf)[0] == 2
+    assert sw.best_switch(0.3, 2.0, 2.5, 1.0, -2.0, 2.0, 5.0, 0.0, T_MAX, buf)[0] == 1
 
 
 def test_stationary_switch_has_the_relative_position_along_the_straight_track():

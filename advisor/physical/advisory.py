@@ -45,7 +45,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ..errors import AdvisorError, InvalidInputError
+from ..errors import AdvisorError
 from ..synthesis.strategies import Strategy
 from .airframes import Config
 from .answer import Advisory, AlertState
@@ -54,16 +54,19 @@ from .clearing import traffic_hold
 from .commands import Command, straight_commands, strategy_commands
 from .committed import fly_committed
 from .detection import Detection, detect
-from .encounter import Nondimensional, Track, VehicleState, pair_at, range_rate_mps, to_track
+from .encounter import Nondimensional, Track, VehicleState, range_rate_mps
 from .freshness import stale_conflict, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
 from .outcomes import Outcome, outcomes, speed_ratio_note
 from .release import circling_miss_m, release_check
+from .straight import plan_commands, plan_due
+from .tracks import ANCHOR_RANGE_M, Pair, pair_tracks
 
 #: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
 #: re-exported: other packages import them from here.
 __all__ = [
+    "ANCHOR_RANGE_M",
     "Advisor",
     "Advisory",
     "AlertState",
@@ -71,29 +74,6 @@ __all__ = [
     "Outcome",
     "outcomes",
 ]
-
-
-#: The two vehicles at one instant, the reference (the paper's vehicle 1) first.
-Pair = tuple[Track, Track]
-
-
-#: The tangent plane is moved to the vehicles when the first is farther than this from its
-#: origin (m): the flat-plane error is ≈ s³/(6R²), 4 mm at 10 km (``geodesy``). ArduPilot
-#: reports positions before its first GPS fix (here 0.0003°, -0.00006°: near 0, 0), then
-#: the true one, 15 000 km away; a plane kept at the first origin turned SITL's courses by
-#: 20° and its speeds by 13 % and predicted a 106 m miss that came out 31 m.
-ANCHOR_RANGE_M = 10_000.0
-
-
-def _far_from(plane: TangentPlane, s: VehicleState) -> bool:
-    """True when state ``s`` is more than ``ANCHOR_RANGE_M`` from ``plane``'s origin."""
-    n, e, _ = plane.to_ned(s.lat_rad, s.lon_rad, 0.0)
-    return math.hypot(n, e) > ANCHOR_RANGE_M
-
-
-def _reference_first(a: Track, b: Track, reference: int | None) -> Pair:
-    ref = min(a.sysid, b.sysid) if reference is None else reference
-    return (a, b) if a.sysid == ref else (b, a)
 
 
 class Advisor:
@@ -114,6 +94,7 @@ class Advisor:
         self.plane: TangentPlane | None = None
         self.engaged_courses: dict[int, float] = {}
         self._straight_since: float | None = None  # when the maneuver passed its CPA
+        self.straight_sysid: int | None = None  # the vehicle the plan has sent straight
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
 
@@ -140,23 +121,10 @@ class Advisor:
     # -- the steps --
 
     def _tracks(self, states: Sequence[VehicleState], now_s: float) -> Pair:
-        """Step 1: both vehicles in the plane at ``now_s``, the reference first."""
-        if len(states) != 2:
-            raise InvalidInputError(f"need exactly two vehicles, got {len(states)}")
-        a, b = states
-        if a.sysid == b.sysid:
-            raise InvalidInputError(f"both vehicles have system id {a.sysid}")
-        for s in states:
-            s.validate()
-        if self.plane is None or _far_from(self.plane, a):
-            # the origin on a 0.001° grid: where the first fix happened to fall (GPS noise,
-            # which sample came first) must not change the arithmetic of the whole run
-            self.plane = TangentPlane(
-                *(math.radians(round(math.degrees(v), 3)) for v in (a.lat_rad, a.lon_rad)), 0.0
-            )
-        ta = to_track(a, self.plane, self.config.airframe_of(a.sysid))
-        tb = to_track(b, self.plane, self.config.airframe_of(b.sysid))
-        return _reference_first(*pair_at(ta, tb, now_s), self.reference_sysid)
+        """Step 1: both vehicles in the plane at ``now_s``, the reference first
+        (``tracks.pair_tracks``; the plane is anchored, or moved, there)."""
+        self.plane, pair = pair_tracks(states, now_s, self.plane, self.config, self.reference_sysid)
+        return pair
 
     def _on_stale(
         self, states: Sequence[VehicleState], stale: tuple[int, ...], tracks: Pair, now_s: float
@@ -166,9 +134,8 @@ class Advisor:
         nothing stale), the stale one gets none. ``stale`` once per onset."""
         settings, cmds = self.settings, {}
         if self.state is AlertState.RESOLUTION and self.strategy is not None:
-            cmds = {
-                k: c for k, c in strategy_commands(self.strategy, *tracks).items() if k not in stale
-            }
+            planned = plan_commands(self.strategy, *tracks, self.straight_sysid)
+            cmds = {k: c for k, c in planned.items() if k not in stale}
         possible, seen = stale_conflict(tracks, states, stale, now_s, settings)
         if possible:
             self.conflict_at = now_s
@@ -253,6 +220,7 @@ class Advisor:
         self.strategy, self.tie_break = strategy, tie
         self.engaged_courses = {t.sysid: t.course for t in tracks}
         self._straight_since = None
+        self.straight_sysid = None
         late = ""
         if moment.best_now_m < settings.required_miss_m + settings.engage_margin_m:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
@@ -272,6 +240,7 @@ class Advisor:
             self.state = AlertState.CLEAR_OF_CONFLICT
             self.released_at = now_s
             released, self.strategy = self.strategy, None
+            self.straight_sysid = None
             return self._answer(
                 now_s,
                 tracks=tracks,
@@ -284,7 +253,9 @@ class Advisor:
         if range_rate_mps(ref, other) > 0.0 and seen.time_to_cpa_s <= 0.0:
             return self._maneuver_done(tracks, seen, now_s, release.hold_note)
         try:
-            step = fly_committed(self.strategy, ref, other, now_s + settings.latency_s, settings)
+            step = fly_committed(
+                self.strategy, ref, other, now_s + settings.latency_s, settings, self.straight_sysid
+            )
         except AdvisorError as e:
             return self._answer(
                 now_s, tracks=tracks, seen=seen, reason=f"holding, no command: {e}", error=str(e)
@@ -295,7 +266,7 @@ class Advisor:
             self.strategy, reason, events = step.switch.strategy, step.switch.reason, ("switch",)
             self.switches += 1
         if step.outside:
-            reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.9, 1.111]"
+            reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.25, 4]"
         return self._resolution(
             tracks, seen, now_s, step.pair, step.outcomes, events, reason, 0.0, step.note
         )
@@ -311,7 +282,7 @@ class Advisor:
         if self._straight_since is None:
             self._straight_since = now_s
         circling = circling_miss_m(*tracks)
-        if circling >= self.settings.required_miss_m:
+        if circling >= self.settings.required_miss_m and self.straight_sysid is None:
             cmds = strategy_commands(self.strategy, *tracks)
             how = f"holding {self.strategy.value} (held on, the turns stay {circling:.0f} m apart)"
         else:
@@ -346,6 +317,11 @@ class Advisor:
         unequal-speed note)."""
         o = by_strategy[self.strategy]
         lat = self.settings.latency_s
+        plan = plan_due(o) if self.straight_sysid is None else None
+        if plan is not None:
+            self.straight_sysid = plan.sysid
+            events = (*events, "straight_flight")
+            reason += f"; vehicle {plan.sysid} (the slower) now flies straight"
         return self._answer(
             now_s,
             tracks=tracks,
@@ -355,7 +331,7 @@ class Advisor:
             ideal_miss_m=o.ideal_miss_m,
             maneuver_time_s=None if o.predicted_time_s is None else o.predicted_time_s + lat,
             last_moment_s=last_moment_s,
-            commands=strategy_commands(self.strategy, *tracks),
+            commands=plan_commands(self.strategy, *tracks, self.straight_sysid),
             nondimensional=pair,
             outcomes=by_strategy,
             reason=reason,
@@ -381,4 +357,5 @@ class Advisor:
                 range_m=seen.range_m,
             )
         fields.setdefault("strategy", self.strategy)
+        fields.setdefault("straight_sysid", self.straight_sysid)
         return Advisory(now_s, self.state, switches=self.switches, tracks=tracks, **fields)

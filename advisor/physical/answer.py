@@ -35,7 +35,9 @@ class Advisory:
     Misses in metres; ``time_to_cpa_s`` and ``last_moment_s`` from ``time_s``, and
     ``maneuver_time_s`` from ``time_s`` including the latency; ``outcomes`` every strategy's
     ``Outcome``; ``reason`` one line on why; ``events`` what changed at this update
-    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``release``, ``clear``, ``stale``)."""
+    (``traffic``, ``engage``, ``tie-break``, ``switch``, ``straight_flight``, ``release``,
+    ``clear``, ``stale``). ``straight_sysid``: the vehicle the plan has sent straight (the
+    slower one, at ν ≠ 1), while in resolution."""
 
     time_s: float
     state: AlertState
@@ -59,6 +61,7 @@ class Advisory:
     note: str = ""
     error: str | None = None  # bad input or a refusal: no command, and why
     tracks: tuple[Track, ...] = ()  # the two vehicles at ``time_s``, as the advisor saw them
+    straight_sysid: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``pairadvisor advise --json``."""
@@ -86,12 +89,14 @@ class Advisory:
                     "predicted_time_s": o.predicted_time_s,
                     "ideal_miss_m": o.ideal_miss_m,
                     "ideal_time_s": o.ideal_time_s,
+                    "straight": None if o.straight is None else o.straight.to_dict(),
                 }
                 for s, o in self.outcomes.items()
             },
             "reason": self.reason,
             "events": list(self.events),
             "switches": self.switches,
+            "straight_sysid": self.straight_sysid,
             "recovery": None if self.recovery is None else self.recovery.value,
             "stale": list(self.stale),
             "note": self.note,

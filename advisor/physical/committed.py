@@ -1,12 +1,12 @@
 """Flying a committed strategy: its outcome at every update, at whatever speed ratio.
 
-The supported speed ratios (``outcomes.speed_ratio_supported``, [0.9, 1.111]) limit the
-*choice* of a strategy: outside them constant max-rate turns are not shown to be the best
+The supported speed ratios (``outcomes.speed_ratio_supported``, [0.25, 4]) limit the
+*choice* of a strategy: outside them the strategy family is not shown to hold the best
 control, so no new resolution is engaged there (``last_moment`` refuses). They do not limit
-*flying* a strategy already committed: a speed change mid-turn (a plane speeding up from 16
-to 20.7 m/s in its bank against a 15.2 m/s copter, ν 0.94 → 0.87) must not leave the pair
-without a command while they still converge — a refusal in front of a conflict is the worst
-answer. So once in ``resolution`` every strategy is evaluated at the actual ν (the
+*flying* a strategy already committed: a speed change mid-turn (a copter slowing in its turn
+against a fast plane, ν 0.26 → 0.2) must not leave the pair without a command while they
+still converge — a refusal in front of a conflict is the worst answer. So once in
+``resolution`` every strategy is evaluated at the actual ν (the
 closest-approach kernel is exact at any ν), and the usual committed rule applies
 (``choice.committed_choice``): hold, unless the committed strategy stops being admissible or
 another's predicted miss beats it by more than ``switch_margin_m``. Both sides of that
@@ -28,7 +28,7 @@ from .outcomes import Outcome, outcomes, speed_ratio_note, speed_ratio_supported
 
 #: The advisory's note while a committed strategy is flown at an unsupported speed ratio.
 OUTSIDE_NOTE = (
-    "speed ratio {nu:.4g} outside [0.9, 1.111]: {action} {strategy}; its predicted miss is "
+    "speed ratio {nu:.4g} outside [0.25, 4]: {action} {strategy}; its predicted miss is "
     "exact at this ratio, optimality not guaranteed"
 )
 
@@ -47,7 +47,12 @@ class Committed:
 
 
 def fly_committed(
-    current: Strategy, ref: Track, other: Track, t_eff: float, settings: AlertSettings
+    current: Strategy,
+    ref: Track,
+    other: Track,
+    t_eff: float,
+    settings: AlertSettings,
+    straight_sysid: int | None = None,
 ) -> Committed:
     """The committed strategy ``current`` evaluated, with the switching rule, when the command
     takes effect at ``t_eff`` (s, the advisor's clock), at any speed ratio.
@@ -57,8 +62,11 @@ def fly_committed(
     ``switch_margin_m`` (m) are read. Returns the ``Committed`` update; outside the supported
     speed ratios its note (``OUTSIDE_NOTE``) names the strategy held or switched to. Raises
     ``InvalidInputError`` where ``outcomes.outcomes`` does for another reason than the speed
-    ratio (a vehicle below ``encounter.MIN_SPEED_MPS``)."""
-    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff), check_speed_ratio=False)
+    ratio (a vehicle below ``encounter.MIN_SPEED_MPS``). ``straight_sysid``: the vehicle the
+    plan has already sent straight (it stays straight in every strategy, ``outcomes``)."""
+    pair, by_strategy = outcomes(
+        *pair_at(ref, other, t_eff), check_speed_ratio=False, straight_sysid=straight_sysid
+    )
     switch = committed_choice(current, by_strategy, settings.tie_tol_m, settings.switch_margin_m)
     if speed_ratio_supported(pair.speed_ratio):
         return Committed(pair, by_strategy, switch, False, speed_ratio_note(pair))

@@ -34,7 +34,7 @@ class LastMoment:
 
 
 def commanded_at(
-    ref: Track, other: Track, t_eff: float
+    ref: Track, other: Track, t_eff: float, *, family: bool = True
 ) -> tuple[Nondimensional, dict[Strategy, Outcome], float]:
     """The pair, every strategy's outcome and the largest predicted (roll-in) miss (m; 0 when
     no strategy is admissible) when the command takes effect at ``t_eff`` (s, the advisor's
@@ -42,9 +42,9 @@ def commanded_at(
 
     ``ref`` (the paper's vehicle 1) and ``other``: the two vehicles' ``Track`` (m, rad, s),
     dead-reckoned along their current turns to ``t_eff`` (``pair_at``) before
-    ``outcomes.outcomes`` is evaluated. Raises ``InvalidInputError`` where ``outcomes``
-    does."""
-    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff))
+    ``outcomes.outcomes`` is evaluated (``family``: with the unequal-speed switches, as there).
+    Raises ``InvalidInputError`` where ``outcomes`` does."""
+    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff), family=family)
     best = max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
     return pair, by_strategy, best
 
@@ -62,7 +62,11 @@ def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings)
     need = settings.required_miss_m + settings.engage_margin_m
 
     def enough(wait: float) -> bool:
-        return commanded_at(ref, other, now_s + wait + settings.latency_s)[2] >= need
+        # the constant pairs first: the switches cost more and only add where they fall short
+        t_eff = now_s + wait + settings.latency_s
+        if commanded_at(ref, other, t_eff, family=False)[2] >= need:
+            return True
+        return commanded_at(ref, other, t_eff)[2] >= need
 
     pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
     if m0 < need:

@@ -4,37 +4,69 @@ The *ideal* outcome is the paper's: both vehicles at their maximum turn rate at 
 rates, with the speed ratio ν). The *predicted* outcome flies each airframe's roll-in
 (``roll_in``) as piecewise-constant rates. Both come from the closest-approach kernel
 (``advisor.synthesis.closest_approach``) in the paper's units and are scaled back here.
+
+At ν ≠ 1 a strategy may include the slower vehicle's switch to straight flight
+(``synthesis.switching.best_switch``): its ``StraightPlan`` says which vehicle and when its
+wings-level (yaw rate 0) command is due, early by the roll-out's equivalent delay
+(``roll_in.straightening_delay_s``) so that the heading it keeps is the ideal one. The predicted
+miss then flies that command through the roll-out; the plan is kept only where that predicted
+miss beats the strategy flown without it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import InvalidInputError
 from ..synthesis import closest_approach
 from ..synthesis.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN, T_MAX
 from ..synthesis.strategies import STRATEGIES, Strategy
+from ..synthesis.switching import MAX_SWITCH_CANDIDATES, best_switch
 from .encounter import Nondimensional, Track, nondimensional
-from .roll_in import merge, profile
+from .roll_in import merge, profile, straightening_delay_s, switched_profile
 
 EQUAL_SPEED_NOTE = (
-    "the paper's dispersal curves assume equal speeds; with speed ratio {nu:.3g} the strategies "
-    "are evaluated directly (their predicted miss is exact, but nearly parallel, slowly closing "
-    "pairs can do better with gentler turns)"
+    "speed ratio {nu:.3g}: the strategies are the unequal-speed family (max-rate turns, the "
+    "slower vehicle possibly switching to straight flight), evaluated directly; the paper's "
+    "dispersal curves assume equal speeds"
 )
+
+#: A switch to straight flight must gain more than this (in R1, ideal; in m, predicted).
+SWITCH_GAIN_R1 = 1e-9
+SWITCH_GAIN_M = 1e-3
+
+
+@dataclass(frozen=True)
+class StraightPlan:
+    """The slower vehicle's switch to straight flight within a strategy: vehicle ``sysid``
+    gets wings level (bank 0) or yaw rate 0 ``command_in_s`` seconds after the moment the
+    strategy's command takes effect; ``ideal_s``: when the paper's model (instant rates) goes
+    straight, from the same moment."""
+
+    sysid: int
+    command_in_s: float
+    ideal_s: float
+
+    def to_dict(self) -> dict[str, float | int]:
+        """``{"sysid", "command_in_s", "ideal_s"}`` for ``advise --json``."""
+        return {"sysid": self.sysid, "command_in_s": self.command_in_s, "ideal_s": self.ideal_s}
 
 
 @dataclass(frozen=True)
 class Outcome:
     """What one strategy would give if commanded now: misses in metres, times in seconds
     from the moment the command takes effect (now + latency). ``None`` where the kernel found
-    no closest approach (the strategy is not admissible)."""
+    no closest approach (the strategy is not admissible). ``straight``: the slower vehicle's
+    switch to straight flight when the strategy includes one (ν ≠ 1), else ``None``."""
 
     strategy: Strategy
     predicted_miss_m: float | None
     predicted_time_s: float | None
     ideal_miss_m: float | None
     ideal_time_s: float | None
+    straight: StraightPlan | None = None
 
     @property
     def admissible(self) -> bool:
@@ -43,7 +75,12 @@ class Outcome:
 
 
 def outcomes(
-    ref: Track, other: Track, *, check_speed_ratio: bool = True
+    ref: Track,
+    other: Track,
+    *,
+    check_speed_ratio: bool = True,
+    family: bool = True,
+    straight_sysid: int | None = None,
 ) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
     """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
 
@@ -51,42 +88,88 @@ def outcomes(
     the same instant; the ideal outcome is ``first_cpa`` at the constant rates (σ1, ω σ2) of
     the equations of motion (1) with the terminal conditions (2)-(3), the predicted one
     ``first_cpa_piecewise`` on both roll-in profiles (from the current turn rates, no delay).
-    Returns the pair in the paper's units and, by strategy, its ``Outcome`` (misses in m,
-    times in s from that instant). Raises ``InvalidInputError`` outside the supported speed
-    ratios (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``) or when the tracks are not at the same
+    ``family``: at ν ≠ 1 also the slower vehicle's switch to straight flight (module
+    docstring). ``straight_sysid``: a vehicle already sent straight by the plan; it stays
+    straight (sense 0) in every strategy and no further switch is looked for. Returns the pair
+    in the paper's units and, by strategy, its ``Outcome`` (misses in m, times in s from that
+    instant). Raises ``InvalidInputError`` outside the supported speed ratios
+    (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``) or when the tracks are not at the same
     instant. ``check_speed_ratio``: False skips the speed-ratio refusal — the kernel is exact
-    at any ν, only the optimality of the best constant strategy is not established outside the
-    range; for flying a strategy already committed (``committed``), never for choosing one."""
+    at any ν, only the optimality of the family is not established outside the range; for
+    flying a strategy already committed (``committed``), never for choosing one."""
     pair = nondimensional(ref, other)
     if check_speed_ratio and not speed_ratio_supported(pair.speed_ratio):
         raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=pair.speed_ratio))
     length, time = pair.length_scale_m, pair.time_scale_s
+    look = family and straight_sysid is None and pair.speed_ratio != 1.0
+    buf = np.empty(MAX_SWITCH_CANDIDATES if look else 0)
     by_strategy: dict[Strategy, Outcome] = {}
     for s in STRATEGIES:
+        sense1 = 0 if straight_sysid == ref.sysid else s.sigma1
+        sense2 = 0 if straight_sysid == other.sysid else s.sigma2
+        s1, s2 = float(sense1), pair.omega * sense2
         Ti, ri, status_i = closest_approach.first_cpa(
-            pair.x,
-            pair.y,
-            pair.theta,
-            float(s.sigma1),
-            pair.omega * s.sigma2,
-            pair.speed_ratio,
-            T_MAX,
+            pair.x, pair.y, pair.theta, s1, s2, pair.speed_ratio, T_MAX
         )
-        p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, s.sigma1, 0.0)
-        p2 = profile(other.airframe, other.speed_mps, other.turn_rate, s.sigma2, 0.0)
-        durs, r1, r2 = merge(p1, p2, time, pair.rate_scale_rps)
-        Tp, rp, status_p = closest_approach.first_cpa_piecewise(
-            pair.x, pair.y, pair.theta, pair.speed_ratio, durs, r1, r2
-        )
+        p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, sense1, 0.0)
+        p2 = profile(other.airframe, other.speed_mps, other.turn_rate, sense2, 0.0)
+        Tp, rp, status_p = _predicted(pair, p1, p2)
         ok_p, ok_i = status_p == closest_approach.OK, status_i == closest_approach.OK
-        by_strategy[s] = Outcome(
+        outcome = Outcome(
             s,
             rp * length if ok_p else None,
             Tp * time if ok_p else None,
             ri * length if ok_i else None,
             Ti * time if ok_i else None,
         )
+        if look and ok_i:
+            outcome = _with_switch(outcome, pair, ref, other, (s1, s2), (p1, p2), Ti, buf)
+        by_strategy[s] = outcome
     return pair, by_strategy
+
+
+def _predicted(pair: Nondimensional, p1, p2) -> tuple[float, float, int]:
+    """``first_cpa_piecewise`` on the two rate profiles (non-dimensional T, r_T, status)."""
+    durs, r1, r2 = merge(p1, p2, pair.time_scale_s, pair.rate_scale_rps)
+    return closest_approach.first_cpa_piecewise(
+        pair.x, pair.y, pair.theta, pair.speed_ratio, durs, r1, r2
+    )
+
+
+def _with_switch(outcome, pair, ref, other, rates, profiles, T0, buf) -> Outcome:
+    """``outcome`` with the slower vehicle's best switch to straight flight, when the switch
+    improves both the ideal (by ``SWITCH_GAIN_R1``) and the predicted miss (by
+    ``SWITCH_GAIN_M``); otherwise ``outcome`` unchanged."""
+    length, time = pair.length_scale_m, pair.time_scale_s
+    floor = outcome.ideal_miss_m / length + SWITCH_GAIN_R1
+    vehicle, ts, Ts, rs = best_switch(
+        pair.x, pair.y, pair.theta, rates[0], rates[1], pair.speed_ratio, T0, floor, T_MAX, buf
+    )
+    if vehicle == 0:
+        return outcome
+    track = ref if vehicle == 1 else other
+    sense = outcome.strategy.sigma1 if vehicle == 1 else outcome.strategy.sigma2
+    full_rate = sense * track.max_turn_rate
+    command_in = max(
+        ts * time - straightening_delay_s(track.airframe, track.speed_mps, full_rate), 0.0
+    )
+    sw = switched_profile(track.airframe, track.speed_mps, track.turn_rate, sense, command_in)
+    p1, p2 = (sw, profiles[1]) if vehicle == 1 else (profiles[0], sw)
+    Tq, rq, status = _predicted(pair, p1, p2)
+    if status != closest_approach.OK:
+        return outcome
+    if outcome.predicted_miss_m is not None and rq * length <= (
+        outcome.predicted_miss_m + SWITCH_GAIN_M
+    ):
+        return outcome
+    return Outcome(
+        outcome.strategy,
+        rq * length,
+        Tq * time,
+        rs * length,
+        Ts * time,
+        StraightPlan(track.sysid, command_in, ts * time),
+    )
 
 
 def speed_ratio_supported(nu: float) -> bool:

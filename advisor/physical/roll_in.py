@@ -159,3 +159,45 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
         r1.append(p1.rate_at(mid) / rate_unit)
         r2.append(p2.rate_at(mid) / rate_unit)
     return np.array(durs), np.array(r1), np.array(r2)
+
+
+def switched_profile(
+    airframe: Airframe,
+    speed_mps: float,
+    current_rate: float,
+    sense: int,
+    switch_s: float,
+) -> RateProfile:
+    """``profile`` (no delay) flown until ``switch_s`` (s from its start), then commanded wings
+    level / yaw rate 0: the roll-out from the turn rate reached then (the piece cut at
+    ``switch_s`` keeps its mean rate). The unequal-speed family's switch to straight flight.
+
+    ``airframe``, ``speed_mps`` (m/s), ``current_rate`` (rad/s) and ``sense`` (+1 right, -1
+    left) as in ``profile``; ``switch_s`` ≥ 0."""
+    turn = profile(airframe, speed_mps, current_rate, sense, 0.0)
+    durs: list[float] = []
+    rates: list[float] = []
+    acc, rate_then = 0.0, turn.rates[-1]
+    for d, r in zip(turn.durations, turn.rates, strict=True):
+        if acc + d >= switch_s:
+            if switch_s > acc:
+                durs.append(switch_s - acc)
+                rates.append(r)
+            rate_then = r
+            break
+        durs.append(d)
+        rates.append(r)
+        acc += d
+    out = profile(airframe, speed_mps, rate_then, 0, 0.0)
+    return RateProfile(tuple(durs) + out.durations, tuple(rates) + out.rates)
+
+
+def straightening_delay_s(airframe: Airframe, speed_mps: float, rate: float) -> float:
+    """How much later than the command an instantaneous switch to straight flight would leave
+    the same heading: ∫ r(t)/r0 dt over the roll-out from turn rate ``rate`` (rad/s, r0) at
+    ``speed_mps`` (m/s). 0 for ``rate`` 0. In seconds; ``airframe`` shapes the roll-out."""
+    if rate == 0.0:
+        return 0.0
+    p = profile(airframe, speed_mps, rate, 0, 0.0)
+    turned = sum(d * r for d, r in zip(p.durations[:-1], p.rates[:-1], strict=True))
+    return max(turned / rate, 0.0)

@@ -66,8 +66,8 @@ def evaluate_state(x, y, theta, omega, nu, t_max, tie_tol, miss, time, status, s
         time[k] = T
         status[k] = code
         if code == OK and nu != 1.0:
-            vehicle, ts, Ts, rs = best_switch(x, y, th, s1, s2, nu, T, t_max, buf)
-            if vehicle != 0 and rs > rT + tie_tol:
+            vehicle, ts, Ts, rs = best_switch(x, y, th, s1, s2, nu, T, rT + tie_tol, t_max, buf)
+            if vehicle != 0:
                 miss[k] = rs
                 time[k] = Ts
                 sw_vehicle[k] = vehicle

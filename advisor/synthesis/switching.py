@@ -109,9 +109,10 @@ def switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, ts, t_max):
 
 
 #: Switch times sampled per strategy to find the jumps of the first closest approach.
-SWITCH_GRID = 16
-#: Bisection steps locating a jump (the bracket shrinks to 2^-BISECT_STEPS of a grid cell).
-BISECT_STEPS = 48
+SWITCH_GRID = 8
+#: Bisection steps locating a jump (the bracket shrinks to 2^-BISECT_STEPS of a grid cell:
+#: a miss within about 1e-10 of the tangency's).
+BISECT_STEPS = 32
 
 
 @njit(cache=True)
@@ -120,8 +121,17 @@ def _better(r, T, best_r, best_T):
 
 
 @njit(cache=True)
-def best_switch(x0, y0, theta0, s1, s2, nu, T0, t_max, buf):
-    """The slower vehicle's best switch to straight flight in [0, ``T0``) for rates s1, s2.
+def _range_at(x0, y0, theta0, s1, s2, nu, ts):
+    """The range at ``ts`` flying the constant pair (closed form): r_T of any switch at or after
+    ``ts`` is at most this, since the range decreases from 0 to the no-switch maneuver time."""
+    x, y, _ = propagate(x0, y0, theta0, s1, s2, nu, ts)
+    return math.hypot(x, y)
+
+
+@njit(cache=True)
+def best_switch(x0, y0, theta0, s1, s2, nu, T0, floor, t_max, buf):
+    """The slower vehicle's best switch to straight flight in [0, ``T0``) for rates s1, s2,
+    among those whose miss exceeds ``floor``.
 
     The miss r_T(t_s) is smooth except where the first closest approach jumps (a tangency
     ṙ = 0 appears or vanishes before the later minimum: T jumps, r_T with it). So its maximum
@@ -130,30 +140,38 @@ def best_switch(x0, y0, theta0, s1, s2, nu, T0, t_max, buf):
     found on a grid of ``SWITCH_GRID`` times over [0, T0) (T changing by more than three times
     the step) and located by bisection to the side with the larger miss. Every candidate is
     scored exactly by ``switched_cpa``; the largest miss wins, the shorter maneuver among
-    equal ones. Returns ``(vehicle, t_s, T, r_T)``: vehicle 0 when none is admissible (at
-    ν = 1 always), else 1 or 2. ``x0``, ``y0`` (R1), ``theta0`` (rad): the state; ``s1``, ``s2``
-    (ω1max): the direction pair's rates; ``nu``: ν = V2/V1; ``t_max``: the search horizon
-    (1/ω1max); ``buf``: scratch of length ``MAX_SWITCH_CANDIDATES``.
+    equal ones. A switch at t_s misses by at most the range at t_s on the constant pair
+    (``_range_at``, decreasing in t_s), so candidates where that is below the best so far (or
+    ``floor``) are not scored: they cannot win. Returns ``(vehicle, t_s, T, r_T)``: vehicle 0
+    when no switch beats ``floor`` (at ν = 1 always), else 1 or 2. ``x0``, ``y0`` (R1),
+    ``theta0`` (rad): the state; ``s1``, ``s2`` (ω1max): the direction pair's rates; ``nu``:
+    ν = V2/V1; ``T0``: the constant pair's maneuver time (1/ω1max); ``floor``: the miss to beat
+    (R1; the constant pair's plus the tie tolerance); ``t_max``: the search horizon (1/ω1max);
+    ``buf``: scratch of length ``MAX_SWITCH_CANDIDATES``.
     """
     if nu == 1.0:
         return 0, 0.0, 0.0, -1.0
     vehicle = 2 if nu < 1.0 else 1
+    best_ts, best_T, best_r = 0.0, 0.0, floor
+    Ta, ra, ca = switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, 0.0, t_max)
+    if ca == OK and ra > best_r:
+        best_ts, best_T, best_r = 0.0, Ta, ra
     n = switch_times(x0, y0, theta0, s1, s2, nu, T0, buf)
-    best_ts, best_T, best_r = 0.0, 0.0, -1.0
     for k in range(n):
+        if _range_at(x0, y0, theta0, s1, s2, nu, buf[k]) <= best_r:
+            continue
         T, r, code = switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, buf[k], t_max)
         if code == OK and _better(r, T, best_r, best_T):
             best_ts, best_T, best_r = buf[k], T, r
     step = T0 / SWITCH_GRID
     ta = 0.0
-    Ta, ra, ca = switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, ta, t_max)
-    for k in range(SWITCH_GRID + 1):
-        if ca == OK and _better(ra, Ta, best_r, best_T):
-            best_ts, best_T, best_r = ta, Ta, ra
-        if k == SWITCH_GRID:
-            break
+    for k in range(SWITCH_GRID):
+        if _range_at(x0, y0, theta0, s1, s2, nu, ta) <= best_r:
+            break  # no later switch can beat the best: the bound only decreases
         tb = (k + 1) * step if k + 1 < SWITCH_GRID else T0 * (1.0 - 1e-15)
         Tb, rb, cb = switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, tb, t_max)
+        if cb == OK and _better(rb, Tb, best_r, best_T):
+            best_ts, best_T, best_r = tb, Tb, rb
         if ca == OK and cb == OK and abs(Tb - Ta) > 3.0 * (tb - ta):
             lo, hi, Tlo, Thi, rlo, rhi = ta, tb, Ta, Tb, ra, rb
             for _ in range(BISECT_STEPS):
@@ -173,6 +191,6 @@ def best_switch(x0, y0, theta0, s1, s2, nu, T0, t_max, buf):
             if _better(rhi, Thi, best_r, best_T):
                 best_ts, best_T, best_r = hi, Thi, rhi
         ta, Ta, ra, ca = tb, Tb, rb, cb
-    if best_r < 0.0:
+    if best_r <= floor:
         return 0, 0.0, 0.0, -1.0
     return vehicle, best_ts, best_T, best_r
