@@ -28,7 +28,7 @@ def render(diagram: SynthesisDiagram, cols: int = 72, rows: int = 30) -> str:
     xs = cx + np.linspace(-hx, hx, cols)
     ys = cy + np.linspace(hy, -hy, rows)
     X, Y = np.meshgrid(xs, ys)
-    sol = solve_batch(X, Y, diagram.theta, diagram.omega)
+    sol = solve_batch(X, Y, diagram.theta, diagram.omega, speed_ratio=diagram.speed_ratio)
     grid = [[REGION_CHARS[int(c)] for c in row] for row in sol.code]
 
     def put(x: float, y: float, ch: str) -> None:

@@ -6,6 +6,11 @@ trajectories that start at a reference RR-LL dispersal point and at the triple p
 terminal zero range-rate lines (16) on which the RR and LL trajectories end. A plotting or
 logging layer draws these; nothing here draws or logs.
 
+At a speed ratio ν = V2/V1 ≠ 1 the regions come from the unequal-speed synthesis (the slower
+vehicle may stop its max-rate turn and fly straight: ``switch``), the zero range-rate line is
+that of ν, and the dispersal curves, the triple point and the trajectories from them are
+omitted: they are the paper's equal-speed theory (``note`` says so).
+
 Trajectories are in vehicle 1's body frame, as in the paper's figures: the path of vehicle 2
 relative to vehicle 1, which starts at the initial position and ends at the closest approach.
 Units are the paper's: lengths in R1 = V1/ω1max, times in 1/ω1max, angles in radians.
@@ -29,11 +34,37 @@ from .dispersal import (
     dispersal_curve,
     dispersal_point,
 )
+from .domain import OMEGA_MAX, OMEGA_MIN, SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN
 from .kinematics import relative_state
 from .optimal import solve_batch
-from .strategies import Strategy
+from .strategies import STRATEGIES, Strategy
 
 FloatArray = NDArray[np.float64]
+
+#: ``SynthesisDiagram.classes``: strategy code k (0 RR, 1 LL, 2 RL, 3 LR) plus this where the
+#: chosen maneuver has the slower vehicle switch to straight flight (4 RR ... 7 LR with switch).
+SWITCH_CLASS = 4
+#: Default half-width (R1) at ν ≠ 1, where no triple point sets it: this many of the larger of
+#: the two turn radii (R1 and R2 = ν/ω in R1), within [2, 20] radii.
+UNEQUAL_SPEED_EXTENT_RADII = 4.0
+#: ``SynthesisDiagram.note`` at ν ≠ 1.
+EQUAL_SPEED_ONLY_NOTE = (
+    "speed ratio nu = {nu:.4g} != 1: dispersal curves, triple point and the trajectories from "
+    "them are omitted (they are the paper's equal-speed theory); the regions and the zero "
+    "range-rate line are those of nu"
+)
+
+
+def class_label(cls: int, switch_vehicle: int = 0) -> str:
+    """Legend text of a ``SynthesisDiagram.classes`` value: "RR", ..., "RR, then vehicle 2
+    straight" (``switch_vehicle``: which vehicle switches, 0 if unknown), "diverging" for -1."""
+    if cls < 0:
+        return "diverging"
+    name = STRATEGIES[cls % SWITCH_CLASS].value
+    if cls < SWITCH_CLASS:
+        return name
+    who = f"vehicle {switch_vehicle}" if switch_vehicle else "the slower vehicle"
+    return f"{name}, then {who} straight"
 
 
 @dataclass(frozen=True)
@@ -75,6 +106,12 @@ class SynthesisDiagram:
     unsolved); ``tie_break``: where the maneuver time decided; ``terminal_lines``: the lines
     (16) on which the reference point's RR and LL trajectories end; ``reference``: that RR-LL
     dispersal point (None if the requested miss is beyond the triple point's).
+
+    ``speed_ratio``: ν = V2/V1; ``switch[j, i]``: 0, or the vehicle (1 or 2) whose chosen
+    maneuver stops its max-rate turn and flies straight from ``switch_time[j, i]`` (1/ω1max,
+    NaN without a switch); always 0 at ν = 1. At ν ≠ 1 ``curves``, ``terminal_lines`` and
+    ``trajectories`` are empty, ``triple`` and ``reference`` None, and ``note`` says why (None
+    at ν = 1).
     """
 
     theta: float
@@ -90,11 +127,27 @@ class SynthesisDiagram:
     triple: TriplePoint | None
     reference: DispersalPoint | None
     trajectories: tuple[Trajectory, ...]
+    speed_ratio: float
+    switch: NDArray[np.int8]
+    switch_time: FloatArray
+    note: str | None
 
     @property
     def extent(self) -> float:
         """Half-width of the grid, in R1."""
         return float(self.x[-1])
+
+    @property
+    def classes(self) -> NDArray[np.int8]:
+        """``region``, plus ``SWITCH_CLASS`` where the chosen maneuver switches (-1 stays)."""
+        return np.where(
+            (self.region >= 0) & (self.switch != 0), self.region + SWITCH_CLASS, self.region
+        ).astype(np.int8)
+
+    @property
+    def switching_vehicle(self) -> int:
+        """The vehicle that may switch to straight flight: 2 if ν < 1, 1 if ν > 1, 0 at ν = 1."""
+        return 0 if self.speed_ratio == 1.0 else (2 if self.speed_ratio < 1.0 else 1)
 
 
 def _line(name: str, phi: float, half: float) -> Line:
@@ -150,19 +203,59 @@ def _reference_paths(
     return terminal, trajectories
 
 
+def _check_unequal(theta: float, omega: float, nu: float) -> None:
+    """Input checks at ν ≠ 1 (at ν = 1 the dispersal curve makes them)."""
+    for name, value in (("theta", theta), ("omega", omega), ("speed_ratio", nu)):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    if not SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX:
+        raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nu))
+    if not OMEGA_MIN <= omega <= OMEGA_MAX:
+        raise InvalidInputError(
+            f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
+            f"got {omega!r}"
+        )
+
+
+def zero_range_rate_bearing(theta: float, speed_ratio: float = 1.0) -> float:
+    """Bearing φ (rad, clockwise from +y, in [0, π)) of the line ṙ(0) = 0 through the origin.
+
+    ṙ = ν cos(θ0 - φ) - cos φ vanishes where tan φ = (1 - ν cos θ0)/(ν sin θ0); at ν = 1 that
+    is φ = θ0/2 (Property 1), returned as exactly ``(θ0 mod 2π)/2``.
+    """
+    th = theta % (2 * math.pi)
+    if speed_ratio == 1.0:
+        return 0.5 * th
+    return math.atan2(1.0 - speed_ratio * math.cos(th), speed_ratio * math.sin(th)) % math.pi
+
+
+def default_extent(theta: float, omega: float, speed_ratio: float = 1.0) -> float:
+    """The default half-width (R1): at ν = 1 1.5 times the triple point's distance (2 head-on),
+    at ν ≠ 1 ``UNEQUAL_SPEED_EXTENT_RADII`` times the larger turn radius max(1, ν/ω); both
+    within [2, 20]."""
+    if speed_ratio == 1.0:
+        triple = dispersal_curve(Curve.RR_LL, theta, omega).triple
+        ref = math.hypot(triple.x, triple.y) if triple is not None else 2.0
+        return min(20.0, max(2.0, 1.5 * ref))
+    radius = max(1.0, speed_ratio / omega)
+    return min(20.0, max(2.0, UNEQUAL_SPEED_EXTENT_RADII * radius))
+
+
 def synthesis_diagram(
     theta: float,
     omega: float,
     *,
+    speed_ratio: float = 1.0,
     n: int = 500,
     extent: float | None = None,
     reference_miss: float | None = None,
 ) -> SynthesisDiagram:
     """Diagram data on an ``n`` x ``n`` grid over [-extent, extent]².
 
-    ``extent`` defaults to 1.5 times the triple point's distance, within [2, 20] radii.
+    ``extent`` defaults to 1.5 times the triple point's distance, within [2, 20] radii (at
+    ν ≠ 1, where there is no triple point: ``default_extent``, 4 times the larger turn radius).
     ``reference_miss`` (default half the triple point's miss, or 1 head-on) picks the RR-LL
-    dispersal point whose trajectories and terminal lines (16) are included.
+    dispersal point whose trajectories and terminal lines (16) are included (ν = 1 only).
 
     Parameters
     ----------
@@ -170,6 +263,8 @@ def synthesis_diagram(
         Initial relative heading θ0, rad (clockwise).
     omega : float
         Turn-rate ratio ω = ω2max/ω1max.
+    speed_ratio : float
+        ν = V2/V1, in [0.25, 4]; 1 is the paper's equal speeds.
     n : int
         Grid points per side, 2 to 4000.
     extent : float, optional
@@ -180,11 +275,22 @@ def synthesis_diagram(
     Returns
     -------
     SynthesisDiagram
-        The regions (``solve_batch`` over the grid), the zero range-rate line (Property 1), the
-        dispersal curves and triple point (Section V) and the trajectories.
+        The regions (``solve_batch`` over the grid at ν), the zero range-rate line (Property 1,
+        or its ν form), and at ν = 1 the dispersal curves and triple point (Section V) and the
+        trajectories.
     """
     if not (isinstance(n, int) and 2 <= n <= 4000):
         raise InvalidInputError(f"grid size n must be an integer in [2, 4000], got {n!r}")
+    nu = float(speed_ratio)
+    if nu != 1.0:
+        return _unequal_speed_diagram(float(theta), float(omega), nu, n, extent)
+    return _equal_speed_diagram(theta, omega, n, extent, reference_miss)
+
+
+def _equal_speed_diagram(
+    theta: float, omega: float, n: int, extent: float | None, reference_miss: float | None
+) -> SynthesisDiagram:
+    """``synthesis_diagram`` at ν = 1: the paper's diagram, dispersal curves and all."""
     rr_ll = dispersal_curve(Curve.RR_LL, theta, omega)
     triple = rr_ll.triple
     w = rr_ll.omega
@@ -231,4 +337,43 @@ def synthesis_diagram(
         triple=triple,
         reference=reference,
         trajectories=tuple(trajectories),
+        speed_ratio=1.0,
+        switch=sol.switch_vehicle,
+        switch_time=sol.switch_time,
+        note=None,
+    )
+
+
+def _unequal_speed_diagram(
+    theta: float, omega: float, nu: float, n: int, extent: float | None
+) -> SynthesisDiagram:
+    """``synthesis_diagram`` at ν ≠ 1: regions (with switch) and the zero range-rate line."""
+    _check_unequal(theta, omega, nu)
+    if extent is None:
+        extent = default_extent(theta, omega, nu)
+    if not (math.isfinite(extent) and extent > 0):
+        raise InvalidInputError(f"extent must be a finite number > 0, got {extent!r}")
+    xs = np.linspace(-extent, extent, n)
+    ys = np.linspace(-extent, extent, n)
+    X, Y = np.meshgrid(xs, ys)
+    sol = solve_batch(X, Y, theta, omega, speed_ratio=nu)
+    zrr = _line("zero range rate", zero_range_rate_bearing(theta, nu), extent)
+    return SynthesisDiagram(
+        theta=theta,
+        omega=omega,
+        x=xs,
+        y=ys,
+        region=sol.code,
+        miss=sol.miss,
+        tie_break=sol.tie_break,
+        zero_range_rate=zrr,
+        terminal_lines={},
+        curves={},
+        triple=None,
+        reference=None,
+        trajectories=(),
+        speed_ratio=nu,
+        switch=sol.switch_vehicle,
+        switch_time=sol.switch_time,
+        note=EQUAL_SPEED_ONLY_NOTE.format(nu=nu),
     )
