@@ -88,6 +88,14 @@ def add_diagram(sub: argparse._SubParsersAction) -> None:
     dg = sub.add_parser("diagram", help="the synthesis diagram for theta0, omega, as a recording")
     dg.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
     dg.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
+    dg.add_argument(
+        "--speed-ratio",
+        type=parse_number,
+        default=1.0,
+        metavar="NU",
+        help="nu = V2/V1 in [0.25, 4] (default 1: the paper's equal speeds, with dispersal "
+        "curves and triple point; otherwise regions with the slower vehicle's switch)",
+    )
     dg.add_argument("--n", type=int, default=301, help="grid points per side (301)")
     dg.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_diagram.rrd")
     dg.add_argument("--json", action="store_true")
@@ -190,24 +198,48 @@ def cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
     """``diagram`` (from the parsed ``args``, printing on ``out``): the synthesis diagram on an
     ``--n`` × ``--n`` grid as a rerun recording (``--out``, or under ``logs/``). Returns the exit
     status."""
+    import math
+
     from advisor import AdvisorError
+    from advisor.synthesis.domain import SPEED_RATIO_MAX, SPEED_RATIO_MIN
 
     from .. import runs
-    from ..recorder import Recorder, diagram_blueprint, log_diagram
+    from ..recorder import Recorder, diagram_blueprint, diagram_title, log_diagram
 
     if not 11 <= args.n <= 2001:
         raise AdvisorError("--n must be in [11, 2001]")
+    nu = args.speed_ratio
+    if not (math.isfinite(nu) and SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX):
+        raise AdvisorError(
+            f"--speed-ratio must be in [{SPEED_RATIO_MIN:g}, {SPEED_RATIO_MAX:g}] "
+            f"(nu = V2/V1), got {nu:g}"
+        )
     rrd = Path(args.out) if args.out else runs.recording_paths("diagram")[0]
-    name = f"synthesis diagram theta={args.theta:g} omega={args.omega:g}"
-    rec = Recorder(rrd, recording_name=name, layout=diagram_blueprint())
+    name = f"synthesis diagram theta={args.theta:g} omega={args.omega:g} nu={nu:g}"
+    title = diagram_title(args.theta, args.omega, nu)
+    rec = Recorder(rrd, recording_name=name, layout=diagram_blueprint(title))
     try:
-        log_diagram(rec.rec, args.theta, args.omega, n=args.n, trajectories=True, strict=True)
+        log_diagram(
+            rec.rec,
+            args.theta,
+            args.omega,
+            speed_ratio=nu,
+            n=args.n,
+            trajectories=True,
+            strict=True,
+        )
     finally:
         rec.close()
     if args.json:
-        dump_json({"theta": args.theta, "omega": args.omega, "recording": str(rrd)}, out)
+        dump_json(
+            {"theta": args.theta, "omega": args.omega, "speed_ratio": nu, "recording": str(rrd)},
+            out,
+        )
     else:
-        out.write(f"synthesis diagram theta0 = {args.theta:g}, omega = {args.omega:g}: {rrd}\n")
+        out.write(
+            f"synthesis diagram theta0 = {args.theta:g}, omega = {args.omega:g}, "
+            f"nu = {nu:g}: {rrd}\n"
+        )
     return 0
 
 

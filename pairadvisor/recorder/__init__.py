@@ -8,9 +8,11 @@ rerun's 2D views point y down, so every 2D entity is logged as (x, -y): north (t
   ``vehicle{id}`` position and label, ``vehicle{id}/heading`` (3 s of flight), ``vehicle{id}/
   track``, ``vehicle{id}/required_miss`` (the required-miss circle), ``predicted/{S}`` both
   vehicles' predicted paths under each strategy S with roll-in (the chosen one drawn wide);
-- ``relative/`` (the paper's plane for the current θ and ω, units of R1, equal speeds):
-  ``regions`` (each start coloured by its optimal strategy), ``zero_range_rate``,
-  ``curves/{rr-ll,rl-ll,rl-rr}``, ``triple``, ``pair`` (the pair's relative position);
+- ``relative/`` (the paper's plane for the current θ, ω and speed ratio ν, units of R1):
+  ``regions`` (each start coloured by its optimal strategy, a paler shade where the slower
+  vehicle switches to straight flight), ``legend``, ``title`` (θ0, ω, ν), ``zero_range_rate``,
+  ``curves/{rr-ll,rl-ll,rl-rr}`` and ``triple`` (ν = 1 only: equal-speed theory), ``pair``
+  (the pair's relative position);
 - ``advisory/``: ``miss/{S}`` predicted miss each strategy would give and ``miss/chosen``,
   ``ideal/{S}`` (instant turns), ``range``, ``time/to_cpa``, ``time/last_moment`` (s),
   ``state`` (0 clear, 1 traffic, 2 resolution, 3 clear of conflict);
@@ -29,11 +31,19 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from advisor import Curve, SynthesisDiagram, synthesis_diagram, triple_point
-from advisor.errors import AdvisorError
 from advisor.physical.advisory import Advisory, AlertState
 from advisor.physical.paths import strategy_paths
-from advisor.synthesis.strategies import STRATEGIES, Strategy
+
+from .plane import (
+    DIAGRAM_GRID,
+    DIAGRAM_GRID_UNEQUAL,
+    STRATEGY_COLORS,
+    annotation_context,
+    diagram_blueprint,
+    diagram_title,
+    log_diagram,
+    region_class_ids,
+)
 
 STATE_CODE = {
     AlertState.CLEAR: 0,
@@ -42,16 +52,10 @@ STATE_CODE = {
     AlertState.CLEAR_OF_CONFLICT: 3,
 }
 VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
-STRATEGY_COLORS = {
-    Strategy.RR: (214, 39, 40),
-    Strategy.LL: (31, 119, 180),
-    Strategy.RL: (44, 160, 44),
-    Strategy.LR: (148, 103, 189),
-}
 TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
 DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
 DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
-DIAGRAM_GRID = 61
+DIAGRAM_DNU = 0.02  # ...or the speed ratio by this fraction
 
 
 def blueprint() -> rrb.Blueprint:
@@ -78,21 +82,6 @@ def blueprint() -> rrb.Blueprint:
             row_shares=[3, 2, 2, 1],
         ),
         collapse_panels=False,
-    )
-
-
-def diagram_blueprint() -> rrb.Blueprint:
-    """The synthesis diagram alone (``pairadvisor diagram``)."""
-    return rrb.Blueprint(
-        rrb.Spatial2DView(origin="relative", name="synthesis of optimal control (units of R1)"),
-        collapse_panels=True,
-    )
-
-
-def _annotation() -> rr.AnnotationContext:
-    return rr.AnnotationContext(
-        [(s.code, s.value, STRATEGY_COLORS[s]) for s in STRATEGIES]
-        + [(4, "diverging", (60, 60, 60))]
     )
 
 
@@ -135,10 +124,10 @@ class Recorder:
             self.rec.set_sinks(*sinks, default_blueprint=layout or blueprint())
         if recording_name:
             self.rec.send_recording_name(recording_name)
-        self.rec.log("relative", _annotation(), static=True)
+        self.rec.log("relative", annotation_context(), static=True)
         self.tracks: dict[int, list[list[float]]] = {}
         self._stale = False
-        self._diagram_key: tuple[float, float] | None = None
+        self._diagram_key: tuple[float, float, float] | None = None
         self._diagram_time = -math.inf
         self._paths_key = None
 
@@ -236,15 +225,27 @@ class Recorder:
                 [[pair.x, -pair.y]], labels=["vehicle 2"], radii=[0.06], colors=[(255, 255, 255)]
             ),
         )
-        key = (pair.theta, pair.omega)
+        nu = pair.speed_ratio
+        key = (pair.theta, pair.omega, nu)
         old = self._diagram_key
         moved = (
-            old is None or abs(key[0] - old[0]) > DIAGRAM_DTHETA or abs(key[1] / old[1] - 1) > 0.02
+            old is None
+            or abs(key[0] - old[0]) > DIAGRAM_DTHETA
+            or abs(key[1] / old[1] - 1) > 0.02
+            or abs(key[2] / old[2] - 1) > DIAGRAM_DNU
+            or (key[2] == 1.0) != (old[2] == 1.0)
         )
         if not moved or now - self._diagram_time < DIAGRAM_EVERY_S:
             return
         self._diagram_key, self._diagram_time = key, now
-        log_diagram(rec, pair.theta, pair.omega, around=(pair.x, pair.y), n=DIAGRAM_GRID)
+        log_diagram(
+            rec,
+            pair.theta,
+            pair.omega,
+            speed_ratio=nu,
+            around=(pair.x, pair.y),
+            n=DIAGRAM_GRID if nu == 1.0 else DIAGRAM_GRID_UNEQUAL,
+        )
 
     def _advisory(self, adv: Advisory) -> None:
         rec = self.rec
@@ -281,104 +282,16 @@ class Recorder:
         self.rec.disconnect()
 
 
-def _diagram_extent(theta: float, omega: float, around: tuple[float, float] | None):
-    """Half-width (R1) of a diagram holding the triple point and the point ``around``
-    (None: the diagram's own default)."""
-    if around is None:
-        return None
-    extent = max(2.0, 1.3 * math.hypot(*around))
-    try:
-        tp = triple_point(theta, omega)
-    except AdvisorError:
-        return extent
-    return min(40.0, max(extent, 1.3 * math.hypot(tp.x, tp.y)))
-
-
-def log_diagram(
-    rec: rr.RecordingStream,
-    theta: float,
-    omega: float,
-    *,
-    around: tuple[float, float] | None = None,
-    n: int = DIAGRAM_GRID,
-    trajectories: bool = False,
-    strict: bool = False,
-) -> None:
-    """The synthesis diagram for ``theta`` (θ0, rad) and ``omega`` (ω) on the recording ``rec``
-    under ``relative/`` (equal speeds, units of R1),
-    wide enough to hold the triple point and the point ``around`` (x, y in R1), on an ``n`` x
-    ``n`` grid, with the optimal ``trajectories`` if asked. Where no diagram exists (θ0 = 0,
-    an unsupported ω) an event says so, or with ``strict`` the error is raised."""
-    try:
-        d = synthesis_diagram(theta, omega, n=n, extent=_diagram_extent(theta, omega, around))
-    except AdvisorError as e:
-        if strict:
-            raise
-        rec.log("relative/regions", rr.Clear(recursive=True))
-        rec.log("events", rr.TextLog(f"no synthesis diagram here: {e}", level="INFO"))
-        return
-    _log_regions(rec, d)
-    _log_curves(rec, d)
-    if trajectories:
-        _log_trajectories(rec, d)
-
-
-def _log_regions(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
-    """Each grid start coloured by its optimal strategy, and the zero range-rate line."""
-    X, Y = np.meshgrid(d.x, d.y)
-    codes = np.where(d.region >= 0, d.region, 4).astype(np.uint16)
-    cell = (d.x[1] - d.x[0]) * 0.5
-    rec.log(
-        "relative/regions",
-        rr.Points2D(np.c_[X.ravel(), -Y.ravel()], class_ids=codes.ravel(), radii=[cell]),
-    )
-    z = d.zero_range_rate
-    rec.log(
-        "relative/zero_range_rate", rr.LineStrips2D([np.c_[z.x, -z.y]], colors=[(255, 255, 255)])
-    )
-
-
-def _log_curves(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
-    """The dispersal curves clipped to the diagram's frame, and the triple point; curves and
-    a triple point that do not exist for this (θ0, ω) are cleared."""
-    box = d.extent * 1.05
-    for c, curve in d.curves.items():
-        inside = (np.abs(curve.x) <= box) & (np.abs(curve.y) <= box)  # the diagram's frame
-        rec.log(
-            f"relative/curves/{c.value}",
-            rr.LineStrips2D(
-                [np.c_[curve.x[inside], -curve.y[inside]]], colors=[(255, 215, 0)], radii=[0.02]
-            ),
-        )
-    for name in (c.value for c in Curve):
-        if Curve(name) not in d.curves:
-            rec.log(f"relative/curves/{name}", rr.Clear(recursive=False))
-    if d.triple is None:
-        rec.log("relative/triple", rr.Clear(recursive=False))
-        return
-    rec.log(
-        "relative/triple",
-        rr.Points2D(
-            [[d.triple.x, -d.triple.y]],
-            labels=["triple point"],
-            colors=[(255, 215, 0)],
-            radii=[0.05],
-        ),
-    )
-
-
-def _log_trajectories(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
-    """The optimal trajectories from the reference dispersal point and the triple point, and
-    the terminal zero range-rate lines (16) on which they end."""
-    for i, tr in enumerate(d.trajectories):
-        rec.log(
-            f"relative/trajectories/{i}_{tr.strategy.value}",
-            rr.LineStrips2D(
-                [np.c_[tr.x, -tr.y]], colors=[STRATEGY_COLORS[tr.strategy]], labels=[tr.label]
-            ),
-        )
-    for s, line in d.terminal_lines.items():
-        rec.log(
-            f"relative/terminal_zero_range_rate/{s.value}",
-            rr.LineStrips2D([np.c_[line.x, -line.y]], colors=[STRATEGY_COLORS[s]]),
-        )
+#: The recorder's names, the paper's plane (``plane``) included.
+__all__ = [
+    "DIAGRAM_GRID",
+    "DIAGRAM_GRID_UNEQUAL",
+    "STRATEGY_COLORS",
+    "LinkStats",
+    "Recorder",
+    "blueprint",
+    "diagram_blueprint",
+    "diagram_title",
+    "log_diagram",
+    "region_class_ids",
+]
