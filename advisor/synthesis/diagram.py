@@ -34,16 +34,18 @@ from .dispersal import (
     dispersal_curve,
     dispersal_point,
 )
-from .domain import OMEGA_MAX, OMEGA_MIN, SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN
 from .kinematics import relative_state
-from .optimal import solve_batch
-from .strategies import STRATEGIES, Strategy
+from .regions import (
+    SWITCH_CLASS,
+    check_unequal_speed,
+    class_label,
+    solve_grid,
+    zero_range_rate_bearing,
+)
+from .strategies import Strategy
 
 FloatArray = NDArray[np.float64]
 
-#: ``SynthesisDiagram.classes``: strategy code k (0 RR, 1 LL, 2 RL, 3 LR) plus this where the
-#: chosen maneuver has the slower vehicle switch to straight flight (4 RR ... 7 LR with switch).
-SWITCH_CLASS = 4
 #: Default half-width (R1) at ν ≠ 1, where no triple point sets it: this many of the larger of
 #: the two turn radii (R1 and R2 = ν/ω in R1), within [2, 20] radii.
 UNEQUAL_SPEED_EXTENT_RADII = 4.0
@@ -53,18 +55,6 @@ EQUAL_SPEED_ONLY_NOTE = (
     "them are omitted (they are the paper's equal-speed theory); the regions and the zero "
     "range-rate line are those of nu"
 )
-
-
-def class_label(cls: int, switch_vehicle: int = 0) -> str:
-    """Legend text of a ``SynthesisDiagram.classes`` value: "RR", ..., "RR, then vehicle 2
-    straight" (``switch_vehicle``: which vehicle switches, 0 if unknown), "diverging" for -1."""
-    if cls < 0:
-        return "diverging"
-    name = STRATEGIES[cls % SWITCH_CLASS].value
-    if cls < SWITCH_CLASS:
-        return name
-    who = f"vehicle {switch_vehicle}" if switch_vehicle else "the slower vehicle"
-    return f"{name}, then {who} straight"
 
 
 @dataclass(frozen=True)
@@ -203,36 +193,11 @@ def _reference_paths(
     return terminal, trajectories
 
 
-def _check_unequal(theta: float, omega: float, nu: float) -> None:
-    """Input checks at ν ≠ 1 (at ν = 1 the dispersal curve makes them)."""
-    for name, value in (("theta", theta), ("omega", omega), ("speed_ratio", nu)):
-        if not math.isfinite(value):
-            raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
-    if not SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX:
-        raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nu))
-    if not OMEGA_MIN <= omega <= OMEGA_MAX:
-        raise InvalidInputError(
-            f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
-            f"got {omega!r}"
-        )
-
-
-def zero_range_rate_bearing(theta: float, speed_ratio: float = 1.0) -> float:
-    """Bearing φ (rad, clockwise from +y, in [0, π)) of the line ṙ(0) = 0 through the origin.
-
-    ṙ = ν cos(θ0 - φ) - cos φ vanishes where tan φ = (1 - ν cos θ0)/(ν sin θ0); at ν = 1 that
-    is φ = θ0/2 (Property 1), returned as exactly ``(θ0 mod 2π)/2``.
-    """
-    th = theta % (2 * math.pi)
-    if speed_ratio == 1.0:
-        return 0.5 * th
-    return math.atan2(1.0 - speed_ratio * math.cos(th), speed_ratio * math.sin(th)) % math.pi
-
-
 def default_extent(theta: float, omega: float, speed_ratio: float = 1.0) -> float:
-    """The default half-width (R1): at ν = 1 1.5 times the triple point's distance (2 head-on),
-    at ν ≠ 1 ``UNEQUAL_SPEED_EXTENT_RADII`` times the larger turn radius max(1, ν/ω); both
-    within [2, 20]."""
+    """The default half-width (R1) for ``theta`` (θ0, rad), ``omega`` (ω) and ``speed_ratio``
+    (ν): at ν = 1 1.5 times the triple point's distance (2 head-on), at ν ≠ 1
+    ``UNEQUAL_SPEED_EXTENT_RADII`` times the larger turn radius max(1, ν/ω); both within
+    [2, 20]."""
     if speed_ratio == 1.0:
         triple = dispersal_curve(Curve.RR_LL, theta, omega).triple
         ref = math.hypot(triple.x, triple.y) if triple is not None else 2.0
@@ -304,7 +269,7 @@ def _equal_speed_diagram(
     xs = np.linspace(-extent, extent, n)
     ys = np.linspace(-extent, extent, n)
     X, Y = np.meshgrid(xs, ys)
-    sol = solve_batch(X, Y, theta, w)
+    sol = solve_grid(X, Y, theta, w, 1.0)
 
     th = theta % (2 * math.pi)
     zrr = _line("zero range rate", 0.5 * th, extent)
@@ -348,7 +313,7 @@ def _unequal_speed_diagram(
     theta: float, omega: float, nu: float, n: int, extent: float | None
 ) -> SynthesisDiagram:
     """``synthesis_diagram`` at ν ≠ 1: regions (with switch) and the zero range-rate line."""
-    _check_unequal(theta, omega, nu)
+    check_unequal_speed(theta, omega, nu)
     if extent is None:
         extent = default_extent(theta, omega, nu)
     if not (math.isfinite(extent) and extent > 0):
@@ -356,7 +321,7 @@ def _unequal_speed_diagram(
     xs = np.linspace(-extent, extent, n)
     ys = np.linspace(-extent, extent, n)
     X, Y = np.meshgrid(xs, ys)
-    sol = solve_batch(X, Y, theta, omega, speed_ratio=nu)
+    sol = solve_grid(X, Y, theta, omega, nu)
     zrr = _line("zero range rate", zero_range_rate_bearing(theta, nu), extent)
     return SynthesisDiagram(
         theta=theta,
@@ -377,3 +342,18 @@ def _unequal_speed_diagram(
         switch_time=sol.switch_time,
         note=EQUAL_SPEED_ONLY_NOTE.format(nu=nu),
     )
+
+
+#: ``class_label``, ``SWITCH_CLASS`` and ``zero_range_rate_bearing`` come from ``regions``.
+__all__ = [
+    "EQUAL_SPEED_ONLY_NOTE",
+    "SWITCH_CLASS",
+    "UNEQUAL_SPEED_EXTENT_RADII",
+    "Line",
+    "SynthesisDiagram",
+    "Trajectory",
+    "class_label",
+    "default_extent",
+    "synthesis_diagram",
+    "zero_range_rate_bearing",
+]
