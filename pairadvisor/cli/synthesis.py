@@ -227,6 +227,7 @@ def cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
             n=args.n,
             trajectories=True,
             strict=True,
+            note_event=True,
         )
     finally:
         rec.close()

@@ -232,7 +232,7 @@ class Recorder:
             old is None
             or abs(key[0] - old[0]) > DIAGRAM_DTHETA
             or abs(key[1] / old[1] - 1) > 0.02
-            or abs(key[2] / old[2] - 1) > DIAGRAM_DNU
+            or abs(key[2] - old[2]) > DIAGRAM_DNU * abs(old[2])
             or (key[2] == 1.0) != (old[2] == 1.0)
         )
         if not moved or now - self._diagram_time < DIAGRAM_EVERY_S:

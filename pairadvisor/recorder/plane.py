@@ -49,7 +49,8 @@ def diagram_blueprint(title: str = "") -> rrb.Blueprint:
 
 
 def diagram_title(theta: float, omega: float, speed_ratio: float = 1.0) -> str:
-    """ "theta0 = ... rad (... pi), omega = ..., nu = ..." for a diagram's title."""
+    """The title "theta0 = ... rad (... pi), omega = ..., nu = ..." of a diagram for ``theta``
+    (θ0, rad), ``omega`` (ω) and ``speed_ratio`` (ν)."""
     return (
         f"theta0 = {theta:.4g} rad ({theta / math.pi:.4g} pi), omega = {omega:.4g}, "
         f"nu = {speed_ratio:.4g}"
@@ -57,6 +58,7 @@ def diagram_title(theta: float, omega: float, speed_ratio: float = 1.0) -> str:
 
 
 def annotation_context() -> rr.AnnotationContext:
+    """The region classes' names and colours (logged once, static, on ``relative``)."""
     return rr.AnnotationContext(
         [(s.code, s.value, STRATEGY_COLORS[s]) for s in STRATEGIES]
         + [(DIVERGING_ID, "diverging", (60, 60, 60))]
@@ -110,13 +112,15 @@ def log_diagram(
     n: int = DIAGRAM_GRID,
     trajectories: bool = False,
     strict: bool = False,
+    note_event: bool = False,
 ) -> None:
     """The synthesis diagram for ``theta`` (θ0, rad), ``omega`` (ω) and ``speed_ratio`` (ν) on
     the recording ``rec`` under ``relative/`` (units of R1), wide enough to hold the triple
     point (ν = 1) and the point ``around`` (x, y in R1), on an ``n`` x ``n`` grid, with the
     optimal ``trajectories`` if asked (ν = 1: they start on the dispersal curves). Where no
     diagram exists (θ0 = 0 at ν = 1, an unsupported ω or ν) an event says so, or with
-    ``strict`` the error is raised."""
+    ``strict`` the error is raised. ``note_event``: also say in ``events`` what a ν ≠ 1
+    diagram leaves out (the title says it briefly in any case)."""
     try:
         d = synthesis_diagram(
             theta,
@@ -128,7 +132,8 @@ def log_diagram(
     except AdvisorError as e:
         if strict:
             raise
-        rec.log("relative/regions", rr.Clear(recursive=True))
+        for name in ("regions", "legend", "title"):
+            rec.log(f"relative/{name}", rr.Clear(recursive=True))
         rec.log("events", rr.TextLog(f"no synthesis diagram here: {e}", level="INFO"))
         return
     _log_regions(rec, d)
@@ -136,7 +141,7 @@ def log_diagram(
     _log_curves(rec, d)
     if trajectories:
         _log_trajectories(rec, d)
-    if d.note is not None:
+    if note_event and d.note is not None:
         rec.log("events", rr.TextLog(d.note, level="INFO"))
 
 
