@@ -268,3 +268,19 @@ def test_flight_recording_draws_the_plane_at_the_pairs_speed_ratio(tmp_path):
     assert np.array_equal(region_class_ids(d).ravel(), ids)
     title = _col(rows["/relative/title"][0], "Points2D:labels")[0]
     assert "nu = 0.8" in title
+
+
+@pytest.mark.parametrize("nu", [1.0, 0.6])
+def test_regions_are_solve_batch_on_the_grid_bit_for_bit(nu):
+    """The diagram solves its grid in a shuffled order (threads share the work): every field
+    it keeps equals ``solve_batch`` on the grid in row order, bit for bit."""
+    from advisor import solve_batch
+
+    d = synthesis_diagram(1.0, 2.0, speed_ratio=nu, n=37)
+    X, Y = np.meshgrid(d.x, d.y)
+    sol = solve_batch(X, Y, 1.0, 2.0, speed_ratio=nu)
+    assert np.array_equal(d.region, sol.code)
+    assert np.array_equal(d.miss, sol.miss, equal_nan=True)
+    assert np.array_equal(d.tie_break, sol.tie_break)
+    assert np.array_equal(d.switch, sol.switch_vehicle)
+    assert np.array_equal(d.switch_time, sol.switch_time, equal_nan=True)
