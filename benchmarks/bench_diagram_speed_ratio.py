@@ -8,7 +8,9 @@ Prints the median wall time (of ``--repeat`` runs, all in this one process) of a
 ν ≠ 1 within 5 s for 500 x 500. Then where the time goes at ν ≠ 1: the same grid through
 ``solve_batch`` alone (so the diagram's own overhead shows), and per converging state the cost
 of the four constant pairs (``first_cpa``) against the slower vehicle's switch search
-(``switching.best_switch``), timed in a compiled loop. Not a timed test: the machine is shared.
+(``switching.best_switch``), timed in a compiled loop; and what each of numba's two per-thread
+blocks costs in row order and in the diagram's shuffled order (on a loaded machine the threads
+share cores, so the wall time alone hides an imbalance). Not a timed test: the machine is shared.
 """
 
 from __future__ import annotations
@@ -161,6 +163,26 @@ def compare(theta: float, n: int, repeat: int) -> tuple[float, object]:
     return tn, dn
 
 
+def thread_blocks(n: int) -> None:
+    """What numba's static split gives each of 2 threads (1 thread timing each block), in row
+    order and in the diagram's shuffled order, on an n x n grid at ν = NU, θ0 = 5π/6."""
+    xs = np.linspace(-4.0, 4.0, n)
+    X, Y = np.meshgrid(xs, xs)
+    x, y = X.ravel(), Y.ravel()
+    order = np.random.default_rng(0).permutation(x.size)
+    h = x.size // 2
+    print(f"per-thread blocks of 2 threads, {n} x {n} at nu = {NU:g}, 1 thread each:")
+
+    def block(xb: np.ndarray, yb: np.ndarray) -> float:
+        t0 = time.perf_counter()
+        solve_batch(xb, yb, THETA, OMEGA, speed_ratio=NU, threads=False)
+        return time.perf_counter() - t0
+
+    for name, xo, yo in (("row order", x, y), ("shuffled (the diagram's)", x[order], y[order])):
+        a, b = block(xo[:h], yo[:h]), block(xo[h:], yo[h:])
+        print(f"  {name:<26} {a:7.3f} s + {b:7.3f} s: an idle 2-core wall {max(a, b):.3f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -178,6 +200,7 @@ def main() -> None:
     print(f"theta0 = 5pi/6 on the nu = {NU:g} grid, solve_batch alone:")
     print(f"{'  nu = 1':<44} {tb1:8.3f} s")
     print(f"{f'  nu = {NU:g}':<44} {tb:8.3f} s   ({tb / tb1:.1f} x)")
+    thread_blocks(n // 2)
     if tn > GOAL_S:
         print(f"nu != 1 is over {GOAL_S:g} s; where the time goes (theta0 = 5pi/6):")
         where_time_goes(dn.extent, n, repeat)
