@@ -25,9 +25,10 @@ STRATEGY_COLORS = {
 }
 #: Grid of the relative plane in a flight (equal speeds).
 DIAGRAM_GRID = 61
-#: Grid of the relative plane at ν ≠ 1 in a flight: a cell costs several times more there
-#: (each strategy searches its switch time), and the recorder runs inside the advisory loop.
-DIAGRAM_GRID_UNEQUAL = 41
+#: Grid of the relative plane at ν ≠ 1 in a flight: a cell costs 10-20 times more there (each
+#: strategy searches its switch time, ~30-45 µs a cell on this machine), and the recorder runs
+#: inside the advisory loop: 25 x 25 keeps a redraw near 20-30 ms, 61 x 61 at ν = 1 is ~9 ms.
+DIAGRAM_GRID_UNEQUAL = 25
 #: Class ids of the regions: strategies 0..3, diverging 4, strategy k with switch SWITCH_ID + k.
 DIVERGING_ID = 4
 SWITCH_ID = 5
