@@ -13,6 +13,8 @@ NAMES: tuple[str, ...] = (
     "crossing_120",
     "overtaking",
     "fixed_wing_quad",
+    "trainer_quad",
+    "fast_slow_wing",
     "tie_break",
     "near_triple",
 )

@@ -172,6 +172,26 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
         16.0,
         15.5,
     ),
+    "trainer_quad": lambda: _meeting(
+        "trainer_quad",
+        "the example file's pair at their own speeds: trainer (17 m/s) and quadcopter "
+        "(10 m/s, ν = 0.59) crossing at 120°",
+        _TS,
+        "quad",
+        120.0,
+        17.0,
+        10.0,
+    ),
+    "fast_slow_wing": lambda: _meeting(
+        "fast_slow_wing",
+        "a fast and a slow fixed wing: surveyor (26 m/s) meeting the trainer (14 m/s, "
+        "ν = 1.86) at 150°",
+        _TS,
+        _FQ,
+        150.0,
+        14.0,
+        26.0,
+    ),
     "tie_break": lambda: _on_synthesis_point(
         "tie_break",
         "on an RR-LL dispersal point (θ0 = 150°, ω = 0.58): "
@@ -204,11 +224,12 @@ def scenarios() -> dict[str, Scenario]:
 
 
 def random_scenario(seed: int) -> Scenario:
-    """A seeded random encounter: airframes, crossing angle, speeds within the supported ratio,
-    straight-line miss below the required one, meeting 35-50 s after the start.
+    """A seeded random encounter: airframes, crossing angle, speeds, straight-line miss below
+    the required one, meeting 35-50 s after the start.
 
     ``seed``: the seed of numpy's generator (the same seed, the same scenario); the scenario
-    is named ``random_SEED``. Speeds are 15.5-19 m/s (the second within ±8 % of the first),
+    is named ``random_SEED``. The first speed is 15.5-19 m/s, the second 0.5-1.5 times it
+    (clipped to 8-28 m/s: real mixed pairs, ν far from 1, inside the supported [0.25, 4]),
     the crossing angle 60-300°, the straight-line miss within ±40 m."""
     rng = np.random.default_rng(seed)
     pairs = [
@@ -220,7 +241,7 @@ def random_scenario(seed: int) -> Scenario:
     ]
     a, b = pairs[int(rng.integers(len(pairs)))]
     va = float(rng.uniform(15.5, 19.0))
-    vb = float(va * rng.uniform(0.92, 1.08))
+    vb = float(np.clip(va * rng.uniform(0.5, 1.5), 8.0, 28.0))
     angle = float(rng.uniform(60.0, 300.0))
     t_meet = float(rng.uniform(35.0, 50.0))
     miss = float(rng.uniform(-40.0, 40.0))
