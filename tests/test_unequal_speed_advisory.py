@@ -136,3 +136,41 @@ def test_advise_answers_the_example_trainer_and_quad_at_their_own_speeds(tmp_pat
     assert set(d["commands"]) == {"1", "2"}
     assert d["predicted_miss_m"] >= REQUIRED_M and math.isfinite(d["predicted_miss_m"])
     assert "unequal-speed family" in d["note"]
+
+
+def test_the_recording_draws_the_switch_point(tmp_path):
+    """The recorder fed the switch run's advisories: the chosen strategy's predicted paths carry
+    the point where the slower vehicle goes straight, read back with rerun's own reader."""
+    from test_recording import read_rrd
+
+    from pairadvisor.recorder import Recorder
+
+    cfg, (v1, v3) = _engaged_with_plan()
+    advisor = Advisor(cfg)
+    rrd = tmp_path / "switch.rrd"
+    rec = Recorder(rrd)
+    try:
+        for k in range(400):
+            t = k * 0.1
+            states = [v1.state(t), v3.state(t)]
+            adv = advisor.update(states, t)
+            rec.cycle(1.7e9 + t, k, adv, states, REQUIRED_M, cfg.alerting.latency_s)
+            for v in (v1, v3):
+                c = adv.commands.get(v.sysid)
+                v.command(c.value if c is not None else 0.0)
+            for _ in range(10):
+                v1.step(0.01)
+                v3.step(0.01)
+            if adv.state is S.CLEAR_OF_CONFLICT:
+                break
+    finally:
+        rec.close()
+    rows = read_rrd(rrd)
+    points = [e for e in rows if e.endswith("/straight_from")]
+    assert "/world/predicted/LR/straight_from" in points, sorted(rows)
+    labels = [
+        r
+        for r in rows["/world/predicted/LR/straight_from"]
+        if any("V3" in str(v) for v in r.values())
+    ]
+    assert labels, "the chosen strategy's switch point is labelled with the vehicle"

@@ -32,7 +32,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from advisor.physical.advisory import Advisory, AlertState
-from advisor.physical.paths import strategy_paths
+from advisor.physical.paths import strategy_paths, switch_position
 
 from .plane import (
     DIAGRAM_GRID,
@@ -201,9 +201,13 @@ class Recorder:
                 if o.predicted_time_s is None:
                     rec.log(f"world/predicted/{s.value}", rr.Clear(recursive=False))
                     continue
-                paths = strategy_paths(a, b, s, o.predicted_time_s + 2.0)
+                paths = strategy_paths(
+                    a, b, s, o.predicted_time_s + 2.0, plan=o.straight,
+                    straight_sysid=adv.straight_sysid,
+                )  # fmt: skip
                 strips = [np.c_[e, -n] for n, e in paths.values()]
                 chosen = s is adv.strategy
+                self._switch_point(s, o.straight, a, b, chosen)
                 rec.log(
                     f"world/predicted/{s.value}",
                     rr.LineStrips2D(
@@ -213,6 +217,20 @@ class Recorder:
                         labels=[s.value, ""] if chosen else None,
                     ),
                 )
+
+    def _switch_point(self, s, plan, a, b, chosen: bool) -> None:
+        """The point on strategy ``s``'s predicted path where its ``plan`` sends the slower
+        vehicle straight (cleared when there is none); tracks ``a``, ``b`` at the effect time."""
+        path = f"world/predicted/{s.value}/straight_from"
+        if plan is None:
+            self.rec.log(path, rr.Clear(recursive=False))
+            return
+        n, e = switch_position(a, b, s, plan)
+        label = f"V{plan.sysid} straight" if chosen else None
+        self.rec.log(
+            path,
+            rr.Points2D([[e, -n]], colors=[STRATEGY_COLORS[s]], radii=[3.0], labels=label),
+        )
 
     def _relative(self, adv: Advisory, now: float) -> None:
         pair = adv.nondimensional
