@@ -32,6 +32,7 @@ def test_solve_json_contract():
         "miss": s.candidates["RL"].miss,
         "time": s.candidates["RL"].time,
         "switch": None,
+        "fragile": False,
     }
     assert d["switch"] is None and d["state"]["speed_ratio"] == 1.0
     assert d["candidates"]["RL"]["time"] == pytest.approx(0.8, abs=1e-12)  # θ0/(1 + ω)

@@ -42,7 +42,7 @@ def test_result_contract():
     d = s.to_dict()
     assert set(d) >= {"strategy", "miss", "time", "tie_break", "candidates"}
     assert set(d["candidates"]) == {"RR", "LL", "RL", "LR"}
-    assert all(set(c) == {"miss", "time", "switch"} for c in d["candidates"].values())
+    assert all(set(c) == {"miss", "time", "switch", "fragile"} for c in d["candidates"].values())
     assert d["switch"] is None and all(c["switch"] is None for c in d["candidates"].values())
 
 

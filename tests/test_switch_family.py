@@ -158,8 +158,9 @@ def test_batch_is_the_scalar_solve():
         row = b.row(i)
         assert row["strategy"] == s.strategy.value and row["miss"] == s.miss
         assert row["switch"] == (None if s.switch is None else s.switch.to_dict())
-        assert row["candidates"] == {
-            k.value: (None if c is None else c.to_dict()) for k, c in s.candidates.items()
+        assert row["candidates"] == {  # fragility is the scalar solve's (None in a batch)
+            k.value: (None if c is None else {**c.to_dict(), "fragile": None})
+            for k, c in s.candidates.items()
         }
 
 
@@ -181,3 +182,45 @@ def test_audit_near_formation_at_equal_turn_rates():
     for w in (1.0 + 1e-9, 1.0 - 1e-9):
         s = solve(-1.0, 0.5, 1e-10, w)
         assert all(c is not None for c in list(s.candidates.values())[:2])
+
+
+def test_audit_fragile_candidate_is_flagged():
+    """The audit's fragile case: LR's first ṙ = 0 is a near-tangency (g = r ṙ peaks at
+    +2.25e-9, found here on a dense grid of the closed-form trajectory), so its miss is 0.920
+    or, with the bump gone, the later 0.47: flagged, the others not."""
+    from advisor.synthesis.kinematics import relative_position_inertial
+
+    x, y, th, w = (-0.1260560751078589, 1.2045984962213045, 2.7088279258002963, 12.48153977686563)
+    s = solve(x, y, th, w)
+    assert s.candidates[Strategy.LR].fragile is True
+    assert [s.candidates[k].fragile for k in (Strategy.RR, Strategy.LL, Strategy.RL)] == [False] * 3
+    t = np.linspace(0.0, 1.0, 200_001)
+    d = relative_position_inertial(x, y, th, -1.0, w, t)
+    g = (d * np.conj(np.exp(1j * (th + w * t)) - np.exp(-1j * t))).real
+    first = int(np.argmax(g >= 0.0))
+    peak = g[first : first + 200].max()
+    assert 0.0 < peak < 1e-8 and g[first + 400] < 0.0  # it opens by a hair, then closes
+    assert abs(np.abs(d[first]) - s.candidates[Strategy.LR].miss) < 1e-4
+    # later the real closest approach of that maneuver, far closer
+    later = first + 400 + int(np.argmax(g[first + 400 :] >= 0.0))
+    assert np.abs(d[later]) < 0.5
+
+
+def test_the_advisory_prefers_a_firm_choice():
+    """Engagement: a fragile best strategy gives way to a firm one that still has the miss
+    needed (paper's rule among the firm), and stays when none has."""
+    from advisor.physical.choice import engagement_choice
+    from advisor.physical.outcomes import Outcome
+
+    def o(s, miss, fragile=False):
+        return Outcome(s, miss, 10.0, miss, 10.0, None, fragile)
+
+    outs = {
+        Strategy.RR: o(Strategy.RR, 90.0, fragile=True),
+        Strategy.LL: o(Strategy.LL, 80.0),
+        Strategy.RL: o(Strategy.RL, 70.0),
+        Strategy.LR: o(Strategy.LR, 60.0, fragile=True),
+    }
+    assert engagement_choice(outs, 1.0, 5.0)[0] is Strategy.RR  # no need given: as before
+    assert engagement_choice(outs, 1.0, 5.0, 75.0)[0] is Strategy.LL
+    assert engagement_choice(outs, 1.0, 5.0, 85.0)[0] is Strategy.RR  # none firm enough

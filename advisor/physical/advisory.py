@@ -211,7 +211,10 @@ class Advisor:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
         settings = self.settings
         strategy, tie = engagement_choice(
-            moment.outcomes, settings.tie_tol_m, settings.switch_margin_m
+            moment.outcomes,
+            settings.tie_tol_m,
+            settings.switch_margin_m,
+            settings.required_miss_m + settings.engage_margin_m,
         )
         if strategy is None:
             self.state = AlertState.TRAFFIC

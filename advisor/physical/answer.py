@@ -90,6 +90,7 @@ class Advisory:
                     "ideal_miss_m": o.ideal_miss_m,
                     "ideal_time_s": o.ideal_time_s,
                     "straight": None if o.straight is None else o.straight.to_dict(),
+                    "fragile": o.fragile,
                 }
                 for s, o in self.outcomes.items()
             },

@@ -60,7 +60,10 @@ def predicted(by_strategy: Mapping[Strategy, Outcome]) -> MissesAndTimes:
 
 
 def engagement_choice(
-    by_strategy: Mapping[Strategy, Outcome], tie_tol_m: float, switch_margin_m: float
+    by_strategy: Mapping[Strategy, Outcome],
+    tie_tol_m: float,
+    switch_margin_m: float,
+    need_m: float | None = None,
 ) -> tuple[Strategy | None, bool]:
     """The strategy to engage with (``None`` when none is admissible), and whether the
     tie-break decided. Tolerance and margin in metres (see the module docstring).
@@ -70,7 +73,25 @@ def engagement_choice(
     maneuver then wins (the paper's tie-break on a dispersal curve, Section VI).
     ``switch_margin_m``: how much (m) the predicted miss of the paper's choice on the predicted
     misses must beat the predicted miss of its choice on the ideal misses for the former to be
-    engaged. Returns (strategy or ``None``, whether the tie-break decided that choice)."""
+    engaged. ``need_m``: when the choice is ``fragile`` (its closest approach a near-tangency
+    that telemetry noise can remove) and a strategy that is not has a predicted miss of at least
+    this (m), the paper's rule on the predicted misses of those is engaged instead (``None``:
+    no such preference). Returns
+    (strategy or ``None``, whether the tie-break decided that choice)."""
+    choice, tie = _engagement_choice(by_strategy, tie_tol_m, switch_margin_m)
+    if need_m is None or choice is None or not by_strategy[choice].fragile:
+        return choice, tie
+    firm = {
+        s: (v if not by_strategy[s].fragile and (v[0] or -1.0) >= need_m else (None, None))
+        for s, v in predicted(by_strategy).items()
+    }
+    robust, rtie = paper_choice(firm, tie_tol_m)
+    return (choice, tie) if robust is None else (robust, rtie)
+
+
+def _engagement_choice(
+    by_strategy: Mapping[Strategy, Outcome], tie_tol_m: float, switch_margin_m: float
+) -> tuple[Strategy | None, bool]:
     by_ideal, tie = paper_choice(ideal(by_strategy), tie_tol_m)
     by_predicted, ptie = paper_choice(predicted(by_strategy), tie_tol_m)
     if by_predicted is None:

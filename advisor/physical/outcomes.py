@@ -15,6 +15,7 @@ miss beats the strategy flown without it.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,10 @@ EQUAL_SPEED_NOTE = (
     "slower vehicle possibly switching to straight flight), evaluated directly; the paper's "
     "dispersal curves assume equal speeds"
 )
+
+#: An outcome whose range opens by less than this (m/s) after its closest approach before
+#: closing again is fragile: about the velocity noise of GPS telemetry.
+FRAGILE_RDOT_MPS = 0.5
 
 #: A switch to straight flight must gain more than this (in R1, ideal; in m, predicted).
 SWITCH_GAIN_R1 = 1e-9
@@ -59,7 +64,11 @@ class Outcome:
     """What one strategy would give if commanded now: misses in metres, times in seconds
     from the moment the command takes effect (now + latency). ``None`` where the kernel found
     no closest approach (the strategy is not admissible). ``straight``: the slower vehicle's
-    switch to straight flight when the strategy includes one (ν ≠ 1), else ``None``."""
+    switch to straight flight when the strategy includes one (ν ≠ 1), else ``None``.
+    ``fragile``: at its (ideal) closest approach the range opens by less than
+    ``FRAGILE_RDOT_MPS`` before closing again (``closest_approach.peak_opening_rate``): noise
+    that small in the telemetry can remove that closest approach, and the pair then comes
+    closer, later."""
 
     strategy: Strategy
     predicted_miss_m: float | None
@@ -67,6 +76,7 @@ class Outcome:
     ideal_miss_m: float | None
     ideal_time_s: float | None
     straight: StraightPlan | None = None
+    fragile: bool = False
 
     @property
     def admissible(self) -> bool:
@@ -124,6 +134,8 @@ def outcomes(
         )
         if look and ok_i:
             outcome = _with_switch(outcome, pair, ref, other, (s1, s2), (p1, p2), Ti, buf)
+        if ok_i:
+            outcome = _flag_fragile(outcome, pair, ref, other, (s1, s2))
         by_strategy[s] = outcome
     return pair, by_strategy
 
@@ -134,6 +146,23 @@ def _predicted(pair: Nondimensional, p1, p2) -> tuple[float, float, int]:
     return closest_approach.first_cpa_piecewise(
         pair.x, pair.y, pair.theta, pair.speed_ratio, durs, r1, r2
     )
+
+
+def _flag_fragile(outcome: Outcome, pair, ref, other, rates) -> Outcome:
+    """``outcome`` with ``fragile`` set from the peak opening rate after its ideal closest
+    approach (the switching vehicle's rate 0 after its switch), in m/s via vehicle 1's speed."""
+    x, y, th, (s1, s2) = pair.x, pair.y, pair.theta, rates
+    T = outcome.ideal_time_s / pair.time_scale_s
+    plan = outcome.straight
+    if plan is not None:
+        ts = plan.ideal_s / pair.time_scale_s
+        x, y, th = closest_approach.propagate(x, y, th, s1, s2, pair.speed_ratio, ts)
+        s1, s2 = (0.0, s2) if plan.sysid == ref.sysid else (s1, 0.0)
+        T -= ts
+    peak = closest_approach.peak_opening_rate(x, y, th, s1, s2, pair.speed_ratio, T)
+    if peak * ref.speed_mps >= FRAGILE_RDOT_MPS:
+        return outcome
+    return dataclasses.replace(outcome, fragile=True)
 
 
 def _with_switch(outcome, pair, ref, other, rates, profiles, T0, buf) -> Outcome:

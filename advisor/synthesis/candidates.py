@@ -8,6 +8,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+#: A candidate whose range opens at its closest approach by less than this (units of V1)
+#: before closing again is flagged ``fragile``.
+FRAGILE_RDOT = 1e-6
+
 
 @dataclass(frozen=True, slots=True)
 class SwitchToStraight:
@@ -27,18 +31,24 @@ class SwitchToStraight:
 class Candidate:
     """One strategy's outcome: miss distance r_T and maneuver time T (non-dimensional), and
     the slower vehicle's switch to straight flight when that member of the family is better
-    (``None``: both turn at their maximum rate to the end; always at ν = 1)."""
+    (``None``: both turn at their maximum rate to the end; always at ν = 1). ``fragile``: the
+    closest approach is a near-tangency (``closest_approach.peak_opening_rate`` below
+    ``FRAGILE_RDOT``): the range opens there by less than a hair and then closes again, so a
+    perturbation of the state that small moves the closest approach to a later, different one
+    (``None`` where not evaluated: ``solve_batch`` leaves it to the scalar ``solve``)."""
 
     miss: float
     time: float
     switch: SwitchToStraight | None = None
+    fragile: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"miss", "time", "switch"}``, the JSON contract of one candidate."""
+        """``{"miss", "time", "switch", "fragile"}``, the JSON contract of one candidate."""
         return {
             "miss": self.miss,
             "time": self.time,
             "switch": None if self.switch is None else self.switch.to_dict(),
+            "fragile": self.fragile,
         }
 
 

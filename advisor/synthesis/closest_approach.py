@@ -312,3 +312,30 @@ def first_cpa_piecewise(x0, y0, theta0, nu, durations, rates1, rates2):
         x, y, th = propagate(x, y, th, rates1[k], rates2[k], nu, durations[k])
         t0 += durations[k]
     return t0, math.hypot(x, y), NO_ROOT
+
+
+@njit(cache=True)
+def peak_opening_rate(x0, y0, theta0, s1, s2, nu, T):
+    """How firmly the range opens after the closest approach at T: the largest ṙ it reaches
+    before closing again, estimated from the Taylor expansion of g = r ṙ at T (g ≈ 0):
+    g(T + τ) ≈ g'τ + g''τ²/2 peaks at g'²/(2|g''|) when g'' < 0, so ṙ peaks near that over r_T.
+    ``math.inf`` when g'' ≥ 0 (the opening only steepens). A tiny value marks a *fragile*
+    maneuver: the first ṙ = 0 is a near-tangency, and a perturbation of the state as small as
+    that rate removes it, the closest approach then jumping to a later, different one.
+
+    ``x0``, ``y0`` (R1), ``theta0`` (rad): the state at t = 0; ``s1``, ``s2``: the constant
+    rates flown at T (ω1max); ``nu``: ν = V2/V1; ``T``: the closest approach (1/ω1max). Returns
+    the peak opening rate in units of V1.
+    """
+    x, y, th = propagate(x0, y0, theta0, s1, s2, nu, T)
+    d = complex(y, x)  # body frame of vehicle 1 at T, which heads along +1
+    e2 = nu * complex(math.cos(th), math.sin(th))
+    v = e2 - 1.0
+    a = complex(0.0, s2) * e2 - complex(0.0, s1)
+    j = -(s2 * s2) * e2 + s1 * s1
+    gp = v.real * v.real + v.imag * v.imag + d.real * a.real + d.imag * a.imag
+    gpp = 3.0 * (v.real * a.real + v.imag * a.imag) + d.real * j.real + d.imag * j.imag
+    r = abs(d)
+    if gpp >= 0.0 or r == 0.0:
+        return math.inf
+    return gp * gp / (2.0 * -gpp) / r

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import DivergingStartError, InvalidInputError, NoClosestApproachError
 from . import closest_approach, evaluation
 from .batch import THREADED_MIN, BatchCandidate, BatchSolution, solve_batch
-from .candidates import Candidate, SwitchToStraight, switch_of
+from .candidates import FRAGILE_RDOT, Candidate, SwitchToStraight, switch_of
 from .domain import (
     DEFAULT_TIE_TOL,
     E_DIVERGING,
@@ -46,6 +46,24 @@ from .domain import (
     T_MAX,
 )
 from .strategies import STRATEGIES, Strategy
+
+
+def _candidate(x, y, theta, omega, nu, s, miss, time, sw_vehicle, sw_time) -> Candidate:
+    """One strategy's ``Candidate`` from the kernel's columns, with its fragility: the peak
+    opening rate after its closest approach at the rates flown then (the switching vehicle's
+    0)."""
+    switch = switch_of(sw_vehicle, sw_time)
+    s1, s2 = float(s.sigma1), omega * s.sigma2
+    if switch is not None:
+        s1, s2 = (0.0, s2) if switch.vehicle == 1 else (s1, 0.0)
+        x, y, theta = closest_approach.propagate(
+            x, y, theta, float(s.sigma1), omega * s.sigma2, nu, switch.time
+        )
+        time_left = float(time) - switch.time
+    else:
+        time_left = float(time)
+    peak = closest_approach.peak_opening_rate(x, y, theta, s1, s2, nu, time_left)
+    return Candidate(float(miss), float(time), switch, bool(peak < FRAGILE_RDOT))
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,7 +204,7 @@ def solve(
         raise NoClosestApproachError("no closest approach found within the search horizon")
     candidates = {
         s: (
-            Candidate(float(flat[k]), float(flat[4 + k]), switch_of(flat[16 + k], flat[20 + k]))
+            _candidate(x, y, theta, omega, nu, s, flat[k], flat[4 + k], flat[16 + k], flat[20 + k])
             if status[k] == closest_approach.OK
             else None
         )
