@@ -2,7 +2,8 @@
 
     python3 run.py bench      (or: .venv/bin/python benchmarks/bench_loop.py)
 
-Each run is the head-on scenario in lockstep over real UDP (the simulator in its own process,
+Each run is a scenario in lockstep over real UDP (head_on at equal speeds, and trainer_quad at
+ν = 0.59, where the unequal-speed family's switch search runs) (the simulator in its own process,
 both vehicles streaming GLOBAL_POSITION_INT and ATTITUDE at 25 Hz, what the link asks and a
 simulated ArduPlane accepts, the advisor cycling at 10 Hz). A cycle's time is the advisor's
 processing: reading the states, the advisory (the last-moment search dominates in traffic),
@@ -22,17 +23,23 @@ from pairadvisor import runs
 
 
 def main() -> None:
+    for scenario in ("head_on", "trainer_quad"):
+        _one(scenario)
+
+
+def _one(scenario: str) -> None:
     rows = []
     for record in (False, True):
         p50, p99, per_state = [], [], {}
         tmp = tempfile.mkdtemp()
         for _ in range(3):
-            r = runs.simulate("head_on", fast=True, record=record, logs=Path(tmp))
+            r = runs.simulate(scenario, fast=True, record=record, logs=Path(tmp))
             p50.append(r.cycle_ms_p50)
             p99.append(r.cycle_ms_p99)
             per_state = r
         rows.append((record, statistics.median(p50), statistics.median(p99), per_state))
-    print(f"{'advisory loop, head_on, 25 Hz telemetry x 2, 10 Hz cycle':<58} {'p50':>8} {'p99':>8}")
+    title = f"advisory loop, {scenario}, 25 Hz telemetry x 2, 10 Hz cycle"
+    print(f"{title:<58} {'p50':>8} {'p99':>8}")
     for record, a, b, _ in rows:
         label = "with rerun recording" if record else "without recording"
         print(f"  {label:<56} {a:>6.2f} ms {b:>6.2f} ms")
