@@ -5,8 +5,8 @@ Prints medians; not a timed test (the machine is shared and noisy).
     .venv/bin/python benchmarks/bench_speed_ratio.py
 
 The states are conflict geometries (``tests/helpers.conflict_states``, 1-6 R1 apart, closing,
-straight-line miss below 1 R1) over ω in {1/8, 1/2, 2, 8}; the same geometries are solved at
-ν = 1 and at each ν ≠ 1. At ν ≠ 1 each strategy also searches the slower vehicle's switch to
+straight-line miss below 1 R1) over ω in {1/8, 1/2, 2, 8}, drawn for each ν (closing at that
+ν); the baseline is the equal-speed solve of geometries drawn the same way for ν = 1. At ν ≠ 1 each strategy also searches the slower vehicle's switch to
 straight flight (``advisor.synthesis.switching.best_switch``).
 """
 
@@ -62,10 +62,11 @@ def main() -> None:
         _batch(warm, nu, 1)
     print("speed ratio   scalar solve (median)        solve_batch per state (1 thread)")
     print("              nu != 1    nu = 1   ratio     nu != 1    nu = 1   ratio")
+    base = _states(1.0, 2000)
     for nu in RATIOS:
         states = _states(nu, 2000)
-        s_nu, s_1 = _scalar(states[:2000], nu), _scalar(states[:2000], 1.0)
-        b_nu, b_1 = _batch(states, nu), _batch(states, 1.0)
+        s_nu, s_1 = _scalar(states, nu), _scalar(base, 1.0)
+        b_nu, b_1 = _batch(states, nu), _batch(base, 1.0)
         print(
             f"{nu:>8.3g}    {s_nu * 1e6:7.1f} us {s_1 * 1e6:7.1f} us {s_nu / s_1:6.2f}x"
             f"    {b_nu * 1e6:7.2f} us {b_1 * 1e6:6.2f} us {b_nu / b_1:6.1f}x"
