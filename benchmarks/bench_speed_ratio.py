@@ -6,8 +6,9 @@ Prints medians; not a timed test (the machine is shared and noisy).
 
 The states are conflict geometries (``tests/helpers.conflict_states``, 1-6 R1 apart, closing,
 straight-line miss below 1 R1) over ω in {1/8, 1/2, 2, 8}, drawn for each ν (closing at that
-ν); the baseline is the equal-speed solve of geometries drawn the same way for ν = 1. At ν ≠ 1 each strategy also searches the slower vehicle's switch to
-straight flight (``advisor.synthesis.switching.best_switch``).
+ν); the baseline is the equal-speed solve of geometries drawn the same way for ν = 1. At ν ≠ 1
+each strategy also searches the slower vehicle's switch to straight flight
+(``advisor.synthesis.switching.best_switch``).
 """
 
 from __future__ import annotations
