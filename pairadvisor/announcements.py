@@ -3,6 +3,7 @@ characters, MAVLink's limit): which way each vehicle turns, by its system id, an
 
     PA V1 turn LEFT, V2 turn RIGHT, miss 119 m     (engage)
     PA switch: V1 RIGHT V2 RIGHT                   (switch)
+    PA V2 fly straight now                         (the slower vehicle's switch, ν ≠ 1)
     PA clear of conflict: resume mission           (release)
     PA no advisory V1-V2: speed ratio 0.43         (a refusal in front of a conflict)
 """
@@ -51,6 +52,14 @@ def switch_text(adv: Advisory) -> str:
     :param adv: the advisory that switched (its new strategy and the tracks).
     """
     return ("PA switch: " + " ".join(f"V{s} {w}" for s, w in turns(adv)))[:50]
+
+
+def straight_text(adv: Advisory) -> str:
+    """The unequal-speed switch announcement, e.g. "PA V2 fly straight now".
+
+    :param adv: the advisory that sent a vehicle straight (its ``straight_sysid``).
+    """
+    return f"PA V{adv.straight_sysid} fly straight now"[:50]
 
 
 def release_text(recovery: Recovery) -> str:

@@ -31,7 +31,7 @@ from link.announce import Severity, ThreatLevel, heartbeat, lockstep_marker
 from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
 from link.pair import PairLink
 
-from .announcements import engage_text, no_advisory_text, release_text, switch_text
+from .announcements import engage_text, no_advisory_text, release_text, straight_text, switch_text
 from .loop_summary import LoopSummary
 from .recorder import LinkStats
 from .refusals import CONFLICT
@@ -184,6 +184,8 @@ class AdvisoryLoop:
         if "switch" in adv.events:
             self.summary.switches = adv.switches
             self.link.announce(switch_text(adv), Severity.WARNING)
+        if "straight_flight" in adv.events:
+            self.link.announce(straight_text(adv), Severity.WARNING)
         was = self._last_state
         changed = bool(adv.events) or adv.state is not was
         if (adv.state in CONFLICT and changed) or (was in CONFLICT and adv.state not in CONFLICT):

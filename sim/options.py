@@ -15,6 +15,7 @@ NAMES: tuple[str, ...] = (
     "fixed_wing_quad",
     "trainer_quad",
     "fast_slow_wing",
+    "quad_switch",
     "tie_break",
     "near_triple",
 )

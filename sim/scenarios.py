@@ -192,6 +192,17 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
         14.0,
         26.0,
     ),
+    "quad_switch": lambda: _meeting(
+        "quad_switch",
+        "the trainer (17 m/s) overtaking-crossing the quadcopter (10 m/s) at 10°, 30 m to its "
+        "side: LR, the quad (the slower) switching to straight flight",
+        _TS,
+        "quad",
+        10.0,
+        17.0,
+        10.0,
+        miss_m=30.0,
+    ),
     "tie_break": lambda: _on_synthesis_point(
         "tie_break",
         "on an RR-LL dispersal point (θ0 = 150°, ω = 0.58): "

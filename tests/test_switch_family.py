@@ -103,7 +103,7 @@ def test_stationary_switch_has_the_relative_position_along_the_straight_track():
 
 def test_equal_speeds_never_switch():
     """At ν = 1 the family is the paper's four constant strategies: no switch, and every
-    candidate is ``first_cpa`` at the constant rates, bit for bit."""
+    candidate is ``first_cpa`` at the constant rates."""
     rng = np.random.default_rng(2)
     for x, y, th, _ in conflict_states(rng, 40, 1.0):
         w = float(rng.choice([0.3, 1.0, 4.0]))
@@ -115,7 +115,12 @@ def test_equal_speeds_never_switch():
             if c is None:
                 assert code != ca.OK
             else:
-                assert c.switch is None and (c.miss, c.time) == (r, T)
+                # the same computation; compiled inside the batch kernel it may round the
+                # last bit differently (seen at ω = 1 exactly), hence 2 ulp
+                assert c.switch is None
+                assert c.miss == pytest.approx(r, rel=5e-16) and c.time == pytest.approx(
+                    T, rel=5e-16
+                )
 
 
 def test_relabeling_with_nu_to_one_over_nu():

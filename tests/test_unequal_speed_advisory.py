@@ -174,3 +174,35 @@ def test_the_recording_draws_the_switch_point(tmp_path):
         if any("V3" in str(v) for v in r.values())
     ]
     assert labels, "the chosen strategy's switch point is labelled with the vehicle"
+
+
+def test_the_switch_over_real_mavlink(tmp_path):
+    """``quad_switch`` in lockstep over UDP with the simulator in its own process: the quad's
+    straight-flight command goes out once, announced in words, and the pair stays apart (the
+    simulator's truth)."""
+    from pairadvisor.loop import AdvisoryLoop
+    from sim.scenarios import get
+
+    from rig import link_port, start_sim
+
+    scenario = get("quad_switch")
+    loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True)
+    loop.keep_advisories = True
+    said: list[str] = []
+    announce = loop.link.announce
+    loop.link.announce = lambda text, *a, **k: (said.append(text), announce(text, *a, **k))[1]
+    sim = start_sim("quad_switch", f"udpout:127.0.0.1:{link_port(loop)}", duration=45.0)
+    try:
+        loop.run(idle_timeout_s=30.0, stop=lambda: sim.poll() is not None)
+    finally:
+        out, _ = sim.communicate(timeout=30)
+    went = [a for a in loop.advisories if "straight_flight" in a.events]
+    assert len(went) == 1 and went[0].straight_sysid == 2
+    assert went[0].commands[2].value == 0.0 and went[0].commands[2].kind == "yaw_rate"
+    assert "PA V2 fly straight now" in said
+    truth = json.loads(out)
+    engaged = next(a for a in loop.advisories if "engage" in a.events)
+    assert engaged.outcomes[engaged.strategy].straight is not None
+    # the whole run, the mission legs after the release included (the miss of the maneuver
+    # itself against its prediction: test_loop's every-scenario check, and the scene test above)
+    assert truth["min_separation_m"] >= REQUIRED_M

@@ -60,9 +60,6 @@ T_TOL = 1e-13
 TIME_TIE_TOL = 1e-12
 #: Turn rates this close (relative) count as nearly equal frequencies in the step bound.
 NEAR_FREQ = 1e-6
-#: Below this relative speed |ν e^{iφ} - 1| (units of V1) the relative velocity is formed
-#: without cancellation (nearly equal frequencies only).
-SLOW_RELATIVE = 1e-3
 #: The nearly-equal-frequency bound is used where it is this much tighter than the global one.
 NEAR_GAIN = 1e-3
 #: Iteration cap of the root search (never reached in the supported range; status 2 if it is).
@@ -168,9 +165,8 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
             phi = theta0 + dS * t
             eh = complex(math.cos(0.5 * phi), math.sin(0.5 * phi))
             w = (nu - 1.0) * (eh * eh) + complex(0.0, 2.0 * math.sin(0.5 * phi)) * eh
-            if abs(w) < SLOW_RELATIVE:  # else the two forms agree to rounding: keep the first
-                v = e1 * w
-                acc = complex(0.0, s1) * v + complex(0.0, dS) * e2
+            v = e1 * w
+            acc = complex(0.0, s1) * v + complex(0.0, dS) * e2
         g = d.real * v.real + d.imag * v.imag
         if it == 0 and g >= 0.0:
             return 0.0, abs(d), NOT_CONVERGING

@@ -157,9 +157,10 @@ def best_switch(x0, y0, theta0, s1, s2, nu, T0, floor, t_max, buf):
     if ca == OK and ra > best_r:
         best_ts, best_T, best_r = 0.0, Ta, ra
     n = switch_times(x0, y0, theta0, s1, s2, nu, T0, buf)
+    buf[:n].sort()  # ascending: the bound decreases, so the first that cannot win ends it
     for k in range(n):
         if _range_at(x0, y0, theta0, s1, s2, nu, buf[k]) <= best_r:
-            continue
+            break
         T, r, code = switched_cpa(x0, y0, theta0, s1, s2, nu, vehicle, buf[k], t_max)
         if code == OK and _better(r, T, best_r, best_T):
             best_ts, best_T, best_r = buf[k], T, r
