@@ -58,7 +58,7 @@ from .encounter import Nondimensional, Track, VehicleState, range_rate_mps
 from .freshness import stale_conflict, stale_reason, stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
-from .outcomes import Outcome, outcomes, speed_ratio_note
+from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
 from .release import circling_miss_m, release_check
 from .straight import plan_commands, plan_due
 from .tracks import ANCHOR_RANGE_M, Pair, pair_tracks
@@ -97,6 +97,7 @@ class Advisor:
         self.straight_sysid: int | None = None  # the vehicle the plan has sent straight
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
+        warm_up()  # the compiled kernels loaded now, not inside the first conflict's cycle
 
     def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
         """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's

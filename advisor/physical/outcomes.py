@@ -84,6 +84,27 @@ class Outcome:
         return self.predicted_miss_m is not None
 
 
+_warm = False
+
+
+def warm_up() -> None:
+    """Load (or compile, the first time on a machine) the compiled kernels ``outcomes`` uses at
+    ν ≠ 1, once per process: the first unequal-speed conflict must not wait seconds on the
+    compiler inside an advisory cycle (a lockstep simulator then resends its instant's
+    telemetry and the run no longer repeats). Non-dimensional, on a fixed state."""
+    global _warm
+    if _warm:
+        return
+    x, y, th, s1, s2, nu = -0.1228, 1.8196, 1.7149, 1.0, 3.7309, 0.8
+    T, r, _ = closest_approach.first_cpa(x, y, th, s1, s2, nu, T_MAX)
+    best_switch(x, y, th, s1, s2, nu, T, r, T_MAX, np.empty(MAX_SWITCH_CANDIDATES))
+    closest_approach.peak_opening_rate(x, y, th, s1, s2, nu, T)
+    closest_approach.propagate(x, y, th, s1, s2, nu, T)
+    one = np.ones(2)
+    closest_approach.first_cpa_piecewise(x, y, th, nu, one, one, one)
+    _warm = True
+
+
 def outcomes(
     ref: Track,
     other: Track,
