@@ -163,9 +163,8 @@ def test_batch_is_the_scalar_solve():
         row = b.row(i)
         assert row["strategy"] == s.strategy.value and row["miss"] == s.miss
         assert row["switch"] == (None if s.switch is None else s.switch.to_dict())
-        assert row["candidates"] == {  # fragility is the scalar solve's (None in a batch)
-            k.value: (None if c is None else {**c.to_dict(), "fragile": None})
-            for k, c in s.candidates.items()
+        assert row["candidates"] == {
+            k.value: (None if c is None else c.to_dict()) for k, c in s.candidates.items()
         }
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import closest_approach, evaluation
-from .candidates import Candidate, switch_of
+from .candidates import FRAGILE_RDOT, Candidate, switch_of
 from .domain import (
     DEFAULT_TIE_TOL,
     E_DIVERGING,
@@ -45,12 +45,14 @@ THREADED_MIN = 4096
 class BatchCandidate:
     """One strategy over a batch: miss r_T (R1) and time T (1/ω1max), NaN where the strategy is
     not admissible or the row is invalid; ``switch_vehicle`` 0 (no switch), 1 or 2 and
-    ``switch_time`` (1/ω1max, NaN without a switch) as in ``Candidate.switch``."""
+    ``switch_time`` (1/ω1max, NaN without a switch) as in ``Candidate.switch``; ``fragile``
+    as ``Candidate.fragile`` (False where not admissible)."""
 
     miss: NDArray[np.float64]
     time: NDArray[np.float64]
     switch_vehicle: NDArray[np.int8]
     switch_time: NDArray[np.float64]
+    fragile: NDArray[np.bool_]
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +98,9 @@ class BatchSolution:
             m = float(c.miss[index])
             sw = switch_of(c.switch_vehicle[index], c.switch_time[index])
             cands[s.value] = (
-                None if math.isnan(m) else Candidate(m, float(c.time[index]), sw).to_dict()
+                None
+                if math.isnan(m)
+                else Candidate(m, float(c.time[index]), sw, bool(c.fragile[index])).to_dict()
             )
         sw = switch_of(self.switch_vehicle[index], self.switch_time[index])
         return {
@@ -141,8 +145,8 @@ def _input_errors(xf, yf, thf, wf, tf, nf) -> NDArray[np.int8]:
 def _run_kernel(columns, valid: NDArray[np.bool_], threaded: bool) -> tuple[NDArray, ...]:
     """``evaluation.solve_many`` (or its threaded twin) on the valid rows.
 
-    Returns (miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time), per
-    row and per strategy.
+    Returns (miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time, peak),
+    per row and per strategy.
     """
     xf, yf, thf, wf, tf, nf = columns
     n = xf.size
@@ -155,13 +159,14 @@ def _run_kernel(columns, valid: NDArray[np.bool_], threaded: bool) -> tuple[NDAr
     advantage = np.full(n, np.nan)
     sw_vehicle = np.zeros((n, 4), dtype=np.int64)
     sw_time = np.full((n, 4), np.nan)
+    peak = np.full((n, 4), np.nan)
     kernel = evaluation.solve_many_threaded if threaded else evaluation.solve_many
     kernel(
         T_MAX,
         (xf, yf, thf, wf, nf, tf, valid),
-        (miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time),
+        (miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time, peak),
     )
-    return miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time
+    return miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time, peak
 
 
 def solve_batch(
@@ -196,9 +201,10 @@ def solve_batch(
     error = _input_errors(*columns)
     valid = error == E_OK
     threaded = n >= THREADED_MIN if threads is None else threads
-    miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time = _run_kernel(
+    miss, time, status, winner, tie, deficit, advantage, sw_vehicle, sw_time, peak = _run_kernel(
         columns, valid, threaded
     )
+    fragile = peak < FRAGILE_RDOT  # False where NaN (not admissible)
     diverging = valid & np.all(status == closest_approach.NOT_CONVERGING, axis=1)
     error[diverging] = E_DIVERGING
     error[valid & ~diverging & (winner < 0)] = E_NO_ROOT
@@ -232,6 +238,7 @@ def solve_batch(
                 time[:, k].reshape(shape),
                 sw_vehicle[:, k].astype(np.int8).reshape(shape),
                 sw_time[:, k].reshape(shape),
+                fragile[:, k].reshape(shape),
             )
             for k, s in enumerate(STRATEGIES)
         },

@@ -35,7 +35,7 @@ class Candidate:
     closest approach is a near-tangency (``closest_approach.peak_opening_rate`` below
     ``FRAGILE_RDOT``): the range opens there by less than a hair and then closes again, so a
     perturbation of the state that small moves the closest approach to a later, different one
-    (``None`` where not evaluated: ``solve_batch`` leaves it to the scalar ``solve``)."""
+    (``None`` where not evaluated)."""
 
     miss: float
     time: float

@@ -48,24 +48,6 @@ from .domain import (
 from .strategies import STRATEGIES, Strategy
 
 
-def _candidate(x, y, theta, omega, nu, s, miss, time, sw_vehicle, sw_time) -> Candidate:
-    """One strategy's ``Candidate`` from the kernel's columns, with its fragility: the peak
-    opening rate after its closest approach at the rates flown then (the switching vehicle's
-    0)."""
-    switch = switch_of(sw_vehicle, sw_time)
-    s1, s2 = float(s.sigma1), omega * s.sigma2
-    if switch is not None:
-        s1, s2 = (0.0, s2) if switch.vehicle == 1 else (s1, 0.0)
-        x, y, theta = closest_approach.propagate(
-            x, y, theta, float(s.sigma1), omega * s.sigma2, nu, switch.time
-        )
-        time_left = float(time) - switch.time
-    else:
-        time_left = float(time)
-    peak = closest_approach.peak_opening_rate(x, y, theta, s1, s2, nu, time_left)
-    return Candidate(float(miss), float(time), switch, bool(peak < FRAGILE_RDOT))
-
-
 @dataclass(frozen=True, slots=True)
 class Solution:
     """The optimal strategy for one state, and what every strategy would have given.
@@ -204,7 +186,12 @@ def solve(
         raise NoClosestApproachError("no closest approach found within the search horizon")
     candidates = {
         s: (
-            _candidate(x, y, theta, omega, nu, s, flat[k], flat[4 + k], flat[16 + k], flat[20 + k])
+            Candidate(
+                float(flat[k]),
+                float(flat[4 + k]),
+                switch_of(flat[16 + k], flat[20 + k]),
+                bool(flat[24 + k] < FRAGILE_RDOT),
+            )
             if status[k] == closest_approach.OK
             else None
         )
