@@ -65,7 +65,11 @@ def _switch_search(x, y, th, w, nu, t_max, T0, counts):
                 continue
             s1, s2 = closest_approach._S1[k], w * closest_approach._S2[k]
             counts[i, k] = switching.switch_times(x[i], y[i], th, s1, s2, nu, T0[i, k], buf)
-            v, _ts, _T, _r = switching.best_switch(x[i], y[i], th, s1, s2, nu, T0[i, k], t_max, buf)
+            # the floor a switch must beat: the constant pair's miss (as evaluate_state)
+            r0 = closest_approach.first_cpa(x[i], y[i], th, s1, s2, nu, t_max)[1]
+            v, _ts, _T, _r = switching.best_switch(
+                x[i], y[i], th, s1, s2, nu, T0[i, k], r0 + 1e-9, t_max, buf
+            )
             total += v
     return total
 
