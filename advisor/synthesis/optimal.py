@@ -99,16 +99,11 @@ class Solution:
         }
 
 
-def _check_scalar(
-    x: float, y: float, theta: float, omega: float, tie_tol: float, nu: float
-) -> None:
-    for name, value in (
-        ("x", x),
-        ("y", y),
-        ("theta", theta),
-        ("omega", omega),
-        ("speed_ratio", nu),
-    ):
+def check_heading_and_ratios(theta: float, omega: float, nu: float) -> None:
+    """Raise ``InvalidInputError`` unless ``theta`` (rad) is finite, ``omega`` (ω) in
+    [``OMEGA_MIN``, ``OMEGA_MAX``] and ``nu`` (ν) in [``SPEED_RATIO_MIN``, ``SPEED_RATIO_MAX``]:
+    the checks ``solve`` and the unequal-speed diagram share."""
+    for name, value in (("theta", theta), ("omega", omega), ("speed_ratio", nu)):
         if not math.isfinite(value):
             raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
     if not SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX:
@@ -118,6 +113,15 @@ def _check_scalar(
             f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
             f"got {omega!r}"
         )
+
+
+def _check_scalar(
+    x: float, y: float, theta: float, omega: float, tie_tol: float, nu: float
+) -> None:
+    for name, value in (("x", x), ("y", y)):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    check_heading_and_ratios(theta, omega, nu)
     r = math.hypot(x, y)
     if r == 0.0:
         raise InvalidInputError("r = 0: the two vehicles are at the same point")
@@ -242,6 +246,7 @@ __all__ = [
     "Candidate",
     "Solution",
     "SwitchToStraight",
+    "check_heading_and_ratios",
     "solve",
     "solve_batch",
 ]

@@ -11,9 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InvalidInputError
-from .domain import OMEGA_MAX, OMEGA_MIN, SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATIO_MIN
-from .optimal import solve_batch
+from .optimal import check_heading_and_ratios, solve_batch
 from .strategies import STRATEGIES
 
 FloatArray = NDArray[np.float64]
@@ -37,17 +35,8 @@ def class_label(cls: int, switch_vehicle: int = 0) -> str:
 
 def check_unequal_speed(theta: float, omega: float, nu: float) -> None:
     """Check ``theta`` (rad), ``omega`` (ω) and ``nu`` (ν) for a diagram at ν ≠ 1 (at ν = 1
-    the dispersal curve checks); raises ``InvalidInputError``."""
-    for name, value in (("theta", theta), ("omega", omega), ("speed_ratio", nu)):
-        if not math.isfinite(value):
-            raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
-    if not SPEED_RATIO_MIN <= nu <= SPEED_RATIO_MAX:
-        raise InvalidInputError(SPEED_RATIO_MESSAGE.format(nu=nu))
-    if not OMEGA_MIN <= omega <= OMEGA_MAX:
-        raise InvalidInputError(
-            f"omega must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (ratio of maximum turn rates), "
-            f"got {omega!r}"
-        )
+    the dispersal curve checks), as ``solve`` does; raises ``InvalidInputError``."""
+    check_heading_and_ratios(theta, omega, nu)
 
 
 def zero_range_rate_bearing(theta: float, speed_ratio: float = 1.0) -> float:
