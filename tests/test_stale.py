@@ -37,24 +37,34 @@ def test_a_conflict_seen_on_stale_data_is_traffic_not_clear():
     """Head-on, 2000 m apart at 18 m/s each, 10 m offset: clear at first (closest approach
     55.6 s ahead, beyond the 30 s look-ahead). Vehicle 2 goes silent at once; dead-reckoned,
     the pair enters the look-ahead at t = 25.6 s: from then on at least traffic, the reason
-    naming the stale vehicle and its age, never clear with no error."""
+    naming the stale vehicle and its age, never clear with no error; at the last moment the
+    fresh vehicle 1 is engaged alone (issue 11: it used to get no command at all), vehicle 2
+    never commanded."""
     cfg = scene.config()
     v1 = scene.vehicle(cfg, 1, 0.0, 0.0, 0.0, 18.0)
     v2 = scene.vehicle(cfg, 2, 2000.0, 10.0, 180.0, 18.0)
-    advs = _freeze_2(cfg, v1, v2, 0.0, 40.0)
+    advs = _freeze_2(cfg, v1, v2, 0.0, 56.0)
     assert advs[0].state is S.CLEAR and not advs[0].stale
     t_in = (2000.0 / 36.0) - 30.0  # straight-line closest approach enters the look-ahead
+    engaged = next(a for a in advs if "engage" in a.events)
+    assert t_in < engaged.time_s < 2000.0 / 36.0
+    assert engaged.alone is not None and engaged.alone.sysid == 1 and engaged.alone.sense != 0
     for a in advs[12:]:  # 1.2 s on: vehicle 2 is stale
         assert a.stale == (2,)
-        assert not a.commands
-        if a.time_s > t_in + 0.05:
+        assert 2 not in a.commands
+        if t_in + 0.05 < a.time_s < engaged.time_s:
             assert a.state is S.TRAFFIC, (a.time_s, a.reason)
+            assert not a.commands
+        if a.time_s > t_in + 0.05:
+            assert a.state in (S.TRAFFIC, S.RESOLUTION), (a.time_s, a.reason)
             assert f"stale data of vehicle 2 (age {a.time_s:.1f} s)" in a.reason
-            assert "conflict is possible" in a.reason
+        if a.time_s >= engaged.time_s and a.state is S.RESOLUTION:
+            assert set(a.commands) <= {1}
         assert a.state is not S.CLEAR or a.time_s < t_in + 0.05
     events = [e for a in advs for e in a.events]
     assert events.count("stale") == 1  # once per onset, not per cycle
     assert events.count("traffic") == 1
+    assert events.count("engage") == 1
 
 
 def test_data_too_old_to_rule_a_conflict_out_is_traffic():

@@ -179,17 +179,21 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     if not isinstance(vt, dict) or not vt:
         raise rd.fail("[vehicles]", 'required: system id = airframe name, e.g. 1 = "trainer"')
     vehicles: dict[int, str] = {}
-    for key, name in vt.items():
+    uncontrolled: set[int] = set()
+    for key, entry in vt.items():
         try:
             sysid = int(key)
         except ValueError:
             raise rd.fail("[vehicles]", f"key {key!r} is not a MAVLink system id") from None
         if not 1 <= sysid <= 255:
             raise rd.fail("[vehicles]", f"system id {sysid} is outside 1..255")
-        if not isinstance(name, str) or name not in airframes:
+        name, controlled = _vehicle_entry(rd, key, entry)
+        if name not in airframes:
             known = ", ".join(sorted(airframes))
             raise rd.fail("[vehicles]", f"{key} = {name!r} names no airframe (defined: {known})")
         vehicles[sysid] = name
+        if not controlled:
+            uncontrolled.add(sysid)
 
     at = data.get("alerting")
     if not isinstance(at, dict):
@@ -211,7 +215,26 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     if not isinstance(pilot, bool):
         raise rd.fail("[alerting]", f"command_pilot_modes must be true or false, got {pilot!r}")
     settings = AlertSettings(**values, recovery=recovery, command_pilot_modes=pilot)
-    return Config(airframes, vehicles, settings, source)
+    return Config(airframes, vehicles, settings, source, frozenset(uncontrolled))
+
+
+def _vehicle_entry(rd: _Reader, key: str, entry: Any) -> tuple[str, bool]:
+    """One ``[vehicles]`` entry: ``1 = "trainer"``, or ``3 = { airframe = "surveyor",
+    controlled = false }`` for a vehicle the advisor may watch but never command (a manned
+    aircraft, another operator's drone). Returns (airframe name, controlled)."""
+    where = "[vehicles]"
+    if isinstance(entry, str):
+        return entry, True
+    if not isinstance(entry, dict):
+        raise rd.fail(where, f"{key} = {entry!r}: an airframe name or {{ airframe = NAME }}")
+    rd.unknown(entry, f"{where} {key}", {"airframe", "controlled"})
+    name = entry.get("airframe")
+    if not isinstance(name, str):
+        raise rd.fail(where, f"{key}: airframe = NAME is required, got {name!r}")
+    controlled = entry.get("controlled", True)
+    if not isinstance(controlled, bool):
+        raise rd.fail(where, f"{key}: controlled must be true or false, got {controlled!r}")
+    return name, controlled
 
 
 def load_config(path: str | Path) -> Config:

@@ -30,6 +30,12 @@
    condition; ``maneuver_complete``, an event): until released each holds its turn where the
    turns held on keep the pair ``required_miss_m`` apart, else both fly straight (which
    never closes the range again).
+   Compliance (``compliance``): a commanded vehicle that refuses GUIDED, is not seen in it,
+   loses its link, does not fly its turn or turns the other way is named within about a
+   second, and the other re-plans alone at once (``alone``, ``one_sided_steps``); a vehicle
+   that may not be commanded (``controlled = false``, or resolving another conflict) makes the
+   engagement one-sided from the start; with third vehicles about, a strategy whose paths
+   would conflict with one is set aside (``third_party``).
 7. Release (``release``): the range is opening, straight flight from here has no closest
    approach ahead, the range is at least ``required_miss_m`` and the way back to the courses
    flown before does not close again: ``clear_of_conflict`` (the recovery action), and
@@ -51,32 +57,29 @@ from .airframes import Config
 from .answer import Advisory, AlertState
 from .choice import engagement_choice
 from .clearing import traffic_hold
-from .commands import Command, straight_commands, strategy_commands
+from .commands import Command
 from .committed import fly_committed
+from .compliance import ComplianceMonitor, Conduct
 from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, range_rate_mps
-from .freshness import stale_conflict, stale_reason, stale_sysids
+from .freshness import stale_sysids
 from .geodesy import TangentPlane
 from .last_moment import LastMoment, last_moment
+from .maneuver_end import ManeuverEnd
+from .one_sided_steps import OneSidedSteps
 from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
-from .release import circling_miss_m, release_check
+from .release import release_check
+from .stale_steps import StaleSteps
 from .straight import plan_commands, plan_due
+from .third_party import screen_states
 from .tracks import ANCHOR_RANGE_M, Pair, pair_tracks
 
 #: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
 #: re-exported: other packages import them from here.
-__all__ = [
-    "ANCHOR_RANGE_M",
-    "Advisor",
-    "Advisory",
-    "AlertState",
-    "Command",
-    "Outcome",
-    "outcomes",
-]
+__all__ = ["ANCHOR_RANGE_M", "Advisor", "Advisory", "AlertState", "Command", "Outcome", "outcomes"]
 
 
-class Advisor:
+class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
     """Holds the alerting state between updates. Pure: no I/O, no clock of its own.
 
     ``config``: the airframes, the vehicles and the alerting settings; ``reference_sysid``:
@@ -97,11 +100,30 @@ class Advisor:
         self.straight_sysid: int | None = None  # the vehicle the plan has sent straight
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
+        self.monitor = ComplianceMonitor(self.settings.latency_s)
+        self.alone = None  # the one-sided plan in force (``alone.Alone``), while in resolution
+        self.commanded: tuple[int, ...] = ()  # the vehicles this resolution commands
+        self.uncontrolled: frozenset[int] = config.uncontrolled
         warm_up()  # the compiled kernels loaded now, not inside the first conflict's cycle
 
-    def update(self, states: Sequence[VehicleState], now_s: float) -> Advisory:
+    def update(
+        self,
+        states: Sequence[VehicleState],
+        now_s: float,
+        *,
+        conduct: Mapping[int, Conduct] | None = None,
+        uncontrolled: frozenset[int] = frozenset(),
+        others: Sequence[VehicleState] = (),
+    ) -> Advisory:
         """The advisory for the two vehicles' ``states`` at ``now_s`` (s, the advisor's
-        clock), the steps of the module docstring in order."""
+        clock), the steps of the module docstring in order. ``conduct``: what the link knows
+        of each vehicle's mode (``compliance.Conduct``, by system id); ``uncontrolled``: the
+        vehicles that may not be commanded now, beyond the airframe file's ``controlled =
+        false`` ones (e.g. resolving another conflict); ``others``: the third vehicles' fresh
+        states, which a new resolution's paths must keep clear of (``third_party``)."""
+        self.uncontrolled = self.config.uncontrolled | uncontrolled
+        self.conduct = conduct or {}
+        self.others = others
         try:
             tracks = self._tracks(states, now_s)
         except AdvisorError as e:
@@ -127,35 +149,6 @@ class Advisor:
         self.plane, pair = pair_tracks(states, now_s, self.plane, self.config, self.reference_sysid)
         return pair
 
-    def _on_stale(
-        self, states: Sequence[VehicleState], stale: tuple[int, ...], tracks: Pair, now_s: float
-    ) -> Advisory:
-        """Step 2: never released; at least ``traffic`` if a conflict is possible; the vehicle
-        with fresh data keeps flying its half of the committed strategy (its command depends on
-        nothing stale), the stale one gets none. ``stale`` once per onset."""
-        settings, cmds = self.settings, {}
-        if self.state is AlertState.RESOLUTION and self.strategy is not None:
-            planned = plan_commands(self.strategy, *tracks, self.straight_sysid)
-            cmds = {k: c for k, c in planned.items() if k not in stale}
-        possible, seen = stale_conflict(tracks, states, stale, now_s, settings)
-        if possible:
-            self.conflict_at = now_s
-        events = () if self.stale_onset else ("stale",)
-        self.stale_onset = True
-        if possible and self.state in (AlertState.CLEAR, AlertState.CLEAR_OF_CONFLICT):
-            self.state, events = AlertState.TRAFFIC, (*events, "traffic")
-        why = "; a conflict is possible" if possible else f"; holding {self.state.value}"
-        reason = stale_reason(states, stale, now_s, settings.max_state_age_s) + why
-        return self._answer(
-            now_s,
-            tracks=tracks,
-            seen=seen,
-            stale=stale,
-            commands=cmds,
-            reason=reason,
-            events=events,
-        )
-
     def _without_conflict(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """No conflict (step 3): hold ``traffic`` while ``clearing`` says so, hold
         ``clear_of_conflict`` for ``release_hold_s``, else ``clear``."""
@@ -180,8 +173,21 @@ class Advisor:
         ``traffic`` while it is more than ``engage_lead_s`` away, else engage."""
         settings = self.settings
         ref, other = tracks
+        free = [t.sysid for t in tracks if t.sysid not in self.uncontrolled]
+        if not free:
+            events = () if self.state is AlertState.TRAFFIC else ("traffic",)
+            self.state = AlertState.TRAFFIC
+            who = " and ".join(f"V{t.sysid}" for t in tracks)
+            return self._answer(
+                now_s,
+                tracks=tracks,
+                seen=seen,
+                reason=f"conflict: neither {who} may be commanded, no advisory",
+                events=events,
+            )
+        alone = free[0] if len(free) == 1 else None
         try:
-            moment = last_moment(ref, other, now_s, settings)
+            moment = last_moment(ref, other, now_s, settings, alone_sysid=alone)
         except AdvisorError as e:
             self.state = AlertState.TRAFFIC
             return self._answer(
@@ -193,6 +199,8 @@ class Advisor:
             )
         pair, by_strategy = moment.pair, moment.outcomes
         if moment.wait_s <= settings.engage_lead_s:
+            if alone is not None:
+                return self._engage_alone(tracks, seen, now_s, alone)
             return self._engage(tracks, seen, now_s, moment)
         events = () if self.state is AlertState.TRAFFIC else ("traffic",)
         self.state = AlertState.TRAFFIC
@@ -211,8 +219,16 @@ class Advisor:
     def _engage(self, tracks: Pair, seen: Detection, now_s: float, moment: LastMoment) -> Advisory:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
         settings = self.settings
-        strategy, tie = engagement_choice(
+        by_strategy, third_note = screen_states(
+            tracks,
+            now_s + settings.latency_s,
             moment.outcomes,
+            self.others,
+            self.plane,
+            self.config,
+        )
+        strategy, tie = engagement_choice(
+            by_strategy,
             settings.tie_tol_m,
             settings.switch_margin_m,
             settings.required_miss_m + settings.engage_margin_m,
@@ -220,19 +236,30 @@ class Advisor:
         if strategy is None:
             self.state = AlertState.TRAFFIC
             return self._answer(now_s, tracks=tracks, seen=seen, reason="no admissible strategy")
-        self.state = AlertState.RESOLUTION
+        self._start_resolution(tracks)
         self.strategy, self.tie_break = strategy, tie
-        self.engaged_courses = {t.sysid: t.course for t in tracks}
-        self._straight_since = None
-        self.straight_sysid = None
+        self.commanded = tuple(t.sysid for t in tracks)
+        for t, sense in zip(tracks, (strategy.sigma1, strategy.sigma2), strict=True):
+            self.monitor.command(t, sense, now_s)
         late = ""
         if moment.best_now_m < settings.required_miss_m + settings.engage_margin_m:
             late = f"; late: best achievable {moment.best_now_m:.1f} m is below required + margin"
         events = ("engage", "tie-break") if tie else ("engage",)
+        if third_note:
+            events, late = (*events, "third_party"), f"{late}; {third_note}"
         reason = f"engage {strategy.value}" + late
         return self._resolution(
             tracks, seen, now_s, moment.pair, moment.outcomes, events, reason, moment.wait_s
         )
+
+    def _start_resolution(self, tracks: Pair) -> None:
+        """Into ``resolution``: the courses flown before noted, the plan and monitor fresh."""
+        self.state = AlertState.RESOLUTION
+        self.engaged_courses = {t.sysid: t.course for t in tracks}
+        self._straight_since = None
+        self.straight_sysid = None
+        self.alone = None
+        self.monitor = ComplianceMonitor(self.settings.latency_s)
 
     def _in_resolution(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""
@@ -245,6 +272,7 @@ class Advisor:
             self.released_at = now_s
             released, self.strategy = self.strategy, None
             self.straight_sysid = None
+            self.alone = None
             return self._answer(
                 now_s,
                 tracks=tracks,
@@ -256,6 +284,13 @@ class Advisor:
             )
         if range_rate_mps(ref, other) > 0.0 and seen.time_to_cpa_s <= 0.0:
             return self._maneuver_done(tracks, seen, now_s, release.hold_note)
+        by_id = {t.sysid: t for t in tracks}
+        verdict = self.monitor.check(by_id, self.conduct, (), now_s)
+        if verdict is not None and self.alone is None:
+            return self._go_alone(tracks, seen, now_s, verdict)
+        if self.alone is not None or self.strategy is None:
+            why = "; ".join(v.reason for v in self.monitor.verdicts.values()) or "one-sided"
+            return self._fly_alone(tracks, seen, now_s, (), f"holding: {why}")
         try:
             step = fly_committed(
                 self.strategy, ref, other, now_s + settings.latency_s, settings, self.straight_sysid
@@ -273,33 +308,6 @@ class Advisor:
             reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.25, 4]"
         return self._resolution(
             tracks, seen, now_s, step.pair, step.outcomes, events, reason, 0.0, step.note
-        )
-
-    def _maneuver_done(self, tracks: Pair, seen: Detection, now_s: float, hold: str) -> Advisory:
-        """Past the maneuver's first closest approach (the range opening: the paper's terminal
-        condition ṙ = 0 crossed) but not yet released: each holds its turn while the turns,
-        held on, keep the pair ``required_miss_m`` apart (turning on brings the way back
-        nearer); otherwise both fly straight, which never closes the range again (on
-        ArduPlane SITL a crossing pair held in GUIDED without commands loitered into each
-        other: 0.8 m)."""
-        events = () if self._straight_since is not None else ("maneuver_complete",)
-        if self._straight_since is None:
-            self._straight_since = now_s
-        circling = circling_miss_m(*tracks)
-        if circling >= self.settings.required_miss_m and self.straight_sysid is None:
-            cmds = strategy_commands(self.strategy, *tracks)
-            how = f"holding {self.strategy.value} (held on, the turns stay {circling:.0f} m apart)"
-        else:
-            cmds = straight_commands(*tracks)
-            how = f"both fly straight (held turns would come {circling:.0f} m close)"
-        return self._answer(
-            now_s,
-            tracks=tracks,
-            seen=seen,
-            tie_break=self.tie_break,
-            commands=cmds,
-            reason=f"closest approach passed, {seen.range_m:.0f} m apart and opening: {how}{hold}",
-            events=events,
         )
 
     # -- the answer --
@@ -362,4 +370,7 @@ class Advisor:
             )
         fields.setdefault("strategy", self.strategy)
         fields.setdefault("straight_sysid", self.straight_sysid)
+        fields.setdefault("alone", self.alone if self.state is AlertState.RESOLUTION else None)
+        fields.setdefault("noncompliant", tuple(self.monitor.verdicts.values()))
+        fields.setdefault("pair", tuple(t.sysid for t in tracks))
         return Advisory(now_s, self.state, switches=self.switches, tracks=tracks, **fields)

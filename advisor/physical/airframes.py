@@ -125,6 +125,7 @@ class Config:
     vehicles: Mapping[int, str]  # system id → airframe name
     alerting: AlertSettings
     source: str = "<memory>"
+    uncontrolled: frozenset[int] = frozenset()  # watched, never commanded (controlled = false)
 
     def airframe_of(self, sysid: int) -> Airframe:
         """The airframe of system id ``sysid``; ``ConfigError`` when [vehicles] has none."""

@@ -13,7 +13,9 @@ from typing import Any
 
 from ..synthesis.strategies import Strategy
 from .airframes import Recovery
+from .alone import Alone
 from .commands import Command
+from .compliance import Noncompliance
 from .encounter import Nondimensional, Track
 from .outcomes import Outcome
 
@@ -62,6 +64,17 @@ class Advisory:
     error: str | None = None  # bad input or a refusal: no command, and why
     tracks: tuple[Track, ...] = ()  # the two vehicles at ``time_s``, as the advisor saw them
     straight_sysid: int | None = None
+    alone: Alone | None = None  # the one-sided plan in force: one vehicle maneuvers alone
+    noncompliant: tuple[Noncompliance, ...] = ()  # the vehicles judged not to comply, and why
+    pair: tuple[int, ...] = ()  # the pair's system ids (reference first), when known
+
+    @property
+    def label(self) -> str:
+        """What is flown, in short: the strategy ("LL"), a one-sided plan ("V2 R alone"),
+        or "" when neither."""
+        if self.strategy is not None:
+            return self.strategy.value
+        return "" if self.alone is None else self.alone.label
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``pairadvisor advise --json``."""
@@ -100,6 +113,8 @@ class Advisory:
             "straight_sysid": self.straight_sysid,
             "recovery": None if self.recovery is None else self.recovery.value,
             "stale": list(self.stale),
+            "one_sided": None if self.alone is None else self.alone.to_dict(),
+            "noncompliant": [v.to_dict() for v in self.noncompliant],
             "note": self.note,
             "error": self.error,
         }

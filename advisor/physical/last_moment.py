@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from ..synthesis.strategies import Strategy
 from .airframes import AlertSettings
+from .alone import Alone, robust_alone
 from .encounter import Nondimensional, Track, pair_at, straight_line_cpa
 from .outcomes import Outcome, outcomes
 
@@ -49,7 +50,21 @@ def commanded_at(
     return pair, by_strategy, best
 
 
-def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings) -> LastMoment:
+def alone_at(ref: Track, other: Track, t_eff: float, sysid: int, tie_tol_m: float) -> Alone:
+    """``alone.robust_alone`` for vehicle ``sysid`` (one of the two) maneuvering alone when
+    its command takes effect at ``t_eff`` (s): the tracks dead-reckoned there first."""
+    a, b = pair_at(ref, other, t_eff)
+    own, partner = (a, b) if a.sysid == sysid else (b, a)
+    return robust_alone(own, partner, tie_tol_m)
+
+
+def last_moment(
+    ref: Track,
+    other: Track,
+    now_s: float,
+    settings: AlertSettings,
+    alone_sysid: int | None = None,
+) -> LastMoment:
     """The last moment to act for two tracks at ``now_s`` (s), commands taking effect
     ``settings.latency_s`` after they are sent; the miss needed is ``required_miss_m +
     engage_margin_m``. Raises ``InvalidInputError`` where ``outcomes`` does.
@@ -58,17 +73,26 @@ def last_moment(ref: Track, other: Track, now_s: float, settings: AlertSettings)
     The waits scanned run up to the straight-line closest approach of the tracks as given
     (``straight_line_cpa``, from ``ref.time_s``). Returns the ``LastMoment``: the wait (s,
     within ``TOLERANCE_S``; 0 when commanding now already falls short) and the pair and
-    outcomes if commanded now."""
+    outcomes if commanded now. ``alone_sysid``: only that vehicle can maneuver (its partner
+    does not comply or may not be commanded): the miss is its worse case alone
+    (``alone.robust_alone``), not the cooperative strategies'."""
     need = settings.required_miss_m + settings.engage_margin_m
 
     def enough(wait: float) -> bool:
-        # the constant pairs first: the switches cost more and only add where they fall short
         t_eff = now_s + wait + settings.latency_s
+        if alone_sysid is not None:
+            return (
+                alone_at(ref, other, t_eff, alone_sysid, settings.tie_tol_m).miss_m or 0.0
+            ) >= need
+        # the constant pairs first: the switches cost more and only add where they fall short
         if commanded_at(ref, other, t_eff, family=False)[2] >= need:
             return True
         return commanded_at(ref, other, t_eff)[2] >= need
 
     pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
+    if alone_sysid is not None:
+        t_eff = now_s + settings.latency_s
+        m0 = alone_at(ref, other, t_eff, alone_sysid, settings.tie_tol_m).miss_m or 0.0
     if m0 < need:
         return LastMoment(0.0, m0, pair, by_strategy)
     t_cpa, _ = straight_line_cpa(ref, other)

@@ -1,0 +1,177 @@
+"""Is each commanded vehicle flying what it was told? Telemetry alone says, within about a second.
+
+A partner that does not comply turns a cooperative advisory into a worse one than either
+vehicle acting alone (against NASA DAIDALUS: a partner turning the wrong way left 2.5-49 m of a
+50 m requirement). ``ComplianceMonitor`` is fed, every cycle of a resolution, the tracks (their
+measured turn rates, from roll or yaw rate), what the link knows of each vehicle's mode
+(``Conduct``: a COMMAND_ACK refusal, whether its HEARTBEAT shows GUIDED) and which states are
+stale, and names the first vehicle that does not comply and why:
+
+- ``refused``: its autopilot refused the mode change (COMMAND_ACK denied/failed);
+- ``not_guided``: ``MODE_GRACE_S`` after engagement its HEARTBEAT still shows another mode;
+- ``link_lost``: its telemetry is stale (older than ``max_state_age_s``), until it is fresh
+  again;
+- ``wrong_way``: it turns against the commanded sense, by more than ``RATE_MARGIN`` of the
+  predicted rate, for ``PERSIST_S``;
+- ``not_flown``: its turn rate stays more than ``RATE_MARGIN`` of the predicted rate away from
+  the roll-in prediction (``roll_in.profile`` from its rate at the command), for ``PERSIST_S``.
+
+The rate is checked only once the predicted rate has reached ``CHECK_FRACTION`` of the
+commanded turn (the roll-in is then under way and the telemetry's roll says which way), and
+never where the command is straight flight (a turn of zero cannot be told from a refusal of
+it). Pure: no I/O, no clock of its own (times in s of the advisor's clock).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from .encounter import Track
+from .roll_in import RateProfile, profile
+
+#: The HEARTBEAT must show GUIDED this long (s) after the mode change was sent.
+MODE_GRACE_S = 1.0
+#: Turn-rate checks start once the predicted rate reaches this fraction of the commanded turn.
+CHECK_FRACTION = 0.5
+#: A measured rate further than this fraction of the predicted rate from it is not the command.
+RATE_MARGIN = 0.5
+#: ...for at least this long (s): telemetry noise and one late roll message are not a verdict.
+PERSIST_S = 0.3
+
+
+@dataclass(frozen=True)
+class Conduct:
+    """What the link knows of one vehicle's answer to the advisor (data, fed each cycle).
+
+    ``guided``: its latest HEARTBEAT shows its kind's GUIDED mode (None: no HEARTBEAT yet).
+    ``refused``: its autopilot's refusal of the mode change, in words (None: none seen)."""
+
+    guided: bool | None = None
+    refused: str | None = None
+
+
+@dataclass(frozen=True)
+class Noncompliance:
+    """Vehicle ``sysid`` does not fly its command: ``kind`` (module docstring), ``reason`` in
+    words, detected at ``time_s`` (s), ``after_s`` seconds after its command was sent."""
+
+    sysid: int
+    kind: str
+    reason: str
+    time_s: float
+    after_s: float
+
+    def to_dict(self) -> dict:
+        """As JSON: ``sysid``, ``kind``, ``reason``, ``time_s``, ``after_s``."""
+        return {
+            "sysid": self.sysid,
+            "kind": self.kind,
+            "reason": self.reason,
+            "time_s": self.time_s,
+            "after_s": self.after_s,
+        }
+
+
+@dataclass
+class _Watch:
+    """One commanded vehicle: its command's sense, when sent (s) and its predicted profile."""
+
+    sense: int
+    sent_s: float
+    predicted: RateProfile
+    limit: float  # its commanded turn rate's magnitude at the command (rad/s)
+    off_since: float | None = None  # when its rate left the margin (s), while it stays out
+    mode_checked: bool = True
+
+
+@dataclass
+class ComplianceMonitor:
+    """Watches the vehicles of one resolution (module docstring). ``latency_s``: from a
+    command sent to its effect (s), as the advisory assumes."""
+
+    latency_s: float
+    watches: dict[int, _Watch] = field(default_factory=dict)
+    verdicts: dict[int, Noncompliance] = field(default_factory=dict)
+
+    def command(self, track: Track, sense: int, now_s: float, *, mode_change: bool = True) -> None:
+        """Vehicle ``track.sysid`` is told at ``now_s`` (s) to turn at its maximum in ``sense``
+        (+1 right, -1 left, 0 straight) from its current rate; ``mode_change``: it was also
+        sent to GUIDED now (its HEARTBEAT is then checked). A vehicle already judged stays so."""
+        if track.sysid in self.verdicts:
+            return
+        old = self.watches.get(track.sysid)
+        if old is not None and old.sense == sense:
+            return  # the same command, resent
+        pred = profile(track.airframe, track.speed_mps, track.turn_rate, sense, self.latency_s)
+        checked = mode_change or (old is not None and old.mode_checked)
+        self.watches[track.sysid] = _Watch(
+            sense, now_s, pred, track.max_turn_rate, mode_checked=checked
+        )
+
+    def forget(self, sysid: int) -> None:
+        """No longer watch vehicle ``sysid`` (it is not commanded any more)."""
+        self.watches.pop(sysid, None)
+
+    def check(
+        self,
+        tracks: Mapping[int, Track],
+        conduct: Mapping[int, Conduct],
+        stale: tuple[int, ...],
+        now_s: float,
+    ) -> Noncompliance | None:
+        """The first watched vehicle newly found not complying at ``now_s`` (s), or None.
+
+        ``tracks``: the vehicles now, by system id (their ``turn_rate`` measured, rad/s);
+        ``conduct``: what the link knows of each; ``stale``: the system ids whose states are
+        stale now. A ``link_lost`` verdict is lifted once the vehicle's telemetry is fresh
+        again (its partner keeps the one-sided plan; the vehicle back is told to fly straight,
+        one of the motions that plan allows for)."""
+        for sysid in [k for k, v in self.verdicts.items() if v.kind == "link_lost"]:
+            if sysid not in stale and sysid in tracks:
+                del self.verdicts[sysid]
+                w = self.watches.get(sysid)
+                if w is not None:
+                    w.sense, w.off_since = 0, None  # it is told to fly straight from here
+        for sysid, w in sorted(self.watches.items()):
+            if sysid in self.verdicts:
+                continue
+            kind, why = self._judge(sysid, w, tracks.get(sysid), conduct.get(sysid), stale, now_s)
+            if kind is not None:
+                v = Noncompliance(sysid, kind, f"vehicle {sysid} {why}", now_s, now_s - w.sent_s)
+                self.verdicts[sysid] = v
+                return v
+        return None
+
+    def _judge(self, sysid, w: _Watch, track, conduct, stale, now_s) -> tuple[str | None, str]:
+        since = now_s - w.sent_s
+        if conduct is not None and conduct.refused is not None:
+            return "refused", f"refused GUIDED ({conduct.refused})"
+        if sysid in stale or track is None:
+            return "link_lost", "telemetry lost"
+        late = w.mode_checked and since >= MODE_GRACE_S
+        if late and conduct is not None and conduct.guided is False:
+            return "not_guided", f"not in GUIDED {since:.1f} s after the mode change"
+        if w.sense == 0:
+            return None, ""
+        expected = w.predicted.rate_at(since)
+        if abs(expected) < CHECK_FRACTION * w.limit:
+            w.off_since = None
+            return None, ""
+        measured = track.turn_rate
+        if abs(measured - expected) <= RATE_MARGIN * abs(expected):
+            w.off_since = None
+            return None, ""
+        if w.off_since is None:
+            w.off_since = now_s
+        if now_s - w.off_since + 1e-9 < PERSIST_S:
+            return None, ""
+        deg = math.degrees
+        if measured * w.sense < -RATE_MARGIN * abs(expected):
+            return "wrong_way", (
+                f"turns the wrong way ({deg(measured):+.1f} deg/s for {deg(expected):+.1f})"
+            )
+        return "not_flown", (
+            f"does not fly its turn ({deg(measured):+.1f} deg/s for {deg(expected):+.1f})"
+        )

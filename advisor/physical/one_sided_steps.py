@@ -1,0 +1,83 @@
+"""The advisor's one-sided steps: one vehicle resolves the conflict alone.
+
+Part of ``advisory.Advisor`` (a mixin, kept apart so each module holds one concern): engaging
+when the partner may not be commanded (``controlled = false``, or resolving another conflict),
+re-planning at once when a commanded vehicle does not comply (``compliance``), and flying the
+one-sided plan (``alone``) each cycle, with hysteresis. The advisor's state (``monitor``,
+``alone``, ``commanded``, ``uncontrolled``, ``conduct``) is set by ``Advisor``.
+"""
+
+from __future__ import annotations
+
+from .alone import alone_commands, hold_alone
+from .answer import Advisory
+from .compliance import Noncompliance
+from .detection import Detection
+from .last_moment import alone_at
+from .tracks import Pair
+
+
+class OneSidedSteps:
+    """The one-sided steps of ``advisory.Advisor`` (module docstring)."""
+
+    def _steerable(self) -> tuple[int, ...]:
+        """The vehicles this resolution commands now (a partner judged not to comply is
+        still sent straight flight: it is at least not left loitering in GUIDED)."""
+        return self.commanded
+
+    def _engage_alone(self, tracks: Pair, seen: Detection, now_s: float, sysid: int) -> Advisory:
+        """Engagement when only vehicle ``sysid`` may be commanded (its partner is not
+        controlled): it maneuvers alone (``alone.robust_alone``)."""
+        self._start_resolution(tracks)
+        self.strategy, self.tie_break = None, False
+        self.commanded = (sysid,)
+        partner = next(t.sysid for t in tracks if t.sysid != sysid)
+        why = f"V{partner} may not be commanded"
+        return self._fly_alone(tracks, seen, now_s, ("engage", "one_sided"), f"engage: {why}")
+
+    def _go_alone(
+        self, tracks: Pair, seen: Detection, now_s: float, verdict: Noncompliance
+    ) -> Advisory:
+        """A commanded vehicle does not comply: the other re-plans alone at once (or, when it
+        too is judged or may not be commanded, no command is left to give)."""
+        self.strategy = None
+        self.straight_sysid = None
+        why = f"{verdict.reason}, detected {verdict.after_s:.1f} s after its command"
+        return self._fly_alone(tracks, seen, now_s, ("non_compliant", "one_sided"), why)
+
+    def _fly_alone(
+        self, tracks: Pair, seen: Detection, now_s: float, events: tuple[str, ...], why: str
+    ) -> Advisory:
+        """The one-sided plan, re-planned this cycle against the partner's observed motion;
+        the sense flown is held unless another's worse-case miss beats it by the switch
+        margin (``alone.hold_alone``)."""
+        settings = self.settings
+        free = [s for s in self.commanded if s not in self.monitor.verdicts]
+        if free:
+            own_id = free[0]
+        else:  # none complies: the command stands (never silence), for the one flying alone
+            own_id = self.alone.sysid if self.alone is not None else self.commanded[0]
+            why += f"; V{own_id} does not comply either, its command stands"
+        own = next(t for t in tracks if t.sysid == own_id)
+        partner = next(t for t in tracks if t.sysid != own_id)
+        plan = alone_at(*tracks, now_s + settings.latency_s, own_id, settings.tie_tol_m)
+        current = None if self.alone is None else self.alone.sense
+        plan = hold_alone(current, plan, settings.switch_margin_m)
+        if current is not None and plan.sense != current:
+            events = (*events, "switch")
+            self.switches += 1
+        self.alone = plan
+        self.monitor.command(own, plan.sense or 0, now_s, mode_change=False)
+        steer = partner if partner.sysid in self.commanded else None
+        cmds = alone_commands(own, plan.sense, steer)
+        miss = "none" if plan.miss_m is None else f"{plan.miss_m:.0f} m"
+        return self._answer(
+            now_s,
+            tracks=tracks,
+            seen=seen,
+            predicted_miss_m=plan.miss_m,
+            maneuver_time_s=None if plan.time_s is None else plan.time_s + settings.latency_s,
+            commands=cmds,
+            reason=f"{why}; {plan.label}: worse-case miss {miss}",
+            events=events,
+        )
