@@ -70,6 +70,7 @@ class ModeRequest:
     :param tries: how many times it has been sent.
     :param done: acknowledged, or the vehicle's HEARTBEAT shows the mode.
     :param failed: given up after ``MODE_RETRIES`` unacknowledged tries.
+    :param refused: the COMMAND_ACK result when the autopilot refused it (MAV_RESULT), or None.
     """
 
     sysid: int
@@ -78,6 +79,7 @@ class ModeRequest:
     tries: int = 1
     done: bool = False
     failed: bool = False
+    refused: int | None = None
 
 
 class PairLink:
@@ -185,12 +187,14 @@ class PairLink:
                 OWN_SYSID,
             ):
                 self.streams.on_ack(src, msg.result)
-            elif (
-                req is not None
-                and msg.command == mavlink.MAV_CMD_DO_SET_MODE
-                and msg.result == mavlink.MAV_RESULT_ACCEPTED
-            ):
-                req.done = True
+            elif req is not None and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
+                if msg.result == mavlink.MAV_RESULT_ACCEPTED:
+                    req.done = True
+                elif msg.result != mavlink.MAV_RESULT_IN_PROGRESS and not req.done:
+                    req.refused, req.done = msg.result, True
+                    self.events.append(
+                        f"vehicle {src}: mode {req.mode} refused ({_result_name(msg.result)})"
+                    )
         elif (ts1 := tick_ns(msg)) is not None:
             ticks.append(Tick(conn, ts1))
 
@@ -262,6 +266,19 @@ class PairLink:
         """
         self.modes[sysid] = ModeRequest(sysid, mode, self.clock())
         self._send_mode(sysid, mode)
+
+    def mode_refusal(self, sysid: int) -> str | None:
+        """The vehicle's refusal of the latest mode change, in words (its COMMAND_ACK result,
+        or no answer after ``MODE_RETRIES`` tries), or None: data for the advisor, which
+        judges what it means."""
+        req = self.modes.get(sysid)
+        if req is None:
+            return None
+        if req.refused is not None:
+            return f"COMMAND_ACK {_result_name(req.refused)}"
+        if req.failed:
+            return f"mode {req.mode} not acknowledged after {req.tries} tries"
+        return None
 
     def _send_mode(self, sysid: int, mode: int) -> None:
         self._to(
@@ -368,3 +385,9 @@ class PairLink:
         for c in [*self.conns, *([self.gcs] if self.gcs is not None else [])]:
             with contextlib.suppress(OSError):
                 c.close()
+
+
+def _result_name(result: int) -> str:
+    """A MAV_RESULT's name without its prefix, e.g. "DENIED"."""
+    entry = mavlink.enums["MAV_RESULT"].get(result)
+    return entry.name.removeprefix("MAV_RESULT_") if entry is not None else str(result)

@@ -4,6 +4,7 @@ characters, MAVLink's limit): which way each vehicle turns, by its system id, an
     PA V1 turn LEFT, V2 turn RIGHT, miss 119 m     (engage)
     PA switch: V1 RIGHT V2 RIGHT                   (switch)
     PA V2 fly straight now                         (the slower vehicle's switch, ν ≠ 1)
+    PA V1 not complying: V2 turn RIGHT alone       (a partner that does not comply)
     PA clear of conflict: resume mission           (release)
     PA no advisory V1-V2: speed ratio 0.43         (a refusal in front of a conflict)
 """
@@ -14,6 +15,7 @@ import re
 
 from advisor.physical.advisory import Advisory
 from advisor.physical.airframes import Recovery
+from advisor.physical.alone import SENSE_WORDS
 
 _WORD = {"L": "LEFT", "R": "RIGHT"}
 _RECOVERY = {
@@ -30,6 +32,8 @@ def turns(adv: Advisory) -> list[tuple[int, str]]:
         strategy's first letter).
     :returns: [(sysid, "LEFT" or "RIGHT")] for both vehicles, or [] without a strategy.
     """
+    if adv.strategy is None and adv.alone is not None and adv.alone.sense is not None:
+        return [(adv.alone.sysid, SENSE_WORDS[adv.alone.sense])]
     if adv.strategy is None or len(adv.tracks) < 2:
         return []
     letters = adv.strategy.value
@@ -41,7 +45,9 @@ def engage_text(adv: Advisory) -> str:
 
     :param adv: the engaging advisory (strategy, tracks, predicted miss in m).
     """
-    words = ", ".join(f"V{s} turn {w}" for s, w in turns(adv)) or f"engage {adv.strategy}"
+    words = ", ".join(f"V{s} turn {w}" for s, w in turns(adv)) or f"engage {adv.label}"
+    if adv.alone is not None:
+        words += " alone"
     miss = "" if adv.predicted_miss_m is None else f", miss {adv.predicted_miss_m:.0f} m"
     return f"PA {words}{miss}"[:50]
 
@@ -60,6 +66,17 @@ def straight_text(adv: Advisory) -> str:
     :param adv: the advisory that sent a vehicle straight (its ``straight_sysid``).
     """
     return f"PA V{adv.straight_sysid} fly straight now"[:50]
+
+
+def noncompliance_text(adv: Advisory) -> str:
+    """The re-plan announcement, e.g. "PA V1 not complying: V2 turn RIGHT alone".
+
+    :param adv: the advisory that found a vehicle not complying (its ``noncompliant``, and
+        the one-sided plan, if any).
+    """
+    who = adv.noncompliant[-1].sysid if adv.noncompliant else "?"
+    words = ", ".join(f"V{s} turn {w}" for s, w in turns(adv)) or "no command left"
+    return f"PA V{who} not complying: {words}"[:50]
 
 
 def release_text(recovery: Recovery) -> str:

@@ -25,27 +25,28 @@ import math
 import time
 from collections.abc import Callable
 
-from advisor.physical.advisory import Advisor, Advisory, AlertState
-from advisor.physical.airframes import Config, Recovery
-from link.announce import Severity, ThreatLevel, heartbeat, lockstep_marker
-from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
+from advisor.physical.advisory import Advisory, AlertState
+from advisor.physical.airframes import Config
+from advisor.physical.fleet import Fleet, FleetAdvisory
+from link.announce import Severity, lockstep_marker
 from link.pair import PairLink
 
-from .announcements import engage_text, no_advisory_text, release_text, straight_text, switch_text
+from .announcements import noncompliance_text, straight_text, switch_text
+from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
+from .loop_modes import ModeControl
 from .loop_summary import LoopSummary
 from .recorder import LinkStats
 from .refusals import CONFLICT
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
 FIRST_TICK_S = 30.0
-#: The advisor's HEARTBEAT period, s of its clock.
-HEARTBEAT_S = 1.0
-#: A refusal's reason absent this long (s) is announced again when it comes back.
-NO_ADVICE_REPEAT_S = 5.0
+
+__all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop"]
 
 
-class AdvisoryLoop:
-    """The advisor between two vehicles: real time, or in lockstep with a simulator (``fast``).
+class AdvisoryLoop(Announcing, ModeControl):
+    """The advisor between the vehicles: real time, or in lockstep with a simulator (``fast``).
+    Every pair is advised (``advisor.physical.fleet``); with two vehicles, the one pair.
 
     :param config: airframes, the two vehicles' system ids and the alerting parameters.
     :param endpoints: MAVLink endpoint strings (see ``link.mavlink.parse_endpoint``).
@@ -81,18 +82,20 @@ class AdvisoryLoop:
         self.link = PairLink(
             endpoints, self.sysids, clock=self.clock, stream_hz=stream_hz, tlog=tlog, gcs=gcs
         )
-        self.advisor = Advisor(config)
+        self.fleet = Fleet(config)
+        self.last_fleet: FleetAdvisory | None = None
         self.recorder = recorder
         self.summary = LoopSummary()
         self.previous_modes: dict[int, int] = {}
         self.switched: set[int] = set()  # the vehicles switched to GUIDED at engagement
         self.refused: dict[int, str | None] = {}  # why a vehicle is not commanded, by id
         self.withheld: dict[int, int] = {}  # commands not sent to it for that reason, by id
-        self._last_state: AlertState | None = None
+        self._last_state: AlertState | None = None  # the fleet's (the most severe pair's)
+        self._last_states: dict[tuple[int, int], AlertState] = {}  # by pair
         self._seen_both = False
         self._cycled_tick: int | None = None  # the lockstep tick (ns) last cycled
         self._next_heartbeat = -math.inf  # the advisor's clock, s
-        self._no_advice: tuple[str, float] | None = None  # the reason said, last seen (s)
+        self._no_advice: dict[tuple[int, int], tuple[str, float]] = {}  # said, last seen (s)
         self._marked = False  # the lockstep marker sent
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
@@ -108,22 +111,22 @@ class AdvisoryLoop:
     # --- one cycle ---------------------------------------------------------------------
 
     def cycle(self, now: float) -> Advisory | None:
-        """One advisory cycle at ``now`` (the advisor's clock, s): None until both are known."""
+        """One advisory cycle at ``now`` (the advisor's clock, s): every pair whose vehicles
+        are known; returns the most urgent pair's advisory (None until two are known)."""
         t0 = time.perf_counter()
-        states = [self.link.state(s) for s in self.sysids]
-        present = [s for s in states if s is not None]
-        self._heartbeat(now, active=len(present) >= 2)
-        if len(present) < 2:
+        states = {s: st for s in self.sysids if (st := self.link.state(s)) is not None}
+        self._heartbeat(now, active=len(states) >= 2)
+        if len(states) < 2:
             self._record_cycle(t0)
             return None
-        if len(self.sysids) > 2:
-            present = present[:2]
-        adv = self.advisor.update(present, now)
-        refused = self.summary.refusals.advisory(adv, now)
-        for sysid in adv.stale:
+        fleet = self.fleet.update(states, now, {s: self._conduct(s) for s in states})
+        adv = fleet.primary
+        for sysid in sorted({k for a in fleet.pairs.values() for k in a.stale}):
             self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1
-        self._act(adv, now, present)
-        self._no_advisory(adv, now, refused, present)
+        for p in fleet.order:
+            self._pair_cycle(p, fleet.pairs[p], now, {k: states[k] for k in p})
+        self._send_commands(fleet, now, states)
+        self.last_fleet = fleet
         if self.recorder is not None:
             stats = LinkStats(
                 {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
@@ -131,20 +134,29 @@ class AdvisoryLoop:
                 self.link.counts["foreign"],
             )
             al = self.config.alerting
+            present = [states[k] for k in (adv.pair or fleet.order[0])]
             self.recorder.cycle(
                 now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
             )
         if self.keep_advisories:
             self.advisories.append(adv)
-        if self.on_event is not None and (adv.events or adv.state is not self._last_state):
-            self.on_event(now, adv)
-        if adv.range_m is not None:
-            self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
         if adv.state is not self._last_state:
             self.summary.states.append(adv.state.value)
             self._last_state = adv.state
         self._record_cycle(t0)
         return adv
+
+    def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
+        """One pair's advisory carried out: refusals counted, mode changes, announcements."""
+        refused = self.summary.refusals.advisory(adv, now)
+        self._act(pair, adv, now, by_id)
+        self._no_advisory(pair, adv, now, refused, by_id)
+        was = self._last_states.get(pair)
+        if self.on_event is not None and (adv.events or adv.state is not was):
+            self.on_event(now, adv)
+        if adv.range_m is not None:
+            self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
+        self._last_states[pair] = adv.state
 
     def _record_cycle(self, t0: float) -> None:
         """A cycle's cost: decoding the telemetry received since the last cycle, plus the
@@ -154,135 +166,44 @@ class AdvisoryLoop:
         self.summary.cycles += 1
         self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
 
-    def _heartbeat(self, now: float, *, active: bool) -> None:
-        """The advisor's HEARTBEAT when one is due at ``now`` (s, its clock): ``active`` once
-        both vehicles are known, standby before."""
-        if now < self._next_heartbeat - 1e-6:
-            return
-        self.link.send_own(heartbeat(active))
-        late = now - self._next_heartbeat > HEARTBEAT_S  # the first, or after a pause
-        self._next_heartbeat = now + HEARTBEAT_S if late else self._next_heartbeat + HEARTBEAT_S
-
-    def _no_advisory(self, adv: Advisory, now: float, refused: str | None, states) -> None:
-        """A conflict without advice (reason ``refused``): said once per onset of the reason,
-        with a COLLISION of the threat."""
-        if refused is None or adv.state not in CONFLICT or adv.commands:
-            return
-        said = self._no_advice
-        self._no_advice = (refused, now)
-        if said is not None and said[0] == refused and now - said[1] < NO_ADVICE_REPEAT_S:
-            return
-        self.link.announce(no_advisory_text(adv, self.sysids), Severity.WARNING)
-        if adv.state is self._last_state and not adv.events:  # else ``_act`` sent it
-            self._collision(adv, {st.sysid: st for st in states})
-
-    def _act(self, adv: Advisory, now: float, states) -> None:
-        """Carry out one advisory: mode changes, announcements, and the commands."""
-        by_id = {st.sysid: st for st in states}
+    def _act(self, pair, adv: Advisory, now: float, by_id) -> None:
+        """Carry out one pair's advisory: mode changes and announcements."""
         if "engage" in adv.events:
             self._engage(adv, now, by_id)
         if "switch" in adv.events:
-            self.summary.switches = adv.switches
+            self.summary.switches = max(self.summary.switches, adv.switches)
             self.link.announce(switch_text(adv), Severity.WARNING)
         if "straight_flight" in adv.events:
             self.link.announce(straight_text(adv), Severity.WARNING)
-        was = self._last_state
+        if "non_compliant" in adv.events:
+            self.summary.noncompliant.extend(v.to_dict() for v in adv.noncompliant[-1:])
+            self.link.announce(noncompliance_text(adv), Severity.WARNING)
+        was = self._last_states.get(pair)
         changed = bool(adv.events) or adv.state is not was
         if (adv.state in CONFLICT and changed) or (was in CONFLICT and adv.state not in CONFLICT):
             self._collision(adv, by_id)  # a new threat level, or the threat cleared
         if "release" in adv.events:
             self._release(adv, now, by_id)
-        if adv.state is AlertState.RESOLUTION and adv.commands:
-            s = self.summary
-            limit = self.config.alerting.max_state_age_s
-            for sysid, cmd in adv.commands.items():
-                state = by_id[sysid]
-                if now - state.time_s > limit:  # never from stale data (the advisor's rule too)
-                    s.stale_commands += 1
-                    continue
-                if self._refusal(sysid) is not None:
-                    self.withheld[sysid] = self.withheld.get(sysid, 0) + 1
-                    continue
-                self.link.send_command(cmd, state, now)
-                s.commands_sent += 1
 
-    def _engage(self, adv: Advisory, now: float, by_id) -> None:
-        """Both vehicles to GUIDED (the number of their configured kind), modes noted."""
-        link, s = self.link, self.summary
-        s.engagements += 1
-        if s.engagements == 1:  # the summary describes the encounter's first resolution
-            s.strategy = adv.strategy.value
-            s.tie_break = adv.tie_break
-            s.unresolved_miss_m = adv.unresolved_miss_m
-            s.predicted_miss_m = adv.predicted_miss_m
-            s.ideal_miss_m = adv.ideal_miss_m
-            s.maneuver_time_s = adv.maneuver_time_s
-            s.engage_time_s = now
-        for sysid in by_id:
-            v = link.vehicles[sysid]
+    def _send_commands(self, fleet: FleetAdvisory, now: float, states) -> None:
+        """Each vehicle's one command this cycle (from the pair that owns it), never from
+        stale data (the advisor's rule, checked again here) nor to a vehicle not to be
+        commanded."""
+        s = self.summary
+        limit = self.config.alerting.max_state_age_s
+        for sysid, cmd in sorted(fleet.commands.items()):
+            adv = fleet.pairs[fleet.owners[sysid]]
+            if adv.state is not AlertState.RESOLUTION or sysid in self.config.uncontrolled:
+                continue
+            state = states[sysid]
+            if now - state.time_s > limit:  # never from stale data
+                s.stale_commands += 1
+                continue
             if self._refusal(sysid) is not None:
-                continue  # the other vehicle still flies its half
-            if v.custom_mode is not None:
-                self.previous_modes[sysid] = v.custom_mode
-            link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
-            self.switched.add(sysid)
-        link.announce(engage_text(adv), Severity.WARNING)
-
-    def _collision(self, adv: Advisory, by_id) -> None:
-        """COLLISION to the ground station about each vehicle's threat (NONE out of conflict:
-        the threat cleared)."""
-        threat = {
-            AlertState.TRAFFIC: ThreatLevel.LOW,
-            AlertState.RESOLUTION: ThreatLevel.HIGH,
-        }.get(adv.state, ThreatLevel.NONE)
-        t_min = (
-            adv.maneuver_time_s if adv.maneuver_time_s is not None else (adv.time_to_cpa_s or 0.0)
-        )
-        miss = (
-            adv.predicted_miss_m
-            if adv.predicted_miss_m is not None
-            else (adv.unresolved_miss_m or 0.0)
-        )
-        for sysid in by_id:
-            other = next(o for o in by_id if o != sysid)
-            dalt = abs(by_id[other].alt_m - by_id[sysid].alt_m)
-            self.link.collision(other, threat, t_min, dalt, miss)
-
-    def _release(self, adv: Advisory, now: float, by_id) -> None:
-        """The recovery action: the previous mode, AUTO (of the configured kind), or stay."""
-        if self.summary.release_time_s is None:
-            self.summary.release_time_s = now
-        rec = adv.recovery or Recovery.PREVIOUS_MODE
-        for sysid in by_id:
-            if sysid not in self.switched:
-                continue  # never taken: nothing to give back
-            if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
-                self.link.set_mode(sysid, self.previous_modes[sysid])
-            elif rec is Recovery.RESUME_MISSION:
-                self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
-        self.switched.clear()
-        self.link.announce(release_text(rec))
-
-    def _refusal(self, sysid: int) -> str | None:
-        """Why vehicle ``sysid`` must not be commanded now, or None: disarmed, landed, or in a
-        mode its pilot flies (unless ``command_pilot_modes``), as its HEARTBEAT and
-        EXTENDED_SYS_STATE say; each new reason is said once in the link's events."""
-        v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
-        why = None
-        if v.armed is False:
-            why = "is disarmed"
-        elif v.landed:
-            why = "is landed"
-        elif (
-            v.custom_mode is not None
-            and not self.config.alerting.command_pilot_modes
-            and pilot_owned(kind, v.custom_mode)
-        ):
-            why = f"is in {mode_name(kind, v.custom_mode)}: the pilot owns it"
-        if why is not None and self.refused.get(sysid) != why:
-            self.link.events.append(f"vehicle {sysid} {why}, not commanded")
-        self.refused[sysid] = why
-        return why
+                self.withheld[sysid] = self.withheld.get(sysid, 0) + 1
+                continue
+            self.link.send_command(cmd, state, now)
+            s.commands_sent += 1
 
     # --- the run -----------------------------------------------------------------------
 

@@ -35,6 +35,7 @@ class LoopSummary:
     link: dict = field(default_factory=dict)
     refusals: Refusals = field(default_factory=Refusals)
     min_believed_range_m: float = math.inf
+    noncompliant: list[dict] = field(default_factory=list)  # each verdict, as it came
 
     def to_dict(self) -> dict:
         """The summary as JSON-ready values (cycle times as p50 and p99, ms; ``errors`` the
@@ -62,4 +63,5 @@ class LoopSummary:
             "link": self.link,
             "errors": self.refusals.errors(),
             "refusals": self.refusals.to_dict(),
+            "noncompliant": self.noncompliant,
         }

@@ -1,0 +1,95 @@
+"""The advisory loop's mode control: a mixin of ``loop.AdvisoryLoop``.
+
+At a pair's engagement its commanded vehicles go to GUIDED (their modes noted), at its release
+back (previous mode, AUTO, or stay). A vehicle that is disarmed, landed or in a mode its pilot
+flies is never commanded, and what the link knows of each vehicle's answer (a refused mode
+change, the mode its HEARTBEAT shows, the loop's own refusal) goes to the advisor as data
+(``compliance.Conduct``), which judges compliance; the link decides nothing.
+"""
+
+from __future__ import annotations
+
+from advisor.physical.advisory import Advisory
+from advisor.physical.airframes import Recovery
+from advisor.physical.compliance import Conduct
+from link.announce import Severity
+from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
+
+from .announcements import engage_text, release_text
+
+
+class ModeControl:
+    """Mode changes and refusals of ``loop.AdvisoryLoop`` (module docstring)."""
+
+    def _engage(self, adv: Advisory, now: float, by_id) -> None:
+        """The advisory's commanded vehicles to GUIDED (the number of their configured kind),
+        modes noted."""
+        link, s = self.link, self.summary
+        s.engagements += 1
+        if s.engagements == 1:  # the summary describes the encounter's first resolution
+            s.strategy = adv.label
+            s.tie_break = adv.tie_break
+            s.unresolved_miss_m = adv.unresolved_miss_m
+            s.predicted_miss_m = adv.predicted_miss_m
+            s.ideal_miss_m = adv.ideal_miss_m
+            s.maneuver_time_s = adv.maneuver_time_s
+            s.engage_time_s = now
+        for sysid in by_id:
+            if sysid not in adv.commands:
+                continue  # not this resolution's to command (not controlled, or taken)
+            v = link.vehicles[sysid]
+            if self._refusal(sysid) is not None:
+                continue  # the other vehicle still flies its half
+            if v.custom_mode is not None:
+                self.previous_modes[sysid] = v.custom_mode
+            link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
+            self.switched.add(sysid)
+        link.announce(engage_text(adv), Severity.WARNING)
+
+    def _release(self, adv: Advisory, now: float, by_id) -> None:
+        """The recovery action for the pair's vehicles taken at engagement: the previous
+        mode, AUTO (of the configured kind), or stay."""
+        if self.summary.release_time_s is None:
+            self.summary.release_time_s = now
+        rec = adv.recovery or Recovery.PREVIOUS_MODE
+        for sysid in by_id:
+            if sysid not in self.switched:
+                continue  # never taken: nothing to give back
+            if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
+                self.link.set_mode(sysid, self.previous_modes[sysid])
+            elif rec is Recovery.RESUME_MISSION:
+                self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
+            self.switched.discard(sysid)
+        self.link.announce(release_text(rec))
+
+    def _refusal(self, sysid: int) -> str | None:
+        """Why vehicle ``sysid`` must not be commanded now, or None: disarmed, landed, or in a
+        mode its pilot flies (unless ``command_pilot_modes``), as its HEARTBEAT and
+        EXTENDED_SYS_STATE say; each new reason is said once in the link's events."""
+        v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
+        why = None
+        if v.armed is False:
+            why = "is disarmed"
+        elif v.landed:
+            why = "is landed"
+        elif (
+            v.custom_mode is not None
+            and not self.config.alerting.command_pilot_modes
+            and pilot_owned(kind, v.custom_mode)
+        ):
+            why = f"is in {mode_name(kind, v.custom_mode)}: the pilot owns it"
+        if why is not None and self.refused.get(sysid) != why:
+            self.link.events.append(f"vehicle {sysid} {why}, not commanded")
+        self.refused[sysid] = why
+        return why
+
+    def _conduct(self, sysid: int) -> Conduct:
+        """What the link knows of vehicle ``sysid``'s answer, for the advisor: whether its
+        HEARTBEAT shows GUIDED, and a refusal (its autopilot's COMMAND_ACK, or the loop's own:
+        disarmed, landed, the pilot's mode), only while it is one this loop switched."""
+        v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
+        guided = None if v.custom_mode is None else v.custom_mode == guided_mode(kind)
+        refused = self.link.mode_refusal(sysid) if sysid in self.switched else None
+        if refused is None and self.refused.get(sysid) is not None:
+            refused = f"it {self.refused[sysid]}"
+        return Conduct(guided=guided if sysid in self.switched else None, refused=refused)
