@@ -91,6 +91,7 @@ class Advisory:
                     "ideal_time_s": o.ideal_time_s,
                     "straight": None if o.straight is None else o.straight.to_dict(),
                     "fragile": o.fragile,
+                    "miss_partner_straight_m": o.miss_partner_straight_m,
                 }
                 for s, o in self.outcomes.items()
             },

@@ -11,12 +11,21 @@ wings-level (yaw rate 0) command is due, early by the roll-out's equivalent dela
 (``roll_in.straightening_delay_s``) so that the heading it keeps is the ideal one. The predicted
 miss then flies that command through the roll-out; the plan is kept only where that predicted
 miss beats the strategy flown without it.
+
+Each outcome also says what is left if the partner does nothing (``miss_alone_m``,
+``miss_partner_straight_m``): one vehicle flies its half of the strategy (its roll-in to the
+strategy's sense for it, without the switch to straight flight) while the other, commanded
+nothing, flies on straight — through its roll-out to turn rate 0 (``roll_in.profile`` with
+sense 0, from its current turn; an instant of nothing for a vehicle already straight). That is
+what "does nothing" looks like for a vehicle that was turning because it was told to; a
+vehicle that keeps its own turn is ``one_sided``'s partner instead.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,6 +35,7 @@ from ..synthesis.optimal import SPEED_RATIO_MAX, SPEED_RATIO_MESSAGE, SPEED_RATI
 from ..synthesis.strategies import STRATEGIES, Strategy
 from ..synthesis.switching import MAX_SWITCH_CANDIDATES, best_switch
 from .encounter import Nondimensional, Track, nondimensional
+from .one_sided import pair_cpa
 from .roll_in import merge, profile, straightening_delay_s, switched_profile
 
 EQUAL_SPEED_NOTE = (
@@ -68,7 +78,13 @@ class Outcome:
     ``fragile``: at its (ideal) closest approach the range opens by less than
     ``FRAGILE_RDOT_MPS`` before closing again (``closest_approach.peak_opening_rate``): noise
     that small in the telemetry can remove that closest approach, and the pair then comes
-    closer, later."""
+    closer, later.
+
+    ``miss_alone_m``: by system id of the vehicle that maneuvers alone, the predicted miss (m)
+    when it flies its half of the strategy (its roll-in to the strategy's sense) and the other
+    flies straight on (its roll-out to turn rate 0; module docstring), ``None`` where the
+    kernel finds no closest approach. ``miss_partner_straight_m``: the worse (smaller) of the
+    two, ``None`` when either is ``None`` or when not computed (an ``Outcome`` built by hand)."""
 
     strategy: Strategy
     predicted_miss_m: float | None
@@ -77,6 +93,8 @@ class Outcome:
     ideal_time_s: float | None
     straight: StraightPlan | None = None
     fragile: bool = False
+    miss_partner_straight_m: float | None = None
+    miss_alone_m: Mapping[int, float | None] = field(default_factory=dict, hash=False)
 
     @property
     def admissible(self) -> bool:
@@ -134,6 +152,11 @@ def outcomes(
     length, time = pair.length_scale_m, pair.time_scale_s
     look = family and straight_sysid is None and pair.speed_ratio != 1.0
     buf = np.empty(MAX_SWITCH_CANDIDATES if look else 0)
+    rest = (
+        profile(ref.airframe, ref.speed_mps, ref.turn_rate, 0, 0.0),
+        profile(other.airframe, other.speed_mps, other.turn_rate, 0, 0.0),
+    )
+    alone: dict[tuple[int, int], float | None] = {}  # (vehicle 1 or 2, its sense): miss, m
     by_strategy: dict[Strategy, Outcome] = {}
     for s in STRATEGIES:
         sense1 = 0 if straight_sysid == ref.sysid else s.sigma1
@@ -146,12 +169,19 @@ def outcomes(
         p2 = profile(other.airframe, other.speed_mps, other.turn_rate, sense2, 0.0)
         Tp, rp, status_p = _predicted(pair, p1, p2)
         ok_p, ok_i = status_p == closest_approach.OK, status_i == closest_approach.OK
+        if (1, sense1) not in alone:
+            alone[1, sense1] = _alone(pair, p1, rest[1])
+        if (2, sense2) not in alone:
+            alone[2, sense2] = _alone(pair, rest[0], p2)
+        m1, m2 = alone[1, sense1], alone[2, sense2]
         outcome = Outcome(
             s,
             rp * length if ok_p else None,
             Tp * time if ok_p else None,
             ri * length if ok_i else None,
             Ti * time if ok_i else None,
+            miss_partner_straight_m=None if m1 is None or m2 is None else min(m1, m2),
+            miss_alone_m={ref.sysid: m1, other.sysid: m2},
         )
         if look and ok_i:
             outcome = _with_switch(outcome, pair, ref, other, (s1, s2), (p1, p2), Ti, buf)
@@ -167,6 +197,13 @@ def _predicted(pair: Nondimensional, p1, p2) -> tuple[float, float, int]:
     return closest_approach.first_cpa_piecewise(
         pair.x, pair.y, pair.theta, pair.speed_ratio, durs, r1, r2
     )
+
+
+def _alone(pair: Nondimensional, p1, p2) -> float | None:
+    """The predicted miss (m) on the rate profiles ``p1`` (vehicle 1) and ``p2``, ``None``
+    unless the kernel finds a closest approach (status ``OK``)."""
+    _, r, status = pair_cpa(pair, p1, p2)
+    return r * pair.length_scale_m if status == closest_approach.OK else None
 
 
 def _flag_fragile(outcome: Outcome, pair, ref, other, rates) -> Outcome:
@@ -219,6 +256,8 @@ def _with_switch(outcome, pair, ref, other, rates, profiles, T0, buf) -> Outcome
         rs * length,
         Ts * time,
         StraightPlan(track.sysid, command_in, ts * time),
+        miss_partner_straight_m=outcome.miss_partner_straight_m,
+        miss_alone_m=outcome.miss_alone_m,
     )
 
 
