@@ -5,7 +5,9 @@ strategy with its switching hysteresis.
   of it, the shortest maneuver (the tie-break on a dispersal curve).
 * At engagement: the paper's rule on the *ideal* misses, unless roll-in makes another
   strategy's *predicted* miss better by more than ``switch_margin_m``, then the paper's rule on
-  the predicted misses.
+  the predicted misses. Two preferences may then move it to a strategy nearly as good: a firm
+  one over a fragile one (``need_m``), and one whose ownship half alone — the partner doing
+  nothing — still clears the required miss (``required_m``, ``robust_alternative``).
 * Committed: a switch only when the strategy stops being admissible, or the best by the
   paper's rule on the predicted misses beats it by more than ``switch_margin_m``.
 """
@@ -64,6 +66,8 @@ def engagement_choice(
     tie_tol_m: float,
     switch_margin_m: float,
     need_m: float | None = None,
+    *,
+    required_m: float | None = None,
 ) -> tuple[Strategy | None, bool]:
     """The strategy to engage with (``None`` when none is admissible), and whether the
     tie-break decided. Tolerance and margin in metres (see the module docstring).
@@ -76,8 +80,91 @@ def engagement_choice(
     engaged. ``need_m``: when the choice is ``fragile`` (its closest approach a near-tangency
     that telemetry noise can remove) and a strategy that is not has a predicted miss of at least
     this (m), the paper's rule on the predicted misses of those is engaged instead (``None``:
-    no such preference). Returns
-    (strategy or ``None``, whether the tie-break decided that choice)."""
+    no such preference). ``required_m``: the required miss (m); when the choice so far would
+    not keep it if either vehicle's partner did nothing (``Outcome.miss_partner_straight_m``
+    below it), a strategy within ``switch_margin_m`` of it whose halves alone do keep it is
+    engaged instead (``robust_alternative``; ``None``: no such preference, the choice as
+    without it). Returns (strategy or ``None``, whether the tie-break decided that choice)."""
+    choice, tie = _firm_choice(by_strategy, tie_tol_m, switch_margin_m, need_m)
+    if required_m is None or choice is None:
+        return choice, tie
+    alt = _robust(by_strategy, choice, tie_tol_m, switch_margin_m, required_m)
+    return (choice, tie) if alt is None else alt
+
+
+def robust_alternative(
+    by_strategy: Mapping[Strategy, Outcome],
+    choice: Strategy,
+    tie_tol_m: float,
+    switch_margin_m: float,
+    required_m: float,
+) -> Switch | None:
+    """The strategy to engage instead of ``choice`` because it keeps the required miss even if
+    the partner does nothing, with the advisory's reason; ``None`` to keep ``choice``.
+
+    ``by_strategy``: every strategy's ``Outcome`` if commanded now (predicted misses and
+    ``miss_partner_straight_m`` in m, times in s). ``choice``: the strategy chosen so far.
+    When its ``miss_partner_straight_m`` is below ``required_m`` (m; ``None`` counts as below),
+    the candidates are the strategies whose predicted (cooperative) miss is within
+    ``switch_margin_m`` (m) of the choice's and whose ``miss_partner_straight_m`` is at least
+    ``required_m``, not fragile unless ``choice`` is (a firm choice is not traded for a
+    fragile one); the paper's rule on their predicted misses (ties within ``tie_tol_m`` m:
+    the shortest maneuver) picks one. ``None`` when ``choice`` already clears, or none
+    does."""
+    alt = _robust(by_strategy, choice, tie_tol_m, switch_margin_m, required_m)
+    if alt is None:
+        return None
+    c, a = by_strategy[choice], by_strategy[alt[0]]
+    alone = "none" if c.miss_partner_straight_m is None else f"{c.miss_partner_straight_m:.1f} m"
+    return Switch(
+        alt[0],
+        f"{alt[0].value} instead of {choice.value}: {choice.value} with one vehicle alone "
+        f"gives {alone}, below the required {required_m:g} m; {alt[0].value} keeps "
+        f"{a.miss_partner_straight_m:.1f} m alone and {a.predicted_miss_m:.1f} m together "
+        f"({c.predicted_miss_m:.1f} m)",
+    )
+
+
+def _robust(
+    by_strategy: Mapping[Strategy, Outcome],
+    choice: Strategy,
+    tie_tol_m: float,
+    switch_margin_m: float,
+    required_m: float,
+) -> tuple[Strategy, bool] | None:
+    """``robust_alternative``'s strategy and whether the tie-break decided among the
+    candidates, or ``None``."""
+    c = by_strategy[choice]
+    if c.predicted_miss_m is None:
+        return None
+    if c.miss_partner_straight_m is not None and c.miss_partner_straight_m >= required_m:
+        return None
+    floor = c.predicted_miss_m - switch_margin_m
+
+    def ok(o: Outcome) -> bool:
+        return (
+            o.predicted_miss_m is not None
+            and o.predicted_miss_m >= floor
+            and o.miss_partner_straight_m is not None
+            and o.miss_partner_straight_m >= required_m
+            and (c.fragile or not o.fragile)
+        )
+
+    cands = {
+        s: ((o.predicted_miss_m, o.predicted_time_s) if ok(o) else (None, None))
+        for s, o in by_strategy.items()
+    }
+    alt, tie = paper_choice(cands, tie_tol_m)
+    return None if alt is None else (alt, tie)
+
+
+def _firm_choice(
+    by_strategy: Mapping[Strategy, Outcome],
+    tie_tol_m: float,
+    switch_margin_m: float,
+    need_m: float | None,
+) -> tuple[Strategy | None, bool]:
+    """The engagement choice with the preference of a firm strategy (``need_m``) only."""
     choice, tie = _engagement_choice(by_strategy, tie_tol_m, switch_margin_m)
     if need_m is None or choice is None or not by_strategy[choice].fragile:
         return choice, tie
