@@ -16,10 +16,10 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from advisor.errors import InvalidInputError
-from advisor.physical.encounter import Track
-from advisor.physical.one_sided import SENSES, _by_sense, merged, one_sided
+from advisor.physical.encounter import Track, nondimensional
+from advisor.physical.one_sided import SENSES, _by_sense, merged, one_sided, pair_cpa
 from advisor.physical.outcomes import outcomes
-from advisor.physical.roll_in import RateProfile, merge, profile
+from advisor.physical.roll_in import RateProfile, merge, profile, switched_profile
 from advisor.synthesis.strategies import STRATEGIES
 
 import scene
@@ -218,13 +218,33 @@ def test_finding_a_partial_turn_can_beat_the_best_sense():
     first closest approach is not monotone in the turn rate. Overtaken from behind-left by a
     faster partner (ν = 1.8), the miss peaks inside both senses: a right turn at 0.7 of the
     maximum gives ~58.4 m where the full right turn (the best sense) gives ~53.9 m, and a left
-    turn at 0.4 ~57.5 m where the full left gives ~43.8 m."""
+    turn at 0.4 ~57.5 m where the full left gives ~43.8 m. Better still, ~65.2 m: the full
+    right turn commanded wings level after 2.7 s (the one-sided counterpart of the
+    unequal-speed family's switch to straight flight), which one_sided does not search."""
     grid, best = partial_turns(*PAIRS[5])
     frac, miss = max(grid, key=lambda fm: fm[1])
     assert best.sense == 1 and best.predicted_miss_m == pytest.approx(53.9, abs=0.05)
     assert 0.6 < frac < 0.8 and miss > best.predicted_miss_m + 4.0
     left = max((fm for fm in grid if fm[0] < 0.0), key=lambda fm: fm[1])
     assert -0.5 < left[0] < -0.3 and left[1] > best.by_sense[-1][0] + 13.0
+    # the family that does better still: a full turn, then wings level (switched_profile),
+    # the one-sided counterpart of the unequal-speed family's switch to straight flight
+    own, partner = PAIRS[5]
+    own0 = dataclasses.replace(own, turn_rate=0.0)
+    pair = nondimensional(own0, partner)
+    sw = max(
+        (
+            pair_cpa(pair, switched_profile(own0.airframe, own0.speed_mps, 0.0, 1, t), held(0.0))[
+                1
+            ],
+            t,
+        )
+        for t in np.arange(0.0, 15.0, 0.1)
+    )
+    p = switched_profile(own0.airframe, own0.speed_mps, 0.0, 1, sw[1])
+    truth = first_minimum(own0, p, partner, held(0.0))
+    assert truth[0] == pytest.approx(sw[0] * pair.length_scale_m, rel=1e-6, abs=1e-3)
+    assert truth[0] > miss + 5.0 and truth[0] > best.predicted_miss_m + 10.0, (truth, sw[1])
 
 
 def test_a_diverging_pair_flies_straight_on():
