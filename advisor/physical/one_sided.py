@@ -16,6 +16,12 @@ current range at time 0, is told to fly straight on).
 Statuses as the kernel gives them: a start with ṙ ≥ 0 (``NOT_CONVERGING``, condition (3)
 fails) is the closest approach *now* — the current range at time 0 —; ``NO_ROOT`` (no closest
 approach within the kernel's horizon) is ``None``, as ``outcomes`` treats it.
+
+Limitation: only the three constant senses are searched. The miss at the first closest
+approach is not monotone in the turn rate: against a faster partner a partial turn, and
+better still a full turn commanded wings level after a while (``roll_in.switched_profile``),
+can clear by tens of metres more than the best sense (``tests/test_one_sided.py``, the
+finding test; on random conflicts with ν = V_partner/V_own in 1.25-2, about a quarter).
 """
 
 from __future__ import annotations
