@@ -241,3 +241,25 @@ def test_body_frame_and_inertial_frame_give_the_same_range():
     x, y, _ = relative_state(x0, y0, th0, -1.0, 0.6, t)
     d = relative_position_inertial(x0, y0, th0, -1.0, 0.6, t)
     assert np.allclose(np.hypot(x, y), np.abs(d), atol=1e-14)
+
+
+@pytest.mark.parametrize("tiny", [1e-17, 1e-14, 1e-12, 1e-9, 1e-6, -1e-13])
+@pytest.mark.parametrize(("s1", "which"), [(1.0, 2), (-0.6, 2), (1.3, 1)])
+def test_a_tiny_turn_rate_is_searched_as_well_as_straight_flight(tiny, s1, which):
+    """A rate of 1e-14 (a roll-out's tail) put the other vehicle's turn on the trigonometric
+    bound with amplitudes ~1/|s|: 200 000 tiny steps (14 ms) and a false NO_ROOT. Against the
+    ODE integration of (1): the same closest approach as the integrator finds, within its
+    accuracy, in well under a millisecond."""
+    import time
+
+    rng = np.random.default_rng(31)
+    for x0, y0, th0, _ in random_converging_states(rng, 6):
+        a, b = (s1, tiny) if which == 2 else (tiny, s1)
+        first_cpa(x0, y0, th0, a, b, 1.0, 1e7)
+        t0 = time.perf_counter()
+        T, r, st = first_cpa(x0, y0, th0, a, b, 1.0, 1e7)
+        dt = time.perf_counter() - t0
+        ref = ivp_first_cpa(x0, y0, th0, a, b, 1.0)
+        assert st == OK and ref is not None
+        assert abs(T - ref[0]) < 1e-8 and abs(r - ref[1]) < 1e-9
+        assert dt < 5e-3, dt

@@ -37,7 +37,8 @@ Two bounds M are used, in the two branches of ``first_cpa``:
   B = ν e^{iθ0}/(i s2), C = i/s1, P = q0 - B - C, so r² = |d|² is a trigonometric polynomial
   with the frequencies s2, s1, s2 - s1 and amplitudes 2|P||B|, 2|P||C|, 2|B||C|, and
   |g''| ≤ |P||B||s2|³ + |P||C||s1|³ + |B||C||s2 - s1|³ for every step length;
-* a zero rate (straight flight, used by the physical layer for roll-in): g'' = 3 Re(v ā) +
+* a zero or tiny rate (below ``TINY_RATE``: straight flight, the tails of roll-in and roll-out
+  profiles; the bound holds at any rates): g'' = 3 Re(v ā) +
   Re(d j̄) with Re(v ā) = ν (s2 - s1) sin θ(t), |j| ≤ ν s2² + s1², |v| ≤ 1 + ν, hence on
   [t, t + h] |g''| ≤ 3ν|s2 - s1| + (ν s2² + s1²)(|d(t)| + (1 + ν) h), with the step h tied to
   the fastest frequency, h = 1/max(|s1|, |s2|, |s2 - s1|).
@@ -62,6 +63,8 @@ TIME_TIE_TOL = 1e-12
 NEAR_FREQ = 1e-6
 #: The nearly-equal-frequency bound is used where it is this much tighter than the global one.
 NEAR_GAIN = 1e-3
+#: A rate below this (in ω1max) is searched with the bound of the straight-flight branch.
+TINY_RATE = 1e-3
 #: Iteration cap of the root search (never reached in the supported range; status 2 if it is).
 MAX_ITER = 200_000
 
@@ -117,7 +120,10 @@ def first_cpa(x0, y0, theta0, s1, s2, nu, t_max):
     """
     q0 = complex(y0, x0)
     e20 = nu * complex(math.cos(theta0), math.sin(theta0))
-    turning = s1 != 0.0 and s2 != 0.0
+    # the trigonometric form has amplitudes ~1/|s|: below TINY_RATE it loses digits and its
+    # bound explodes (a roll-out's tail of 1e-14 rad/s gave a false NO_ROOT after 200 000
+    # steps); the other branch's bound holds at any rates
+    turning = abs(s1) >= TINY_RATE and abs(s2) >= TINY_RATE
     near = False
     dS = aBC = cube1 = dcube = h_near = aP = aB = aC = 0.0
     if turning:
