@@ -10,6 +10,7 @@ import socket
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from advisor.errors import FormatError
@@ -387,6 +388,16 @@ def _interval_requests(tlog: Path) -> list:
     return out
 
 
+def _boot_ms(tlog: Path, sysid: int, kind: str, after: float) -> list[int]:
+    """time_boot_ms (ms) of every ``kind`` message from ``sysid`` logged after ``after`` (s)."""
+    out = []
+    for t, data in read_tlog(tlog.read_bytes()):
+        for m in mavlink.MAVLink(None).parse_buffer(data) or []:
+            if t > after and m.get_type() == kind and m.get_srcSystem() == sysid:
+                out.append(int(m.time_boot_ms))
+    return out
+
+
 def test_the_link_settles_on_a_rate_the_autopilot_accepts(tmp_path):
     """Real UDP against the simulated pair (SCHED_LOOP_RATE 50, ArduPlane's rule), asking
     50 Hz first: refused once per message (one warning each), 25 Hz accepted, and no request
@@ -416,7 +427,12 @@ def test_the_link_settles_on_a_rate_the_autopilot_accepts(tmp_path):
             "refused": ["50 Hz: denied"],
         }
         assert rep["ATTITUDE"]["hz"] == 25.0 and rep["SYSTEM_TIME"]["hz"] == 1.0
-        assert 22 <= loop.link.vehicles[sysid].rate_hz(loop.clock() - 0.2) <= 27
+        # the rate as the autopilot sends it, on its own clock (time_boot_ms): the receive
+        # clock's rate fell to 21 Hz on a loaded 2-core machine with the simulator starved
+        boot = _boot_ms(log, sysid, "GLOBAL_POSITION_INT", after=max(t for t, *_ in reqs))
+        assert len(boot) > 50
+        assert np.median(np.diff(boot)) == pytest.approx(40.0, abs=1.0)
+        assert (len(boot) - 1) / ((boot[-1] - boot[0]) * 1e-3) == pytest.approx(25.0, rel=0.05)
     assert max(t for t, *_ in reqs) - min(t for t, *_ in reqs) < 1.0  # all in the first second
     warnings = [
         m.text
