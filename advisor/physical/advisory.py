@@ -232,6 +232,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
             settings.tie_tol_m,
             settings.switch_margin_m,
             settings.required_miss_m + settings.engage_margin_m,
+            required_m=settings.required_miss_m,
         )
         if strategy is None:
             self.state = AlertState.TRAFFIC
