@@ -17,8 +17,12 @@ Modules:
   stops) and the 3 s lapse of a target;
 - ``vehicle``: ``SimVehicle``, a ``VehicleModel`` as a MAVLink 2 system (modes, GUIDED
   targets, AUTO missions, telemetry streams), without sockets;
+- ``compliance``: a partner that does not comply (GUIDED refused, its targets ignored or
+  flown mirrored: the faults ``refuse_guided``, ``no_turn``, ``wrong_way``);
+- ``replies``: the messages sent once on request (AUTOPILOT_VERSION, HOME_POSITION);
 - ``scenarios``: the named encounters and seeded random ones;
-- ``faults``: seeded downlink faults (loss, latency, reordering, dropout, GPS noise, garbage);
+- ``faults``: the ``--faults`` string: seeded downlink faults (loss, latency, reordering,
+  dropout, GPS noise, garbage) and the vehicle's own (clock, mode, disarmed, compliance);
 - ``server``: the pair as a process on UDP/TCP endpoints, real time or lockstep;
 - ``options``: the command-line options and scenario names (light: no pymavlink, no numba);
 - ``__main__``: ``python -m sim``.

@@ -11,6 +11,26 @@ Not of the link but of the vehicle: ``clock=S`` puts its SYSTEM_TIME S seconds o
 (negative: behind, as ArduPlane SITL's ran ~3 s behind its host); ``mode=NAME`` starts it in
 that mode of its kind (``MANUAL``, ``STABILIZE``…: a pilot's mode); ``disarmed=1`` has it
 disarmed (HEARTBEAT without MAV_MODE_FLAG_SAFETY_ARMED).
+
+A partner that does not comply (the vehicle's faults too; a flag is ``KEY=1``, ``KEY=0`` or
+the bare ``KEY``, e.g. ``2.no_turn``):
+
+- ``refuse_guided``: a mode change to GUIDED (MAV_CMD_DO_SET_MODE in a COMMAND_LONG, or
+  SET_MODE) is answered with COMMAND_ACK MAV_RESULT_DENIED and the vehicle stays in its mode
+  (AUTO: it flies on along its mission). Other mode changes are taken as usual. (ArduPilot
+  answers a mode it cannot enter with MAV_RESULT_FAILED; DENIED is this fault's: a vehicle
+  that will not be commanded.)
+- ``no_turn``: GUIDED is accepted (ACK ACCEPTED, HEARTBEAT in GUIDED) but its targets are
+  ignored: it flies straight on at the course and speed it has, wings level or at zero yaw
+  rate (not the loiter or the stop of a real GUIDED without a target), whatever arrives.
+- ``wrong_way``: GUIDED is accepted and every target flown mirrored: a fixed wing's roll
+  from SET_ATTITUDE_TARGET negated (a right bank flown as the same left one); a multirotor's
+  SET_POSITION_TARGET_LOCAL_NED velocity and feed-forward acceleration reflected about its
+  ground course when the command sequence started (the first target with none in force, or
+  one after a gap of ``sim.compliance.MIRROR_GAP_S``) and its yaw rate negated, so that its
+  path turns the other way at the commanded rate.
+
+``no_turn`` and ``wrong_way`` together on one vehicle are an error.
 """
 
 from __future__ import annotations
@@ -39,6 +59,9 @@ class FaultSpec:
     clock_s: float = 0.0  # SYSTEM_TIME's error, s (negative: behind real time)
     mode: str | None = None  # the mode it starts in (a name of its kind's table), or AUTO
     disarmed: bool = False
+    refuse_guided: bool = False  # GUIDED denied (COMMAND_ACK DENIED), stays in its mode
+    no_turn: bool = False  # GUIDED accepted, targets ignored: straight on
+    wrong_way: bool = False  # GUIDED accepted, targets flown mirrored (the other turn)
 
 
 _KEYS = {
@@ -51,7 +74,12 @@ _KEYS = {
     "clock": "clock_s",
     "mode": "mode",
     "disarmed": "disarmed",
+    "refuse_guided": "refuse_guided",
+    "no_turn": "no_turn",
+    "wrong_way": "wrong_way",
 }
+#: The keys that are flags (0 or 1; the bare key is 1).
+_FLAGS = frozenset({"disarmed", "refuse_guided", "no_turn", "wrong_way"})
 
 
 def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
@@ -59,11 +87,13 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
 
     ``text``: the comma-separated ``KEY=VALUE`` items (module docstring; probabilities in
     [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m, clock in
-    s (either sign), mode a mode name, disarmed 0 or 1), or
+    s (either sign), mode a mode name, the flags disarmed, refuse_guided, no_turn and wrong_way
+    0 or 1 or bare), or
     ``None``/empty for no faults. ``sysids``: the system ids of the simulated vehicles; an
     unprefixed key applies to all of them, a prefixed one only to that id. Returns a
     ``FaultSpec`` for every id in ``sysids``. Raises ``FaultSpecError`` for a malformed item,
-    an unknown key or system id, or a value out of range."""
+    an unknown key or system id, a value out of range, or ``no_turn`` with ``wrong_way`` on
+    one vehicle."""
     specs = {s: FaultSpec() for s in sysids}
     if not text:
         return specs
@@ -71,6 +101,8 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
         item = item.strip()
         if not item:
             continue
+        if "=" not in item and item.rsplit(".", 1)[-1] in _FLAGS:
+            item += "=1"  # a bare flag: set
         if "=" not in item:
             raise FaultSpecError(f"fault {item!r}: expected KEY=VALUE")
         key, value = (p.strip() for p in item.split("=", 1))
@@ -90,7 +122,7 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
                 parsed: object = value.upper()
                 if not parsed.isidentifier():
                     raise ValueError
-            elif key == "disarmed":
+            elif key in _FLAGS:
                 if value not in ("0", "1"):
                     raise ValueError
                 parsed = value == "1"
@@ -112,6 +144,12 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
             raise FaultSpecError(f"fault {item!r}: bad value {value!r}") from None
         for t in targets:
             specs[t] = replace(specs[t], **{_KEYS[key]: parsed})
+    for sid, sp in specs.items():
+        if sp.no_turn and sp.wrong_way:
+            raise FaultSpecError(
+                f"faults no_turn and wrong_way on vehicle {sid}: it cannot both ignore its "
+                "commands and fly them mirrored"
+            )
     return specs
 
 

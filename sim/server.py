@@ -27,6 +27,7 @@ from pathlib import Path
 from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 from link.modes import modes_of
 
+from .compliance import Compliance
 from .errors import SimError
 from .faults import FaultSpec, FaultSpecError, FaultyDownlink, parse_faults
 from .options import NAMES
@@ -66,11 +67,13 @@ class Truth:
 
 def _vehicle_faults(v: SimVehicle, sp: FaultSpec, downlink: FaultyDownlink) -> None:
     """The faults of the vehicle itself: GPS noise (drawn from ``downlink``'s generator), a
-    clock error, disarmed, a starting mode. ``v``: the vehicle; ``sp``: its ``FaultSpec``;
+    clock error, disarmed, a starting mode, how far it complies (``sim.compliance``).
+    ``v``: the vehicle; ``sp``: its ``FaultSpec``;
     ``downlink``: its seeded downlink. Raises ``FaultSpecError`` for a mode its kind has not."""
     if sp.gps_sigma_m > 0:
         v.gps_noise = downlink.gps_noise
     v.clock_error_s, v.armed = sp.clock_s, not sp.disarmed
+    v.compliance = Compliance(sp.refuse_guided, sp.no_turn, sp.wrong_way)
     if sp.mode is not None:
         table = modes_of(v.model.spec.kind)
         if sp.mode not in table:

@@ -30,7 +30,9 @@ Behaviour copied from ArduPilot (field notes):
   (ArduPlane's ``set_mode`` returns early): the target and the entry point stay;
 - AUTO flies the mission legs (steering to each waypoint in turn); other modes fly straight;
 - HEARTBEAT, EXTENDED_SYS_STATE (landed state IN_AIR: they are flying) among the streams;
-- TIMESYNC requests are answered; messages addressed to another system are ignored.
+- TIMESYNC requests are answered; messages addressed to another system are ignored;
+- a partner that does not comply (faults ``refuse_guided``, ``no_turn``, ``wrong_way``):
+  ``sim.compliance``.
 
 Simplifications, stated: a fixed wing's speed is constant, no altitude control (altitude
 held), no wind; the GUIDED loiter is the simulator's own guidance law, not ArduPlane's L1
@@ -46,8 +48,10 @@ from dataclasses import dataclass, field
 from link.mavlink import Identity, mavlink
 from link.modes import auto_mode, guided_mode
 
+from .compliance import Compliance
 from .dynamics import VehicleModel
 from .guided import fly_guided
+from .replies import autopilot_version, home_position
 from .targets import STOP, CopterTarget, copter_target, plane_attitude_axes, quaternion_roll
 
 LOOP_RATE_HZ = 50  # ArduPlane's default SCHED_LOOP_RATE
@@ -93,6 +97,7 @@ class SimVehicle:
     gps_noise: object = None  # callable() -> (dn, de) metres, from faults
     clock_error_s: float = 0.0  # SYSTEM_TIME's error (fault ``clock``), s
     armed: bool = True  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED (fault ``disarmed``)
+    compliance: Compliance = field(default_factory=Compliance)  # refuse_guided, no_turn…
     intervals: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_INTERVALS_S))
     loop_rate_hz: int = LOOP_RATE_HZ  # SCHED_LOOP_RATE: stream intervals are capped by it
 
@@ -133,34 +138,41 @@ class SimVehicle:
         if kind == "COMMAND_LONG":
             return self._command(msg, now_s)
         if kind == "SET_MODE":  # ArduPilot acknowledges it as "command" SET_MODE (11)
-            self._set_mode(int(msg.custom_mode))
-            return [self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, mavlink.MAV_RESULT_ACCEPTED, msg)]
+            result = self._set_mode(int(msg.custom_mode))
+            return [self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg)]
         if kind == "SET_ATTITUDE_TARGET" and self.fixed_wing and self.in_guided:
             roll, pitch, yaw = plane_attitude_axes(int(msg.type_mask))
             if pitch or yaw:  # ArduPlane would hold the pitch / yaw of the quaternion too
                 self.counts["attitude_pitch_yaw"] += 1
             if roll:
-                self._target = (quaternion_roll(msg.q), now_s)
+                self._take((quaternion_roll(msg.q), now_s), now_s)
             return []
         if kind == "SET_POSITION_TARGET_LOCAL_NED" and not self.fixed_wing and self.in_guided:
             target = copter_target(msg, now_s)
             if target == STOP:
-                self._target = CopterTarget(0.0, 0.0, 0.0, 0.0, 0.0, now_s)
-            elif target is not None:
-                self._target = target
+                target = CopterTarget(0.0, 0.0, 0.0, 0.0, 0.0, now_s)
+            if target is not None:
+                self._take(target, now_s)
             return []
         if kind == "TIMESYNC" and msg.tc1 == 0:
             t_ns = round((self.epoch_s + now_s) * 1e9)
             return [self.identity.pack(mavlink.MAVLink_timesync_message(t_ns, msg.ts1))]
         return []
 
-    def _set_mode(self, mode: int) -> None:
+    def _take(self, target, now_s: float) -> None:
+        self._target = self.compliance.take(target, self.model, self._target is not None, now_s)
+
+    def _set_mode(self, mode: int) -> int:
         """A mode change as ArduPilot makes it: none to the mode flown; entering a mode drops
-        the GUIDED target (``Mode::enter``), entering GUIDED notes where (the loiter centre)."""
+        the GUIDED target (``Mode::enter``), entering GUIDED notes where (the loiter centre).
+        Returns the MAV_RESULT (DENIED: refused by ``compliance``, the mode kept)."""
+        if self.compliance.refuses(mode, guided_mode(self.model.spec.kind), self.mode):
+            return mavlink.MAV_RESULT_DENIED
         if mode != self.mode:
             self.mode, self._target, self._entry = mode, None, None
             if self.in_guided:
                 self._entry = (self.model.north_m, self.model.east_m)
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def _ack(self, command: int, result: int, msg) -> bytes:
         return self.identity.pack(
@@ -173,16 +185,15 @@ class SimVehicle:
         c = int(msg.command)
         ok = mavlink.MAV_RESULT_ACCEPTED
         if c == mavlink.MAV_CMD_DO_SET_MODE:
-            self._set_mode(int(msg.param2))
-            return [self._ack(c, ok, msg)]
+            return [self._ack(c, self._set_mode(int(msg.param2)), msg)]
         if c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             return self._set_interval(msg, now_s)
         if c == mavlink.MAV_CMD_REQUEST_MESSAGE:
             mid = int(msg.param1)
             if mid == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-                return [self._ack(c, ok, msg), self._autopilot_version()]
+                return [self._ack(c, ok, msg), self.identity.pack(autopilot_version(self.sysid))]
             if mid == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
-                return [self._ack(c, ok, msg), self._home_position()]
+                return [self._ack(c, ok, msg), self.identity.pack(home_position(self.home))]
             name = _NAMES.get(mid)
             if name is not None:
                 return [self._ack(c, ok, msg), self._message(name, now_s)]
@@ -243,12 +254,14 @@ class SimVehicle:
         AUTO it steers to the current waypoint (turn rate ``STEER_GAIN`` per rad of course
         error, limited to the maximum turn rate; a multirotor's velocity at its starting
         speed turns at that rate, its nose with it); in GUIDED it flies the target in force,
-        else loiters round the entry point or stops (``sim.guided.fly_guided``); other modes
-        fly straight. Returns nothing."""
+        else loiters round the entry point or stops (``sim.guided.fly_guided``), straight on
+        under ``no_turn`` (``sim.compliance``); other modes fly straight. Returns nothing."""
         m = self.model
         if self.in_guided:
             if self._entry is None:  # the mode was set directly, not by a message: from here
                 self._entry = (m.north_m, m.east_m)
+            if self.compliance.no_turn:
+                return self.compliance.fly_straight(m)
             self._target = fly_guided(m, self._target, self._entry, now_s)
             return
         self._entry = None
@@ -354,43 +367,4 @@ class SimVehicle:
             )
         else:
             raise KeyError(name)
-        return self.identity.pack(msg)
-
-    def _autopilot_version(self) -> bytes:
-        caps = (
-            mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-            | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
-            | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-            | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-            | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-        )
-        msg = mavlink.MAVLink_autopilot_version_message(
-            caps,
-            (4 << 24) | (5 << 16),
-            0,
-            0,
-            0,
-            [0] * 8,
-            [0] * 8,
-            [0] * 8,
-            0x1209,
-            0x5741,
-            self.sysid,
-        )
-        return self.identity.pack(msg)
-
-    def _home_position(self) -> bytes:
-        lat, lon, alt = self.home
-        msg = mavlink.MAVLink_home_position_message(
-            round(math.degrees(lat) * 1e7),
-            round(math.degrees(lon) * 1e7),
-            round(alt * 1000),
-            0.0,
-            0.0,
-            0.0,
-            [1.0, 0.0, 0.0, 0.0],
-            0.0,
-            0.0,
-            0.0,
-        )
         return self.identity.pack(msg)
