@@ -1,4 +1,5 @@
-"""Simulated MAVLink vehicles that behave like ArduPilot (Plane, Copter), in pairs.
+"""Simulated MAVLink vehicles that behave like ArduPilot (Plane, Copter), in pairs (or three
+or four: ``sim.options.MANY_NAMES``).
 
 The simulator is the advisor's test bench: its truth is computed independently of the
 advisor's model (own vehicle description, own equations of motion, integrated numerically).

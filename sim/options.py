@@ -19,6 +19,10 @@ NAMES: tuple[str, ...] = (
     "tie_break",
     "near_triple",
 )
+#: The named scenarios of more than two vehicles (system ids 1 to N), listed after ``NAMES``
+#: by the simulator's ``--list``. Apart from ``NAMES`` because the advisor's ``demo`` and
+#: ``eval`` fly pairs: these are for the simulator and what advises more than two.
+MANY_NAMES: tuple[str, ...] = ("three_way", "third_party", "four_way")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--out",
         action="append",
         metavar="ENDPOINT",
-        help="where the vehicles talk, e.g. udpout:127.0.0.1:14550 (twice: one each)",
+        help="where the vehicles talk, e.g. udpout:127.0.0.1:14550 (once per vehicle: one each)",
     )
     p.add_argument("--airframes-out", metavar="FILE", help="write the scenario's airframe file")
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")

@@ -1,4 +1,5 @@
-"""Named encounters for the simulated pair, and seeded random ones for Monte-Carlo.
+"""Named encounters for the simulated pair, and seeded random ones for Monte-Carlo; and
+encounters of three and four vehicles (``MANY_NAMES``).
 
 Every scenario is a pair of airframes (its own airframe file, written by ``pairadvisor sim
 --airframes-out``) and initial states set so that the encounter is real: flying straight, the
@@ -10,6 +11,12 @@ t = 0 takes effect (after the configured latency, flying straight) the pair sits
 ``tie_break`` on an RR-LL dispersal point (RR and LL give the same miss; the paper's rule
 names the shorter one) and ``near_triple`` at the triple point. Their first advisory cycle
 is at t = 0 in the lockstep mode, where the simulator waits for the advisor before moving.
+
+More than two vehicles (``sim.options.MANY_NAMES``; system ids 1 to N, one airframe each):
+``three_way`` (three fixed wings converging from 120° apart), ``third_party`` (a head-on pair
+beside a third vehicle that the pair's own turn, LL as in ``head_on``, would run into) and
+``four_way`` (four vehicles converging from four sides, one of them a quadcopter). Flying
+straight, some pair of each passes closer than the required miss.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from advisor.physical.airframes import Config
 from advisor.physical.geodesy import TangentPlane
 
 from .dynamics import VehicleModel
-from .options import NAMES
+from .options import MANY_NAMES, NAMES
 from .vehicle import SimVehicle, Waypoint
 from .vehicle_spec import read_specs
 
@@ -35,6 +42,17 @@ from .vehicle_spec import read_specs
 HOME_LAT_DEG = -35.363261
 HOME_LON_DEG = 149.165230
 ALT_M = 584.0 + 100.0
+#: How long the first two vehicles have been up at simulator time 0 (s); a vehicle k > 2 has
+#: been up ``BOOT_STEP_S`` longer than vehicle k - 1.
+BOOT_OFFSETS_S = (37.0, 123.0)
+BOOT_STEP_S = 86.0
+
+
+def boot_offsets(n: int) -> tuple[float, ...]:
+    """A distinct boot offset (s) for each of ``n`` vehicles: ``BOOT_OFFSETS_S`` for the first
+    two (every two-vehicle run repeats as before), then ``BOOT_STEP_S`` apart."""
+    more = tuple(BOOT_OFFSETS_S[-1] + BOOT_STEP_S * k for k in range(1, n - 1))
+    return (BOOT_OFFSETS_S + more)[:n]
 
 
 @dataclass(frozen=True)
@@ -53,12 +71,13 @@ class Start:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A named encounter: the pair's starts, how long to fly (s) and, where the scenario is
-    built on the paper's tie-break rule, the strategy it expects."""
+    """A named encounter: the vehicles' starts (two, or more for ``MANY_NAMES``; distinct
+    system ids), how long to fly (s) and, where the scenario is built on the paper's
+    tie-break rule, the strategy it expects."""
 
     name: str
     description: str
-    starts: tuple[Start, Start]
+    starts: tuple[Start, ...]
     duration_s: float = 90.0
     expect_strategy: str | None = None  # the paper's rule, where the scenario is built on it
 
@@ -75,12 +94,15 @@ class Scenario:
         """The tangent plane at the home point (ArduPilot SITL's default), sea level."""
         return TangentPlane(math.radians(HOME_LAT_DEG), math.radians(HOME_LON_DEG), 0.0)
 
-    def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=(37.0, 123.0)) -> list[SimVehicle]:
-        """The pair as simulated vehicles in AUTO on their mission legs, their dynamics from
-        the simulator's own reading of the scenario's airframe file (``sim.vehicle_spec``).
-        ``epoch_s`` is the unix time at simulator time 0, ``boot_offsets_s`` how long (s)
-        each vehicle has been up at simulator time 0."""
+    def vehicles(self, epoch_s: float = 0.0, boot_offsets_s=None) -> list[SimVehicle]:
+        """The vehicles as simulated in AUTO on their mission legs, their dynamics from the
+        simulator's own reading of the scenario's airframe file (``sim.vehicle_spec``), in
+        the order of ``starts``. ``epoch_s`` is the unix time at simulator time 0,
+        ``boot_offsets_s`` how long (s) each vehicle has been up at simulator time 0, one per
+        start (default ``boot_offsets``: 37 and 123 s for the first two)."""
         specs, plane = read_specs(self.airframe_toml()), self.plane()
+        if boot_offsets_s is None:
+            boot_offsets_s = boot_offsets(len(self.starts))
         out = []
         for s, boot in zip(self.starts, boot_offsets_s, strict=True):
             m = VehicleModel(
@@ -108,6 +130,30 @@ def _meeting(name, desc, a, b, crossing_deg, va, vb, t_meet=40.0, miss_m=12.0, *
     return Scenario(
         name, desc, (Start(1, a, 0.0, 0.0, 0.0, va), Start(2, b, bn, be, crossing_deg, vb)), **kw
     )
+
+
+def _converging(name, desc, legs, t_meet=40.0, **kw):
+    """Vehicles 1, 2, … on ``legs`` = (airframe, course deg, speed m/s, north m, east m): each
+    placed so that, flying straight, it is at that point (m from home) after ``t_meet`` s."""
+    starts = []
+    for sysid, (airframe, course_deg, v, n, e) in enumerate(legs, start=1):
+        c = math.radians(course_deg)
+        bn, be = n - v * t_meet * math.cos(c), e - v * t_meet * math.sin(c)
+        starts.append(Start(sysid, airframe, bn, be, course_deg, v))
+    return Scenario(name, desc, tuple(starts), **kw)
+
+
+def _third_party() -> Scenario:
+    """``head_on``'s pair (the same starts) and a surveyor flying south 140 m west of the
+    pair's axis, abeam of the trainer when its LL turn (``head_on``'s advisory, from 34.4 s)
+    has carried it some 95 m west: that turn would bring the two within ~45 m."""
+    pair = _named("head_on").starts
+    third = Start(3, _FQ, 1596.0, -140.0, 180.0, 18.0)
+    desc = (
+        "head-on pair (as head_on) and a surveyor flying the other way 140 m to the west: "
+        "the pair's own LL turn runs the trainer into it"
+    )
+    return Scenario("third_party", desc, (*pair, third))
 
 
 def _rates(a: str, b: str, speed: float) -> tuple[float, float]:
@@ -222,16 +268,55 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
 }
 
 
+#: How each scenario of more than two vehicles is built (``MANY_NAMES`` order).
+_MANY_BUILDERS: dict[str, Callable[[], Scenario]] = {
+    "three_way": lambda: _converging(
+        "three_way",
+        "three fixed wings (trainer, surveyor, trainer, 18 m/s) converging from 120° apart, "
+        "all within 12 m of one point at t = 40 s",
+        [
+            (_TS, 0.0, 18.0, 720.0, 0.0),
+            (_FQ, 120.0, 18.0, 726.0, 10.0),
+            (_TS, 240.0, 18.0, 712.0, 8.0),
+        ],
+    ),
+    "third_party": _third_party,
+    "four_way": lambda: _converging(
+        "four_way",
+        "four vehicles from four sides, each passing 8 m to its right of one point at t = 40 s: "
+        "trainer north, surveyor west, trainer south (18 m/s), a quadcopter east (10 m/s)",
+        [
+            (_TS, 0.0, 18.0, 720.0, 0.0),
+            (_FQ, 270.0, 18.0, 728.0, -8.0),
+            (_TS, 180.0, 18.0, 720.0, -16.0),
+            ("quad", 90.0, 10.0, 712.0, -8.0),
+        ],
+    ),
+}
+
+
 @functools.cache
 def _named(name: str) -> Scenario:
-    return _BUILDERS[name]()
+    return (_BUILDERS.get(name) or _MANY_BUILDERS[name])()
+
+
+def _check_names() -> None:
+    if tuple(_BUILDERS) != NAMES:
+        raise RuntimeError(f"sim.options.NAMES {NAMES} does not list {tuple(_BUILDERS)}")
+    if tuple(_MANY_BUILDERS) != MANY_NAMES:
+        raise RuntimeError(f"sim.options.MANY_NAMES {MANY_NAMES} != {tuple(_MANY_BUILDERS)}")
 
 
 def scenarios() -> dict[str, Scenario]:
-    """Every named scenario, in ``NAMES`` order, built on first use."""
-    if tuple(_BUILDERS) != NAMES:
-        raise RuntimeError(f"sim.options.NAMES {NAMES} does not list {tuple(_BUILDERS)}")
+    """Every named pair scenario, in ``NAMES`` order, built on first use."""
+    _check_names()
     return {name: _named(name) for name in NAMES}
+
+
+def many_scenarios() -> dict[str, Scenario]:
+    """Every named scenario of more than two vehicles, in ``MANY_NAMES`` order."""
+    _check_names()
+    return {name: _named(name) for name in MANY_NAMES}
 
 
 def random_scenario(seed: int) -> Scenario:
@@ -262,15 +347,27 @@ def random_scenario(seed: int) -> Scenario:
 
 
 def get(name: str) -> Scenario:
-    """The named scenario ``name`` (see ``NAMES``) or ``random_SEED``; KeyError otherwise."""
-    if name in _BUILDERS:
+    """The named scenario ``name`` (``NAMES``, ``MANY_NAMES``) or ``random_SEED``; KeyError
+    otherwise."""
+    if name in _BUILDERS or name in _MANY_BUILDERS:
         return _named(name)
     if name.startswith("random_"):
         try:
             return random_scenario(int(name.split("_", 1)[1]))
         except ValueError:
             pass
-    raise KeyError(f"unknown scenario {name!r}: choose one of {', '.join(NAMES)} or random_SEED")
+    known = ", ".join(NAMES + MANY_NAMES)
+    raise KeyError(f"unknown scenario {name!r}: choose one of {known} or random_SEED")
 
 
-__all__ = ["NAMES", "Scenario", "Start", "get", "random_scenario", "scenarios"]
+__all__ = [
+    "MANY_NAMES",
+    "NAMES",
+    "Scenario",
+    "Start",
+    "boot_offsets",
+    "get",
+    "many_scenarios",
+    "random_scenario",
+    "scenarios",
+]

@@ -1,4 +1,6 @@
-"""The simulated pair as a process: two MAVLink 2 vehicles on real UDP (or TCP) endpoints.
+"""The simulated pair as a process: two MAVLink 2 vehicles on real UDP (or TCP) endpoints (or
+three or four, for the scenarios of ``sim.options.MANY_NAMES``: one endpoint for all of them,
+or one each).
 
 Real time (default): physics at 100 Hz paced by the wall clock, for use with any MAVLink tool.
 
@@ -9,7 +11,8 @@ else arrives meanwhile (commands, mode changes, requests) at that simulator time
 keeps its clock from these ticks and from telemetry time, never the wall, and seeded faults
 then repeat exactly. The simulator does not move before the first answer.
 
-Truth (the minimum separation, from the dynamics, not from telemetry) is printed at the end.
+Truth (the minimum separation, from the dynamics, not from telemetry) is printed at the end:
+over every pair of vehicles, and per pair (``pair_min_separation_m``, keyed "1-2", "1-3"…).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from link.modes import modes_of
 from .compliance import Compliance
 from .errors import SimError
 from .faults import FaultSpec, FaultSpecError, FaultyDownlink, parse_faults
-from .options import NAMES
+from .options import MANY_NAMES, NAMES
 from .scenarios import Scenario, get
 from .vehicle import SimVehicle
 
@@ -42,21 +45,30 @@ ACK_TIMEOUT_S = 30.0  # wall seconds to wait for the advisor in lockstep before 
 
 @dataclass
 class Truth:
-    """Separation from the dynamics at every physics step: the overall minimum, and the
-    minimum over each 0.1 s bin (so that a window of the run can be judged afterwards)."""
+    """Separation from the dynamics at every physics step: the overall minimum (over every
+    pair), the minimum over each 0.1 s bin (so that a window of the run can be judged
+    afterwards), and each pair's minimum (``pairs``, by system ids)."""
 
     min_separation_m: float = math.inf
     time_of_min_s: float = 0.0
     bins: list[float] = field(default_factory=list)
+    pairs: dict[tuple[int, int], float] = field(default_factory=dict)
 
-    def update(self, t: float, a: SimVehicle, b: SimVehicle) -> None:
-        """Record the pair's horizontal separation (m) at simulator time ``t`` (s).
+    def update(self, t: float, a: SimVehicle, b: SimVehicle, *more: SimVehicle) -> None:
+        """Record the vehicles' horizontal separation (m) at simulator time ``t`` (s).
 
-        ``a`` and ``b``: the two ``SimVehicle``; their models' (truth) north and east
-        positions (m) give the separation, kept as the overall minimum and in ``t``'s 0.1 s
-        bin."""
-        ma, mb = a.model, b.model
-        d = math.hypot(ma.north_m - mb.north_m, ma.east_m - mb.east_m)
+        ``a``, ``b`` and ``more``: the ``SimVehicle`` (two or more); their models' (truth)
+        north and east positions (m) give each pair's separation, kept per pair and, the
+        closest pair's, as the overall minimum and in ``t``'s 0.1 s bin."""
+        vs = (a, b, *more)
+        d = math.inf
+        for i, u in enumerate(vs):
+            for w in vs[i + 1 :]:
+                mu, mw = u.model, w.model
+                duw = math.hypot(mu.north_m - mw.north_m, mu.east_m - mw.east_m)
+                key = (u.sysid, w.sysid)
+                self.pairs[key] = min(self.pairs.get(key, math.inf), duw)
+                d = min(d, duw)
         if d < self.min_separation_m:
             self.min_separation_m, self.time_of_min_s = d, t
         k = int(t / TICK_S + 1e-9)
@@ -85,7 +97,7 @@ def _vehicle_faults(v: SimVehicle, sp: FaultSpec, downlink: FaultyDownlink) -> N
 
 
 class SimServer:
-    """The pair of ``scenario`` on one endpoint (both vehicles) or two (one each), with
+    """The vehicles of ``scenario`` on one endpoint (all) or one each, with
     seeded ``faults`` (``sim.faults`` syntax); ``fast`` runs in lockstep with the advisor,
     ``epoch_s`` is the unix time at simulator time 0 (default: fixed in lockstep, else now)."""
 
@@ -99,8 +111,13 @@ class SimServer:
         seed: int = 0,
         epoch_s: float | None = None,
     ):
-        if not 1 <= len(outs) <= 2:
-            raise SimError("give one endpoint (both vehicles) or two (one each)")
+        n = len(scenario.starts)
+        if len(outs) not in (1, n):
+            raise SimError(
+                "give one endpoint (both vehicles) or two (one each)"
+                if n == 2
+                else f"give one endpoint (all {n} vehicles) or {n} (one each)"
+            )
         self.scenario = scenario
         self.fast = fast
         self.epoch = (FAST_EPOCH if fast else time.time()) if epoch_s is None else epoch_s
@@ -207,14 +224,14 @@ class SimServer:
         for v in self.vehicles:
             v.model.step(PHYSICS_DT)
         self.t = round(self.t + PHYSICS_DT, 9)
-        self.truth.update(self.t, self.vehicles[0], self.vehicles[1])
+        self.truth.update(self.t, *self.vehicles)
         self._emit()
 
     # --- the run -----------------------------------------------------------------------
 
     def run(self, duration_s: float) -> dict:
         """Fly for ``duration_s`` simulator seconds (or until ``stopped``); the summary."""
-        self.truth.update(0.0, self.vehicles[0], self.vehicles[1])
+        self.truth.update(0.0, *self.vehicles)
         self._emit()
         steps_per_tick = round(TICK_S / PHYSICS_DT)
         start = time.monotonic()
@@ -241,6 +258,7 @@ class SimServer:
             "time_of_min_s": self.truth.time_of_min_s,
             "separation_bin_s": TICK_S,
             "separation_bins_m": [round(b, 3) for b in self.truth.bins],
+            "pair_min_separation_m": {f"{a}-{b}": d for (a, b), d in self.truth.pairs.items()},
             "duration_s": self.t,
             "epoch_s": self.epoch,
             "faults": {str(k): d.counts for k, d in self.downlinks.items()},
@@ -260,7 +278,7 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
     """Run the simulator with the parsed ``sim.options`` ``args``, reporting on ``out``;
     the exit status (0). Raises ``SimError`` for bad options or endpoints."""
     if args.list:
-        out.write("\n".join(NAMES) + "\n")
+        out.write("\n".join(NAMES + MANY_NAMES) + "\n")
         return 0
     try:
         scenario = get(args.scenario)
