@@ -144,13 +144,15 @@ def _converging(name, desc, legs, t_meet=40.0, **kw):
 
 
 def _third_party() -> Scenario:
-    """``head_on``'s pair (the same starts) and a surveyor flying south 140 m west of the
+    """``head_on``'s pair (the same starts) and a surveyor flying south 130 m west of the
     pair's axis, abeam of the trainer when its LL turn (``head_on``'s advisory, from 34.4 s)
-    has carried it some 95 m west: that turn would bring the two within ~45 m."""
+    has carried it some 95 m west: that turn brings the two within the required miss (33 m
+    with LL at the bank limit from 34.4 to 37.6 s and AUTO after; RR keeps every pair clear).
+    Flying straight it passes 130 m from the trainer (and flies 211 m from the surveyor)."""
     pair = _named("head_on").starts
-    third = Start(3, _FQ, 1596.0, -140.0, 180.0, 18.0)
+    third = Start(3, _FQ, 1596.0, -130.0, 180.0, 18.0)
     desc = (
-        "head-on pair (as head_on) and a surveyor flying the other way 140 m to the west: "
+        "head-on pair (as head_on) and a surveyor flying the other way 130 m to the west: "
         "the pair's own LL turn runs the trainer into it"
     )
     return Scenario("third_party", desc, (*pair, third))

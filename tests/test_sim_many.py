@@ -25,7 +25,7 @@ SIZES = {"three_way": 3, "third_party": 3, "four_way": 4}
 # each pair's straight-line closest approach (m), as built
 STRAIGHT_MISS_M = {
     "three_way": {(1, 2): 11.66, (1, 3): 10.93, (2, 3): 14.0},
-    "third_party": {(1, 2): 12.0, (1, 3): 140.0, (2, 3): 217.81},
+    "third_party": {(1, 2): 12.0, (1, 3): 130.0, (2, 3): 210.95},
     "four_way": {
         (1, 2): 11.31,
         (1, 3): 16.0,
