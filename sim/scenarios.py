@@ -81,6 +81,11 @@ class Scenario:
     duration_s: float = 90.0
     expect_strategy: str | None = None  # the paper's rule, where the scenario is built on it
 
+    def __post_init__(self) -> None:
+        ids = [s.sysid for s in self.starts]
+        if len(ids) < 2 or len(set(ids)) != len(ids):
+            raise ValueError(f"scenario {self.name}: two or more distinct system ids, got {ids}")
+
     def airframe_toml(self) -> str:
         """The advisor's airframe file for this scenario: the packaged defaults and its pair."""
         return default_file_text({s.sysid: s.airframe for s in self.starts})

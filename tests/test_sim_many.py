@@ -439,6 +439,16 @@ def test_the_pair_server_reports_the_one_pair():
     assert summary["pair_min_separation_m"]["1-2"] == summary["min_separation_m"]
 
 
+def test_a_scenario_needs_two_or_more_distinct_system_ids():
+    from sim.scenarios import Scenario, Start
+
+    one = Start(1, "trainer", 0.0, 0.0, 0.0, 18.0)
+    with pytest.raises(ValueError, match=r"distinct system ids, got \[1, 1\]"):
+        Scenario("twins", "", (one, one))
+    with pytest.raises(ValueError, match=r"got \[1\]"):
+        Scenario("alone", "", (one,))
+
+
 def test_list_names_every_scenario_and_get_builds_them():
     p = argparse.ArgumentParser()
     add_arguments(p)
