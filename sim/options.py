@@ -37,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframes-out", metavar="FILE", help="write the scenario's airframe file")
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     p.add_argument("--fast", action="store_true", help="lockstep with the advisor, deterministic")
-    p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2"')
+    p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2,2.no_turn"')
     p.add_argument("--seed", type=int, default=0, help="seed of the faults")
     p.add_argument("--list", action="store_true", help="print the scenario names")
     p.add_argument("--json", action="store_true", help="print what really happened as JSON")
