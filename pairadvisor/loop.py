@@ -138,6 +138,8 @@ class AdvisoryLoop(Announcing, ModeControl):
             self.recorder.cycle(
                 now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
             )
+            if len(fleet.order) > 1:
+                self.recorder.fleet(fleet)
         if self.keep_advisories:
             self.advisories.append(adv)
         if adv.state is not self._last_state:
@@ -170,13 +172,25 @@ class AdvisoryLoop(Announcing, ModeControl):
         """Carry out one pair's advisory: mode changes and announcements."""
         if "engage" in adv.events:
             self._engage(adv, now, by_id)
+            key = f"{pair[0]}-{pair[1]}"
+            first = self.summary.pairs.setdefault(
+                key,
+                {
+                    "strategy": adv.label,
+                    "engage_time_s": now,
+                    "predicted_miss_m": adv.predicted_miss_m,
+                    "engagements": 0,
+                },
+            )
+            first["engagements"] += 1
         if "switch" in adv.events:
             self.summary.switches = max(self.summary.switches, adv.switches)
             self.link.announce(switch_text(adv), Severity.WARNING)
         if "straight_flight" in adv.events:
             self.link.announce(straight_text(adv), Severity.WARNING)
         if "non_compliant" in adv.events:
-            self.summary.noncompliant.extend(v.to_dict() for v in adv.noncompliant[-1:])
+            best = {"one_sided": adv.label, "best_available_m": adv.predicted_miss_m}
+            self.summary.noncompliant.extend(v.to_dict() | best for v in adv.noncompliant[-1:])
             self.link.announce(noncompliance_text(adv), Severity.WARNING)
         was = self._last_states.get(pair)
         changed = bool(adv.events) or adv.state is not was

@@ -36,6 +36,7 @@ class LoopSummary:
     refusals: Refusals = field(default_factory=Refusals)
     min_believed_range_m: float = math.inf
     noncompliant: list[dict] = field(default_factory=list)  # each verdict, as it came
+    pairs: dict[str, dict] = field(default_factory=dict)  # each pair's first engagement, "1-2"
 
     def to_dict(self) -> dict:
         """The summary as JSON-ready values (cycle times as p50 and p99, ms; ``errors`` the
@@ -64,4 +65,5 @@ class LoopSummary:
             "errors": self.refusals.errors(),
             "refusals": self.refusals.to_dict(),
             "noncompliant": self.noncompliant,
+            "pairs": self.pairs,
         }

@@ -23,6 +23,9 @@ _DEMO_TOP = (
     "cycle_ms_p50",
     "cycle_ms_p99",
     "recording",
+    "vehicles",
+    "min_separation_m",
+    "noncompliant",
 )
 
 #: A simulated encounter's fields in the order of its JSON (``_DEMO_TOP`` taken out first).
@@ -56,6 +59,10 @@ _DEMO_ALL = (
     "sim",
     "errors",
     "refusals",
+    "vehicles",
+    "pair_min_separation_m",
+    "pairs",
+    "noncompliant",
 )
 
 #: ``run --json``, in order.
@@ -93,6 +100,8 @@ _EVAL_ROW = (
     "predicted_miss_m",
     "switches",
     "refusals",
+    "noncompliant",
+    "min_separation_m",
 )
 
 
@@ -119,6 +128,13 @@ class EncounterResult:
     ``min_separation_m`` and ``time_of_min_s`` over the whole run, ``expected_strategy`` of the
     scenario, ``required_miss_m`` of its alerting settings and ``sim``, the simulator's report
     (faults, message counts, vehicles, duration).
+
+    Issue 11: the configured ``vehicles`` (system ids), each pair's first engagement
+    (``pairs``, keyed "1-2": the strategy or one-sided plan, its time, predicted miss, how
+    many engagements), each partner found not to comply (``noncompliant``: who, why, when,
+    how long after its command, and the one-sided plan's ``best_available_m`` at that
+    moment), and in a demo every pair's closest approach (``pair_min_separation_m``;
+    ``min_separation_m`` is the smallest over all pairs).
     """
 
     strategy: str | None
@@ -151,6 +167,10 @@ class EncounterResult:
     sim: dict[str, Any] | None = None
     stale_cycles: dict[str, int] = field(default_factory=dict)
     refusals: dict[str, dict[str, Any]] = field(default_factory=dict)
+    vehicles: list[int] = field(default_factory=list)
+    pair_min_separation_m: dict[str, float] = field(default_factory=dict)
+    pairs: dict[str, dict[str, Any]] = field(default_factory=dict)
+    noncompliant: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def simulated(self) -> bool:
@@ -186,7 +206,10 @@ class EvalResult:
     """``pairadvisor eval``: ``n`` seeded random encounters with ``faults`` (the option's text,
     or None), how many ``engaged``, how many ended ``below_required`` (the achieved miss under
     ``required_miss_m``, m), the quantiles of ``achieved_over_optimal``, the summed
-    ``stale_commands`` and ``switches``, and every encounter in ``runs``."""
+    ``stale_commands`` and ``switches``, and every encounter in ``runs``; ``noncompliant``
+    the encounters where a partner was found not to comply, and for them the quantiles of the
+    achieved miss over the best one-sided miss available when that was found
+    (``achieved_over_best_available``)."""
 
     n: int
     faults: str | None
@@ -197,6 +220,8 @@ class EvalResult:
     stale_commands: int
     switches: int
     runs: list[EncounterResult]
+    noncompliant: int = 0
+    achieved_over_best_available: RatioQuantiles | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals and seven keys of each encounter (``refusals`` the
@@ -210,6 +235,12 @@ class EvalResult:
             "achieved_over_optimal": self.achieved_over_optimal.to_dict(),
             "stale_commands": self.stale_commands,
             "switches": self.switches,
+            "noncompliant": self.noncompliant,
+            "achieved_over_best_available": (
+                None
+                if self.achieved_over_best_available is None
+                else self.achieved_over_best_available.to_dict()
+            ),
             "runs": [{k: getattr(r, k) for k in _EVAL_ROW} for r in self.runs],
         }
 

@@ -221,7 +221,7 @@ def _encounter(
         return None if t is None else t - epoch
 
     return EncounterResult(
-        **_loop_fields(d),
+        **{k: v for k, v in _loop_fields(d).items() if k not in ("pairs", "noncompliant")},
         engage_time_s=since(d["engage_time_s"]),
         release_time_s=since(d["release_time_s"]),
         refusals={
@@ -238,6 +238,10 @@ def _encounter(
         expected_strategy=scenario.expect_strategy,
         required_miss_m=config.alerting.required_miss_m,
         sim={k: truth[k] for k in ("faults", "counts", "vehicles", "duration_s")},
+        vehicles=sorted(config.vehicles),
+        pair_min_separation_m=truth.get("pair_min_separation_m", {}),
+        pairs={k: v | {"engage_time_s": since(v["engage_time_s"])} for k, v in d["pairs"].items()},
+        noncompliant=[v | {"time_s": since(v["time_s"])} for v in d["noncompliant"]],
     )
 
 
@@ -261,6 +265,8 @@ def _loop_fields(d: dict) -> dict:
         "states",
         "link",
         "errors",
+        "pairs",
+        "noncompliant",
     )
     return {k: d[k] for k in keys}
 
@@ -330,6 +336,7 @@ def run_advisor(
             s.min_believed_range_m if math.isfinite(s.min_believed_range_m) else None
         ),
         refusals=d["refusals"],
+        vehicles=sorted(config.vehicles),
     )
 
 
@@ -372,6 +379,9 @@ def evaluate(
     req = rows[0].required_miss_m if rows else math.nan
     below = sum(1 for r in rows if r.achieved_miss_m < req)
     pct = (lambda q: float(np.percentile(ratio, q))) if ratio.size else (lambda q: None)
+    judged = [r for r in rows if r.noncompliant and r.noncompliant[0].get("best_available_m")]
+    vs_best = np.array([r.achieved_miss_m / r.noncompliant[0]["best_available_m"] for r in judged])
+    bq = (lambda q: float(np.percentile(vs_best, q))) if vs_best.size else (lambda q: None)
     return EvalResult(
         n=n,
         faults=faults,
@@ -382,4 +392,6 @@ def evaluate(
         stale_commands=sum(r.stale_commands for r in rows),
         switches=sum(r.switches for r in rows),
         runs=rows,
+        noncompliant=len(judged),
+        achieved_over_best_available=RatioQuantiles(bq(0), bq(5), bq(50), bq(95), bq(100)),
     )

@@ -18,6 +18,7 @@ NAMES: tuple[str, ...] = (
     "quad_switch",
     "tie_break",
     "near_triple",
+    "intruder",
 )
 #: The named scenarios of more than two vehicles (system ids 1 to N), listed after ``NAMES``
 #: by the simulator's ``--list``. Apart from ``NAMES`` because the advisor's ``demo`` and

@@ -80,6 +80,7 @@ class Scenario:
     starts: tuple[Start, ...]
     duration_s: float = 90.0
     expect_strategy: str | None = None  # the paper's rule, where the scenario is built on it
+    uncontrolled: tuple[int, ...] = ()  # ``controlled = false`` in its airframe file
 
     def __post_init__(self) -> None:
         ids = [s.sysid for s in self.starts]
@@ -87,8 +88,16 @@ class Scenario:
             raise ValueError(f"scenario {self.name}: two or more distinct system ids, got {ids}")
 
     def airframe_toml(self) -> str:
-        """The advisor's airframe file for this scenario: the packaged defaults and its pair."""
-        return default_file_text({s.sysid: s.airframe for s in self.starts})
+        """The advisor's airframe file for this scenario: the packaged defaults and its
+        vehicles, those it may not command marked ``controlled = false``."""
+        text = default_file_text({s.sysid: s.airframe for s in self.starts})
+        for s in self.starts:
+            if s.sysid in self.uncontrolled:
+                line = f'{s.sysid} = "{s.airframe}"'
+                text = text.replace(
+                    line, f'{s.sysid} = {{ airframe = "{s.airframe}", controlled = false }}'
+                )
+        return text
 
     def config(self) -> Config:
         """The advisor's configuration for this scenario (its airframe file, parsed by the
@@ -202,6 +211,16 @@ _TS, _FQ = "trainer", "surveyor"
 _BUILDERS: dict[str, Callable[[], Scenario]] = {
     "head_on": lambda: _meeting(
         "head_on", "trainer and surveyor head-on, 12 m apart", _TS, _FQ, 180.0, 18.0, 18.0
+    ),
+    "intruder": lambda: _meeting(
+        "intruder",
+        "head_on with the surveyor not controlled (controlled = false): the trainer turns alone",
+        _TS,
+        _FQ,
+        180.0,
+        18.0,
+        18.0,
+        uncontrolled=(2,),
     ),
     "crossing_90": lambda: _meeting(
         "crossing_90", "trainer and surveyor crossing at 90°", _TS, _FQ, 90.0, 18.0, 18.0

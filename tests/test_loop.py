@@ -16,7 +16,7 @@ import pytest
 from link.mavlink import mavutil
 from pairadvisor import runs
 from pairadvisor.loop import AdvisoryLoop
-from sim.options import NAMES
+from sim.options import MANY_NAMES, NAMES
 from sim.scenarios import get
 
 from rig import (
@@ -238,7 +238,7 @@ def test_eval_runs_random_encounters():
 
 def test_demo_cli(tmp_path):
     p = cli("demo", "--list")
-    assert p.stdout.split() == list(NAMES)
+    assert p.stdout.split() == [*NAMES, *MANY_NAMES]
     p = cli("demo", "--scenario", "tie_break", "--fast", "--json", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)

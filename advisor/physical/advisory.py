@@ -305,6 +305,8 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         if step.switch is not None:
             self.strategy, reason, events = step.switch.strategy, step.switch.reason, ("switch",)
             self.switches += 1
+            for t, sense in zip(tracks, (self.strategy.sigma1, self.strategy.sigma2), strict=True):
+                self.monitor.command(t, sense, now_s, mode_change=False)
         if step.outside:
             reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.25, 4]"
         return self._resolution(
@@ -333,6 +335,9 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         plan = plan_due(o) if self.straight_sysid is None else None
         if plan is not None:
             self.straight_sysid = plan.sysid
+            for t in tracks:
+                if t.sysid == plan.sysid:  # no turn to check from here
+                    self.monitor.command(t, 0, now_s, mode_change=False)
             events = (*events, "straight_flight")
             reason += f"; vehicle {plan.sysid} (the slower) now flies straight"
         return self._answer(

@@ -11,12 +11,15 @@ once flown unless another beats it by more than the switch margin (no flip-flop)
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from .airframes import AlertSettings
 from .commands import Command
 from .encounter import Track
 from .one_sided import one_sided
+from .roll_in import profile
+from .third_party import track_miss_m
 
 SENSE_WORDS = {1: "RIGHT", -1: "LEFT", 0: "STRAIGHT"}
 SENSE_LETTERS = {1: "R", -1: "L", 0: "S"}
@@ -66,9 +69,18 @@ def _worse(a: tuple, b: tuple) -> tuple[float | None, float | None]:
     return a if a[0] <= b[0] else b
 
 
-def robust_alone(own: Track, partner: Track, tie_tol_m: float) -> Alone:
+def robust_alone(
+    own: Track,
+    partner: Track,
+    tie_tol_m: float,
+    thirds: Sequence[Track] = (),
+    settings: AlertSettings | None = None,
+) -> Alone:
     """The best sense for ``own`` alone against ``partner`` (module docstring); both tracks at
-    the same instant (m, rad, s)."""
+    the same instant (m, rad, s). With ``thirds`` (other vehicles at that instant, dead-reckoned
+    along their turns or planned ones) and the ``settings``, each sense's miss is the smaller
+    of its miss against the partner and its path's against every third vehicle
+    (``third_party.track_miss_m``)."""
     held = one_sided(own, partner, partner.turn_rate, tie_tol_m=tie_tol_m)
     straight = (
         held if partner.turn_rate == 0.0 else one_sided(own, partner, 0.0, tie_tol_m=tie_tol_m)
@@ -77,6 +89,12 @@ def robust_alone(own: Track, partner: Track, tie_tol_m: float) -> Alone:
         s: _worse(held.by_sense.get(s, (None, None)), straight.by_sense.get(s, (None, None)))
         for s in (1, -1, 0)
     }
+    if thirds and settings is not None:
+        for s, (m, t) in by_sense.items():
+            if m is None:
+                continue
+            prof = profile(own.airframe, own.speed_mps, own.turn_rate, s, 0.0)
+            by_sense[s] = (min(m, track_miss_m(own, prof, t, thirds, settings)), t)
     best, miss, time = _paper_rule(by_sense, tie_tol_m)
     return Alone(own.sysid, partner.sysid, best, miss, time, by_sense)
 

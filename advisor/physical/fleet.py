@@ -15,6 +15,7 @@ Pure: no I/O, no clock of its own. With two vehicles it is exactly the one pair'
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -62,6 +63,15 @@ class FleetAdvisory:
         )
 
 
+def _as_commanded(state: VehicleState, cmd: Command | None) -> VehicleState:
+    """``state`` turning as ``cmd`` says (its bank or yaw rate), or as it is without one."""
+    if cmd is None:
+        return state
+    if cmd.kind == "bank":
+        return dataclasses.replace(state, roll_rad=cmd.value)
+    return dataclasses.replace(state, yaw_rate_rps=cmd.value)
+
+
 class Fleet:
     """One advisor per pair of ``config``'s vehicles (module docstring)."""
 
@@ -92,7 +102,7 @@ class Fleet:
         pairs: dict[PairId, Advisory] = {}
         commands: dict[int, Command] = {}
         for p in order:
-            adv = self._update_pair(p, states, now_s, conduct, owners)
+            adv = self._update_pair(p, states, now_s, conduct, owners, commands)
             pairs[p] = adv
             for sysid, cmd in adv.commands.items():
                 if owners.get(sysid) == p:
@@ -100,12 +110,14 @@ class Fleet:
         state = max((a.state for a in pairs.values()), key=SEVERITY.get, default=AlertState.CLEAR)
         return FleetAdvisory(now_s, state, pairs, order, commands, owners)
 
-    def _update_pair(self, p: PairId, states, now_s, conduct, owners: dict) -> Advisory:
+    def _update_pair(self, p: PairId, states, now_s, conduct, owners: dict, planned) -> Advisory:
         """One pair's advisory, the vehicles owned by a more urgent pair not commandable; its
-        own resolution's vehicles then owned by it."""
+        own resolution's vehicles then owned by it. The third vehicles go to it as their
+        states, those commanded this cycle (``planned``, by system id) turning as commanded:
+        a new resolution is screened against where they are being sent."""
         advisor = self.advisors[p]
         taken = frozenset(v for v in p if v in owners)
-        others = [s for k, s in sorted(states.items()) if k not in p]
+        others = [_as_commanded(s, planned.get(k)) for k, s in sorted(states.items()) if k not in p]
         adv = advisor.update(
             [states[p[0]], states[p[1]]], now_s, conduct=conduct, uncontrolled=taken, others=others
         )

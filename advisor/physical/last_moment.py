@@ -7,7 +7,7 @@ wait that is too late; bisection then narrows it to ``TOLERANCE_S``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from ..synthesis.strategies import Strategy
@@ -50,12 +50,21 @@ def commanded_at(
     return pair, by_strategy, best
 
 
-def alone_at(ref: Track, other: Track, t_eff: float, sysid: int, tie_tol_m: float) -> Alone:
+def alone_at(
+    ref: Track,
+    other: Track,
+    t_eff: float,
+    sysid: int,
+    tie_tol_m: float,
+    thirds: Sequence[Track] = (),
+    settings: AlertSettings | None = None,
+) -> Alone:
     """``alone.robust_alone`` for vehicle ``sysid`` (one of the two) maneuvering alone when
-    its command takes effect at ``t_eff`` (s): the tracks dead-reckoned there first."""
+    its command takes effect at ``t_eff`` (s): the tracks dead-reckoned there first; with
+    ``thirds`` (at ``t_eff``) and ``settings`` its paths kept clear of them too."""
     a, b = pair_at(ref, other, t_eff)
     own, partner = (a, b) if a.sysid == sysid else (b, a)
-    return robust_alone(own, partner, tie_tol_m)
+    return robust_alone(own, partner, tie_tol_m, thirds, settings)
 
 
 def last_moment(

@@ -14,6 +14,7 @@ from .answer import Advisory
 from .compliance import Noncompliance
 from .detection import Detection
 from .last_moment import alone_at
+from .third_party import thirds_at
 from .tracks import Pair
 
 
@@ -60,7 +61,9 @@ class OneSidedSteps:
             why += f"; V{own_id} does not comply either, its command stands"
         own = next(t for t in tracks if t.sysid == own_id)
         partner = next(t for t in tracks if t.sysid != own_id)
-        plan = alone_at(*tracks, now_s + settings.latency_s, own_id, settings.tie_tol_m)
+        t_eff = now_s + settings.latency_s
+        thirds = thirds_at(self.others, self.plane, self.config, t_eff) if self.others else ()
+        plan = alone_at(*tracks, t_eff, own_id, settings.tie_tol_m, thirds, settings)
         current = None if self.alone is None else self.alone.sense
         plan = hold_alone(current, plan, settings.switch_margin_m)
         if current is not None and plan.sense != current:

@@ -61,19 +61,34 @@ def third_party_miss_m(
     σ1, ``other`` σ2, from the tracks' common time, until ``outcome``'s predicted closest
     approach, then straight) and any of ``thirds`` (tracks at the same time) over
     ``settings.look_ahead_s``; ``math.inf`` without third vehicles in reach."""
+    t_end = outcome.predicted_time_s
+    return min(
+        track_miss_m(track, _profile(track, sigma, outcome.straight, None), t_end, thirds, settings)
+        for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2))
+    )
+
+
+def track_miss_m(
+    track: Track,
+    prof: RateProfile,
+    t_end_s: float | None,
+    thirds: Sequence[Track],
+    settings: AlertSettings,
+) -> float:
+    """The smallest horizontal separation (m) over ``settings.look_ahead_s`` between ``track``
+    flying the rate profile ``prof`` until ``t_end_s`` (s; None: throughout), then straight,
+    and the ``thirds`` dead-reckoned along their turns (all at the track's time);
+    ``math.inf`` without third vehicles in reach (vertically separated ones do not count)."""
     horizon = settings.look_ahead_s
     t = np.arange(0.0, horizon + STEP_S, STEP_S)
-    t_end = outcome.predicted_time_s if outcome.predicted_time_s is not None else horizon
+    n, e = fly(track, _until(prof, horizon if t_end_s is None else t_end_s), t)
     best = math.inf
-    for track, sigma in ((ref, strategy.sigma1), (other, strategy.sigma2)):
-        prof = _until(_profile(track, sigma, outcome.straight, None), t_end)
-        n, e = fly(track, prof, t)
-        for third in thirds:
-            dz = abs(third.alt_m - track.alt_m)
-            if dz >= settings.vertical_separation_m and third.climb_mps == track.climb_mps:
-                continue
-            tn, te = fly(third, RateProfile((math.inf,), (third.turn_rate,)), t)
-            best = min(best, float(np.min(np.hypot(n - tn, e - te))))
+    for third in thirds:
+        dz = abs(third.alt_m - track.alt_m)
+        if dz >= settings.vertical_separation_m and third.climb_mps == track.climb_mps:
+            continue
+        tn, te = fly(third, RateProfile((math.inf,), (third.turn_rate,)), t)
+        best = min(best, float(np.min(np.hypot(n - tn, e - te))))
     return best
 
 
@@ -130,11 +145,20 @@ def screen_states(
     withholding the advisory): the outcomes to choose among and the note."""
     if not others:
         return by_strategy, ""
+    thirds = thirds_at(others, plane, config, t_eff)
+    out, _, note = screen(*pair_at(*tracks, t_eff), by_strategy, thirds, config.alerting)
+    return out, note
+
+
+def thirds_at(
+    others: Sequence[VehicleState], plane: TangentPlane, config: Config, t_s: float
+) -> list[Track]:
+    """The third vehicles' states as tracks dead-reckoned to ``t_s`` (s); one with bad data is
+    left out (it must not withhold the advisory)."""
     thirds = []
     for st in others:
         try:
-            thirds.append(to_track(st, plane, config.airframe_of(st.sysid)).at(t_eff))
+            thirds.append(to_track(st, plane, config.airframe_of(st.sysid)).at(t_s))
         except AdvisorError:
             continue
-    out, _, note = screen(*pair_at(*tracks, t_eff), by_strategy, thirds, config.alerting)
-    return out, note
+    return thirds

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from sim.options import NAMES
+from sim.options import MANY_NAMES, NAMES
 from sim.options import add_arguments as sim_arguments
 
 from .output import (
@@ -158,7 +158,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     ``--list``, or ``--synthesis``). Returns the exit status; raises ``AdvisorError`` when the
     run fails."""
     if args.list and not args.sitl:
-        out.write("\n".join(NAMES) + "\n")
+        out.write("\n".join((*NAMES, *MANY_NAMES)) + "\n")
         return 0
     if args.synthesis:
         return demo_figures(out, as_json=args.json)
@@ -236,8 +236,10 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from .. import runs
 
     config = load_config(args.airframes)
-    if not 1 <= len(args.connect) <= 2:
-        raise AdvisorError("give --connect once (both vehicles) or twice (one each)")
+    if not 1 <= len(args.connect) <= max(2, len(config.vehicles)):
+        raise AdvisorError(
+            "give --connect once (every vehicle, e.g. through a router) or once per vehicle"
+        )
     try:
         r = runs.run_advisor(
             config,

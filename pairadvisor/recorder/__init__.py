@@ -32,6 +32,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from advisor.physical.advisory import Advisory, AlertState
+from advisor.physical.fleet import FleetAdvisory
 from advisor.physical.paths import strategy_paths, switch_position
 
 from .plane import (
@@ -52,6 +53,7 @@ STATE_CODE = {
     AlertState.CLEAR_OF_CONFLICT: 3,
 }
 VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
+OTHER_COLOR = (180, 180, 180)  # a vehicle outside the most urgent pair
 TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
 DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
 DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
@@ -163,7 +165,8 @@ class Recorder:
             rec.log("link/malformed", rr.Scalars(link.malformed))
             rec.log("link/foreign", rr.Scalars(link.foreign))
         for e in adv.events:
-            level = "WARN" if e in ("engage", "switch", "tie-break", "stale") else "INFO"
+            warn = ("engage", "switch", "tie-break", "stale", "non_compliant", "third_party")
+            level = "WARN" if e in warn else "INFO"
             rec.log("events", rr.TextLog(f"{e}: {adv.reason}", level=level))
         if adv.stale and not self._stale and "stale" not in adv.events:
             rec.log("events", rr.TextLog(f"stale data: {adv.reason}", level="WARN"))
@@ -274,6 +277,12 @@ class Recorder:
                 rec.log(f"advisory/ideal/{s.value}", rr.Scalars(o.ideal_miss_m))
         if adv.predicted_miss_m is not None:
             rec.log("advisory/miss/chosen", rr.Scalars(adv.predicted_miss_m))
+        chosen = adv.outcomes.get(adv.strategy) if adv.strategy is not None else None
+        if chosen is not None and chosen.miss_partner_straight_m is not None:
+            # issue 11: what the chosen strategy leaves if the partner does nothing
+            rec.log("advisory/miss/partner_straight", rr.Scalars(chosen.miss_partner_straight_m))
+        if adv.alone is not None and adv.alone.miss_m is not None:
+            rec.log("advisory/miss/one_sided", rr.Scalars(adv.alone.miss_m))
         for name, v in (
             ("range", adv.range_m),
             ("time/to_cpa", adv.time_to_cpa_s),
@@ -293,6 +302,30 @@ class Recorder:
             flown = st.roll_rad if st.roll_rad is not None else st.yaw_rate_rps
             if flown is not None:
                 rec.log(f"{base}/flown", rr.Scalars(math.degrees(flown)))
+
+    def fleet(self, fleet: FleetAdvisory) -> None:
+        """Every pair's alerting state and range (``pairs/A-B/…``), its events, and the
+        vehicles outside the most urgent pair on the map (more than two vehicles)."""
+        rec, primary = self.rec, fleet.primary
+        seen = {t.sysid for t in (primary.tracks if primary is not None else ())}
+        for p in fleet.order:
+            adv = fleet.pairs[p]
+            base = f"pairs/{p[0]}-{p[1]}"
+            rec.log(f"{base}/state", rr.Scalars(STATE_CODE[adv.state]))
+            if adv.range_m is not None and math.isfinite(adv.range_m):
+                rec.log(f"{base}/range", rr.Scalars(adv.range_m))
+            if adv is not primary:
+                for e in adv.events:
+                    rec.log("events", rr.TextLog(f"{p[0]}-{p[1]} {e}: {adv.reason}", level="WARN"))
+            for tr in adv.tracks:
+                if tr.sysid in seen:
+                    continue
+                seen.add(tr.sysid)
+                pt = [tr.east_m, -tr.north_m]
+                rec.log(
+                    f"world/vehicle{tr.sysid}",
+                    rr.Points2D([pt], labels=[str(tr.sysid)], colors=[OTHER_COLOR], radii=[2.5]),
+                )
 
     def close(self) -> None:
         """Flush everything to the file (and viewer) and end the recording."""
