@@ -1,0 +1,69 @@
+"""Issue 11 in closed loop: partners that do not comply, a vehicle that may not be commanded,
+and more than two vehicles, each a lockstep run over real UDP against the simulator (its own
+truth: ``achieved_miss_m`` and every pair's ``pair_min_separation_m`` come from its physics).
+
+Against the numbers before (issue 11's measurements on ``tie_break``: vehicle 1 refusing GUIDED
+passed 39.4 m with no re-plan and no trace but a summary line; a partner that does not turn
+went unnoticed; with three vehicles only the pair (1, 2) was advised): each fault is now named
+with its reason within about a second of the command, the compliant vehicle re-plans alone,
+and the miss achieved is at least the best one-sided miss available at that moment (the
+re-plan's worse case over the partner holding its turn or flying straight)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pairadvisor.runs import simulate
+
+REQUIRED_M = 50.0
+
+
+@pytest.mark.parametrize(
+    ("faults", "who", "kind", "within_s"),
+    [
+        ("1.refuse_guided", 1, "refused", 0.5),  # COMMAND_ACK DENIED: at the first cycle
+        ("2.no_turn", 2, "not_flown", 1.3),  # accepts GUIDED, flies straight on
+        ("2.wrong_way", 2, "wrong_way", 1.3),  # flies the mirror of its command
+    ],
+)
+def test_a_partner_that_does_not_comply_is_named_and_the_other_replans(faults, who, kind, within_s):
+    r = simulate("tie_break", fast=True, faults=faults, record=False)
+    assert r.noncompliant, f"{faults}: nothing noticed"
+    v = r.noncompliant[0]
+    assert v["sysid"] == who and v["kind"] == kind, v
+    assert v["after_s"] <= within_s, v
+    other = 3 - who
+    assert v["one_sided"].startswith(f"V{other} ")
+    # what it achieves against the best it could still do alone when it found out
+    assert r.achieved_miss_m >= 0.97 * v["best_available_m"], (r.achieved_miss_m, v)
+    assert "PA" not in v["reason"]
+
+
+def test_no_fault_no_verdict():
+    r = simulate("tie_break", fast=True, record=False)
+    assert r.noncompliant == [] and r.strategy == "LL"
+
+
+def test_a_vehicle_not_controlled_is_never_commanded():
+    """``intruder``: head_on with vehicle 2 ``controlled = false``: vehicle 1 turns alone,
+    vehicle 2 stays in AUTO (10) throughout, and the pair passes beyond the required miss."""
+    r = simulate("intruder", fast=True, record=False)
+    assert r.strategy.startswith("V1 ") and r.strategy.endswith(" alone")
+    assert r.link["vehicles"]["2"]["mode"] == 10
+    assert r.pairs["1-2"]["strategy"] == r.strategy
+    assert r.achieved_miss_m >= REQUIRED_M
+
+
+@pytest.mark.parametrize("name", ["three_way", "third_party", "four_way"])
+def test_more_than_two_vehicles_keep_every_pair_apart(name):
+    """Every pair is checked; the most urgent resolves cooperatively, a vehicle already
+    resolving is an intruder to the others, and no plan is taken whose paths run into a third
+    vehicle. Flying straight each scenario has a pair below 12 m; the whole run's smallest
+    separation over all pairs is above the required miss."""
+    r = simulate(name, fast=True, record=False)
+    n = {"three_way": 3, "third_party": 3, "four_way": 4}[name]
+    assert r.vehicles == list(range(1, n + 1))
+    assert len(r.pair_min_separation_m) == n * (n - 1) // 2
+    assert r.min_separation_m == min(r.pair_min_separation_m.values())
+    assert r.min_separation_m >= REQUIRED_M, r.pair_min_separation_m
+    assert r.pairs, "nothing engaged"
