@@ -268,7 +268,7 @@ class PairLink:
         self._send_mode(sysid, mode)
 
     def mode_refusal(self, sysid: int) -> str | None:
-        """The vehicle's refusal of the latest mode change, in words (its COMMAND_ACK result,
+        """Vehicle ``sysid``'s refusal of the latest mode change, in words (its COMMAND_ACK result,
         or no answer after ``MODE_RETRIES`` tries), or None: data for the advisor, which
         judges what it means."""
         req = self.modes.get(sysid)

@@ -77,7 +77,8 @@ def robust_alone(
     settings: AlertSettings | None = None,
 ) -> Alone:
     """The best sense for ``own`` alone against ``partner`` (module docstring); both tracks at
-    the same instant (m, rad, s). With ``thirds`` (other vehicles at that instant, dead-reckoned
+    the same instant (m, rad, s); ``tie_tol_m``: misses within this (m) tie, the shorter
+    maneuver wins. With ``thirds`` (other vehicles at that instant, dead-reckoned
     along their turns or planned ones) and the ``settings``, each sense's miss is the smaller
     of its miss against the partner and its path's against every third vehicle
     (``third_party.track_miss_m``)."""
@@ -124,7 +125,8 @@ def hold_alone(current: int | None, plan: Alone, switch_margin_m: float) -> Alon
 def alone_commands(
     own: Track, sense: int | None, partner: Track | None = None
 ) -> dict[int, Command]:
-    """The maneuvering vehicle's command for ``sense`` (its airframe's limit, + right; straight
+    """The maneuvering vehicle ``own``'s (its track) command for ``sense`` (its airframe's
+    limit, + right; straight
     when None), and, when given, wings level / yaw rate 0 for the ``partner`` (a vehicle in
     GUIDED that does not fly its turn is at least not left loitering)."""
     af = own.airframe

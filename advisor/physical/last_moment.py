@@ -59,8 +59,9 @@ def alone_at(
     thirds: Sequence[Track] = (),
     settings: AlertSettings | None = None,
 ) -> Alone:
-    """``alone.robust_alone`` for vehicle ``sysid`` (one of the two) maneuvering alone when
-    its command takes effect at ``t_eff`` (s): the tracks dead-reckoned there first; with
+    """``alone.robust_alone`` for vehicle ``sysid`` (one of the two tracks ``ref`` and
+    ``other``) maneuvering alone when its command takes effect at ``t_eff`` (s), misses within
+    ``tie_tol_m`` (m) tied: the tracks dead-reckoned there first; with
     ``thirds`` (at ``t_eff``) and ``settings`` its paths kept clear of them too."""
     a, b = pair_at(ref, other, t_eff)
     own, partner = (a, b) if a.sysid == sysid else (b, a)

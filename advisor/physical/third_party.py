@@ -100,7 +100,9 @@ def screen(
     settings: AlertSettings,
 ) -> tuple[dict[Strategy, Outcome], dict[Strategy, float], str]:
     """The outcomes to choose among, every admissible strategy's third-party miss (m), and a
-    note for the reason ("" when nothing was set aside). Strategies whose paths come closer
+    note for the reason ("" when nothing was set aside), for the pair ``ref`` and ``other``
+    (tracks at one time) with every strategy's outcome ``by_strategy``, the ``thirds`` (tracks
+    at that time) and the alerting ``settings``. Strategies whose paths come closer
     than ``required_miss_m`` to a third vehicle are made inadmissible for the choice; when
     that leaves none, each keeps as its predicted miss the smaller of its own and its
     third-party miss (module docstring)."""
@@ -140,9 +142,11 @@ def screen_states(
     plane: TangentPlane,
     config: Config,
 ) -> tuple[Mapping[Strategy, Outcome], str]:
-    """``screen`` at the moment ``t_eff`` (s) the pair's command takes effect, the third
-    vehicles given by their states (``others``; one with bad data is left out rather than
-    withholding the advisory): the outcomes to choose among and the note."""
+    """``screen`` at the moment ``t_eff`` (s) the pair's command takes effect, the pair's
+    ``tracks`` and their outcomes ``by_strategy``, the third vehicles given by their states
+    (``others``; one with bad data is left out rather than withholding the advisory) put in
+    the tangent ``plane`` with the airframes of ``config``: the outcomes to choose among and
+    the note."""
     if not others:
         return by_strategy, ""
     thirds = thirds_at(others, plane, config, t_eff)
@@ -153,8 +157,9 @@ def screen_states(
 def thirds_at(
     others: Sequence[VehicleState], plane: TangentPlane, config: Config, t_s: float
 ) -> list[Track]:
-    """The third vehicles' states as tracks dead-reckoned to ``t_s`` (s); one with bad data is
-    left out (it must not withhold the advisory)."""
+    """The third vehicles' states ``others`` as tracks in the tangent ``plane`` (airframes
+    from ``config``), dead-reckoned to ``t_s`` (s); one with bad data is left out (it must not
+    withhold the advisory)."""
     thirds = []
     for st in others:
         try:

@@ -304,8 +304,9 @@ class Recorder:
                 rec.log(f"{base}/flown", rr.Scalars(math.degrees(flown)))
 
     def fleet(self, fleet: FleetAdvisory) -> None:
-        """Every pair's alerting state and range (``pairs/A-B/…``), its events, and the
-        vehicles outside the most urgent pair on the map (more than two vehicles)."""
+        """From the ``fleet`` advisory: every pair's alerting state and range
+        (``pairs/A-B/…``), its events, and the vehicles outside the most urgent pair on the map
+        (more than two vehicles)."""
         rec, primary = self.rec, fleet.primary
         seen = {t.sysid for t in (primary.tracks if primary is not None else ())}
         for p in fleet.order:
