@@ -87,7 +87,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.recorder = recorder
         self.summary = LoopSummary()
         self.previous_modes: dict[int, int] = {}
-        self.switched: set[int] = set()  # the vehicles switched to GUIDED at engagement
+        self.switched: dict[int, tuple[int, int]] = {}  # switched to GUIDED: by which pair
         self.refused: dict[int, str | None] = {}  # why a vehicle is not commanded, by id
         self.withheld: dict[int, int] = {}  # commands not sent to it for that reason, by id
         self._last_state: AlertState | None = None  # the fleet's (the most severe pair's)
@@ -171,7 +171,7 @@ class AdvisoryLoop(Announcing, ModeControl):
     def _act(self, pair, adv: Advisory, now: float, by_id) -> None:
         """Carry out one pair's advisory: mode changes and announcements."""
         if "engage" in adv.events:
-            self._engage(adv, now, by_id)
+            self._engage(adv, now, by_id, pair)
             key = f"{pair[0]}-{pair[1]}"
             first = self.summary.pairs.setdefault(
                 key,
@@ -197,7 +197,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         if (adv.state in CONFLICT and changed) or (was in CONFLICT and adv.state not in CONFLICT):
             self._collision(adv, by_id)  # a new threat level, or the threat cleared
         if "release" in adv.events:
-            self._release(adv, now, by_id)
+            self._release(adv, now, by_id, pair)
 
     def _send_commands(self, fleet: FleetAdvisory, now: float, states) -> None:
         """Each vehicle's one command this cycle (from the pair that owns it), never from

@@ -21,9 +21,9 @@ from .announcements import engage_text, release_text
 class ModeControl:
     """Mode changes and refusals of ``loop.AdvisoryLoop`` (module docstring)."""
 
-    def _engage(self, adv: Advisory, now: float, by_id) -> None:
+    def _engage(self, adv: Advisory, now: float, by_id, pair) -> None:
         """The advisory's commanded vehicles to GUIDED (the number of their configured kind),
-        modes noted."""
+        modes noted, each marked as taken by ``pair``."""
         link, s = self.link, self.summary
         s.engagements += 1
         if s.engagements == 1:  # the summary describes the encounter's first resolution
@@ -43,23 +43,25 @@ class ModeControl:
             if v.custom_mode is not None:
                 self.previous_modes[sysid] = v.custom_mode
             link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
-            self.switched.add(sysid)
+            self.switched[sysid] = pair
         link.announce(engage_text(adv), Severity.WARNING)
 
-    def _release(self, adv: Advisory, now: float, by_id) -> None:
-        """The recovery action for the pair's vehicles taken at engagement: the previous
-        mode, AUTO (of the configured kind), or stay."""
+    def _release(self, adv: Advisory, now: float, by_id, pair) -> None:
+        """The recovery action for the vehicles ``pair`` took at its engagement: the previous
+        mode, AUTO (of the configured kind), or stay. A vehicle another pair took is left to it
+        (four_way: a one-sided pair's release sent the quad another pair was turning back to
+        AUTO, and it turned away from its command)."""
         if self.summary.release_time_s is None:
             self.summary.release_time_s = now
         rec = adv.recovery or Recovery.PREVIOUS_MODE
         for sysid in by_id:
-            if sysid not in self.switched:
-                continue  # never taken: nothing to give back
+            if self.switched.get(sysid) != pair:
+                continue  # never taken by this pair: nothing to give back
             if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
                 self.link.set_mode(sysid, self.previous_modes[sysid])
             elif rec is Recovery.RESUME_MISSION:
                 self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
-            self.switched.discard(sysid)
+            del self.switched[sysid]
         self.link.announce(release_text(rec))
 
     def _refusal(self, sysid: int) -> str | None:

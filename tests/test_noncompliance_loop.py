@@ -67,3 +67,6 @@ def test_more_than_two_vehicles_keep_every_pair_apart(name):
     assert r.min_separation_m == min(r.pair_min_separation_m.values())
     assert r.min_separation_m >= REQUIRED_M, r.pair_min_separation_m
     assert r.pairs, "nothing engaged"
+    # every simulated vehicle flies its commands: no verdict (four_way once had one, rightly:
+    # a one-sided pair's release sent the quad another pair was turning back to AUTO)
+    assert r.noncompliant == []
