@@ -62,7 +62,7 @@ class PairRun:
     slots: int = 0  # cycle instants, advised or not
 
     def __post_init__(self):
-        self.advisor = Advisor(self.config)
+        self.advisor = Advisor(self.config, judge_compliance=False)  # the advice was not sent
 
     def step(self, t: float, log_t: float, states: dict, link: LinkStats) -> None:
         """One cycle at advisor time ``t`` and log time ``log_t`` (s) with the vehicles'

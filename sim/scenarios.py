@@ -212,16 +212,6 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
     "head_on": lambda: _meeting(
         "head_on", "trainer and surveyor head-on, 12 m apart", _TS, _FQ, 180.0, 18.0, 18.0
     ),
-    "intruder": lambda: _meeting(
-        "intruder",
-        "head_on with the surveyor not controlled (controlled = false): the trainer turns alone",
-        _TS,
-        _FQ,
-        180.0,
-        18.0,
-        18.0,
-        uncontrolled=(2,),
-    ),
     "crossing_90": lambda: _meeting(
         "crossing_90", "trainer and surveyor crossing at 90°", _TS, _FQ, 90.0, 18.0, 18.0
     ),
@@ -290,6 +280,16 @@ _BUILDERS: dict[str, Callable[[], Scenario]] = {
         145.0,
         triple=True,
         duration_s=60.0,
+    ),
+    "intruder": lambda: _meeting(
+        "intruder",
+        "head_on with the surveyor not controlled (controlled = false): the trainer turns alone",
+        _TS,
+        _FQ,
+        180.0,
+        18.0,
+        18.0,
+        uncontrolled=(2,),
     ),
 }
 

@@ -83,9 +83,13 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
     """Holds the alerting state between updates. Pure: no I/O, no clock of its own.
 
     ``config``: the airframes, the vehicles and the alerting settings; ``reference_sysid``:
-    the paper's vehicle 1 (default: the smaller system id)."""
+    the paper's vehicle 1 (default: the smaller system id); ``judge_compliance``: False where
+    the advice is not flown (``replay``: the vehicles never received it), so that no vehicle
+    is judged for not flying it."""
 
-    def __init__(self, config: Config, *, reference_sysid: int | None = None):
+    def __init__(
+        self, config: Config, *, reference_sysid: int | None = None, judge_compliance: bool = True
+    ):
         self.config = config
         self.settings = config.alerting
         self.reference_sysid = reference_sysid
@@ -100,7 +104,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self.straight_sysid: int | None = None  # the vehicle the plan has sent straight
         self.stale_onset = False  # the last update was on stale data
         self.conflict_at: float | None = None  # the last time a conflict was seen (or possible)
-        self.monitor = ComplianceMonitor(self.settings.latency_s)
+        self.monitor = ComplianceMonitor(self.settings.latency_s, enabled=judge_compliance)
         self.alone = None  # the one-sided plan in force (``alone.Alone``), while in resolution
         self.commanded: tuple[int, ...] = ()  # the vehicles this resolution commands
         self.uncontrolled: frozenset[int] = config.uncontrolled
@@ -260,7 +264,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self._straight_since = None
         self.straight_sysid = None
         self.alone = None
-        self.monitor = ComplianceMonitor(self.settings.latency_s)
+        self.monitor = ComplianceMonitor(self.settings.latency_s, enabled=self.monitor.enabled)
 
     def _in_resolution(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
         """In resolution: release (step 7), or hold the committed strategy or switch (step 6)."""

@@ -89,9 +89,10 @@ class _Watch:
 @dataclass
 class ComplianceMonitor:
     """Watches the vehicles of one resolution (module docstring). ``latency_s``: from a
-    command sent to its effect (s), as the advisory assumes."""
+    command sent to its effect (s), as the advisory assumes; ``enabled``: False, no verdict."""
 
     latency_s: float
+    enabled: bool = True  # False: never a verdict (the advice is not flown, e.g. a replay)
     watches: dict[int, _Watch] = field(default_factory=dict)
     verdicts: dict[int, Noncompliance] = field(default_factory=dict)
 
@@ -128,6 +129,8 @@ class ComplianceMonitor:
         stale now. A ``link_lost`` verdict is lifted once the vehicle's telemetry is fresh
         again (its partner keeps the one-sided plan; the vehicle back is told to fly straight,
         one of the motions that plan allows for)."""
+        if not self.enabled:
+            return None
         for sysid in [k for k, v in self.verdicts.items() if v.kind == "link_lost"]:
             if sysid not in stale and sysid in tracks:
                 del self.verdicts[sysid]

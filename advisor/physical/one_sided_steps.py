@@ -9,6 +9,7 @@ one-sided plan (``alone``) each cycle, with hysteresis. The advisor's state (``m
 
 from __future__ import annotations
 
+from ..errors import AdvisorError
 from .alone import alone_commands, hold_alone
 from .answer import Advisory
 from .compliance import Noncompliance
@@ -63,7 +64,20 @@ class OneSidedSteps:
         partner = next(t for t in tracks if t.sysid != own_id)
         t_eff = now_s + settings.latency_s
         thirds = thirds_at(self.others, self.plane, self.config, t_eff) if self.others else ()
-        plan = alone_at(*tracks, t_eff, own_id, settings.tie_tol_m, thirds, settings)
+        steer = partner if partner.sysid in self.commanded else None
+        try:
+            plan = alone_at(*tracks, t_eff, own_id, settings.tie_tol_m, thirds, settings)
+        except AdvisorError as e:  # e.g. one of them below the speed of the turn model
+            held = None if self.alone is None else self.alone.sense
+            return self._answer(
+                now_s,
+                tracks=tracks,
+                seen=seen,
+                commands=alone_commands(own, held, steer),  # the last sense stands
+                reason=f"{why}; holding the one-sided turn, no re-plan: {e}",
+                error=str(e),
+                events=events,
+            )
         current = None if self.alone is None else self.alone.sense
         plan = hold_alone(current, plan, settings.switch_margin_m)
         if current is not None and plan.sense != current:
@@ -71,7 +85,6 @@ class OneSidedSteps:
             self.switches += 1
         self.alone = plan
         self.monitor.command(own, plan.sense or 0, now_s, mode_change=False)
-        steer = partner if partner.sysid in self.commanded else None
         cmds = alone_commands(own, plan.sense, steer)
         miss = "none" if plan.miss_m is None else f"{plan.miss_m:.0f} m"
         return self._answer(
