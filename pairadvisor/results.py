@@ -204,11 +204,12 @@ class RatioQuantiles:
 @dataclass(frozen=True)
 class EvalResult:
     """``pairadvisor eval``: ``n`` seeded random encounters with ``faults`` (the option's text,
-    or None), how many ``engaged``, how many ended ``below_required`` (the achieved miss under
-    ``required_miss_m``, m), the quantiles of ``achieved_over_optimal``, the summed
-    ``stale_commands`` and ``switches``, and every encounter in ``runs``; ``noncompliant``
-    the encounters where a partner was found not to comply, and for them the quantiles of the
-    achieved miss over the best one-sided miss available when that was found
+    or None), how many ``engaged`` (of them ``one_sided``: one vehicle resolving alone, no
+    ideal miss, outside ``achieved_over_optimal``), how many ended ``below_required`` (the
+    achieved miss under ``required_miss_m``, m), the quantiles of ``achieved_over_optimal``,
+    the summed ``stale_commands`` and ``switches``, and every encounter in ``runs``;
+    ``noncompliant`` the encounters where a partner was found not to comply, and for them the
+    quantiles of the achieved miss over the best one-sided miss available when that was found
     (``achieved_over_best_available``)."""
 
     n: int
@@ -222,6 +223,7 @@ class EvalResult:
     runs: list[EncounterResult]
     noncompliant: int = 0
     achieved_over_best_available: RatioQuantiles | None = None
+    one_sided: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals and seven keys of each encounter (``refusals`` the
@@ -235,6 +237,7 @@ class EvalResult:
             "achieved_over_optimal": self.achieved_over_optimal.to_dict(),
             "stale_commands": self.stale_commands,
             "switches": self.switches,
+            "one_sided": self.one_sided,
             "noncompliant": self.noncompliant,
             "achieved_over_best_available": (
                 None

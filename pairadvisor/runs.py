@@ -372,10 +372,8 @@ def evaluate(
         progress.write(f"\reval [{bar}] {done}/{n}  eta {eta:4.0f} s")
         progress.flush()
     progress.write("\n")
-    engaged = [r for r in rows if r.ideal_miss_m]
-    ratio = (
-        np.array([r.achieved_miss_m / r.ideal_miss_m for r in engaged]) if engaged else np.array([])
-    )
+    coop = [r for r in rows if r.ideal_miss_m]  # cooperative: the synthesis's ideal miss
+    ratio = np.array([r.achieved_miss_m / r.ideal_miss_m for r in coop]) if coop else np.array([])
     req = rows[0].required_miss_m if rows else math.nan
     below = sum(1 for r in rows if r.achieved_miss_m < req)
     pct = (lambda q: float(np.percentile(ratio, q))) if ratio.size else (lambda q: None)
@@ -385,7 +383,8 @@ def evaluate(
     return EvalResult(
         n=n,
         faults=faults,
-        engaged=len(engaged),
+        engaged=sum(1 for r in rows if r.engagements),
+        one_sided=sum(1 for r in rows if r.engagements and not r.ideal_miss_m),
         below_required=below,
         required_miss_m=req,
         achieved_over_optimal=RatioQuantiles(pct(0), pct(5), pct(50), pct(95), pct(100)),

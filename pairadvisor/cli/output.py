@@ -177,7 +177,10 @@ def print_eval(r: EvalResult, out: TextIO) -> None:
     """``eval``'s summary of ``r`` on ``out``: engagements, achieved/optimal quantiles, misses
     below required."""
     q = r.achieved_over_optimal
-    out.write(f"{r.n} random encounters ({r.engaged} engaged), faults: {r.faults or 'none'}\n")
+    alone = f", {r.one_sided} of them one-sided" if r.one_sided else ""
+    out.write(
+        f"{r.n} random encounters ({r.engaged} engaged{alone}), faults: {r.faults or 'none'}\n"
+    )
     if q.p50 is not None:
         out.write(
             f"achieved / optimal miss: min {q.min:.3f}  p5 {q.p5:.3f}  "
