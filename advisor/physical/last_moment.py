@@ -35,7 +35,7 @@ class LastMoment:
 
 
 def commanded_at(
-    ref: Track, other: Track, t_eff: float, *, family: bool = True
+    ref: Track, other: Track, t_eff: float, *, family: bool = True, alone_misses: bool = True
 ) -> tuple[Nondimensional, dict[Strategy, Outcome], float]:
     """The pair, every strategy's outcome and the largest predicted (roll-in) miss (m; 0 when
     no strategy is admissible) when the command takes effect at ``t_eff`` (s, the advisor's
@@ -43,9 +43,12 @@ def commanded_at(
 
     ``ref`` (the paper's vehicle 1) and ``other``: the two vehicles' ``Track`` (m, rad, s),
     dead-reckoned along their current turns to ``t_eff`` (``pair_at``) before
-    ``outcomes.outcomes`` is evaluated (``family``: with the unequal-speed switches, as there).
+    ``outcomes.outcomes`` is evaluated (``family``: with the unequal-speed switches;
+    ``alone_misses``: with the partner-does-nothing misses, as there).
     Raises ``InvalidInputError`` where ``outcomes`` does."""
-    pair, by_strategy = outcomes(*pair_at(ref, other, t_eff), family=family)
+    pair, by_strategy = outcomes(
+        *pair_at(ref, other, t_eff), family=family, alone_misses=alone_misses
+    )
     best = max((o.predicted_miss_m for o in by_strategy.values() if o.admissible), default=0.0)
     return pair, by_strategy, best
 
@@ -94,10 +97,11 @@ def last_moment(
             return (
                 alone_at(ref, other, t_eff, alone_sysid, settings.tie_tol_m).miss_m or 0.0
             ) >= need
-        # the constant pairs first: the switches cost more and only add where they fall short
-        if commanded_at(ref, other, t_eff, family=False)[2] >= need:
+        # the constant pairs first: the switches cost more and only add where they fall short;
+        # the scan needs only the best miss, not what each vehicle would give alone
+        if commanded_at(ref, other, t_eff, family=False, alone_misses=False)[2] >= need:
             return True
-        return commanded_at(ref, other, t_eff)[2] >= need
+        return commanded_at(ref, other, t_eff, alone_misses=False)[2] >= need
 
     pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
     if alone_sysid is not None:

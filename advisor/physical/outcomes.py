@@ -130,6 +130,7 @@ def outcomes(
     check_speed_ratio: bool = True,
     family: bool = True,
     straight_sysid: int | None = None,
+    alone_misses: bool = True,
 ) -> tuple[Nondimensional, dict[Strategy, Outcome]]:
     """Ideal and predicted (roll-in) outcome of every strategy, from the tracks' common time.
 
@@ -139,7 +140,10 @@ def outcomes(
     ``first_cpa_piecewise`` on both roll-in profiles (from the current turn rates, no delay).
     ``family``: at ν ≠ 1 also the slower vehicle's switch to straight flight (module
     docstring). ``straight_sysid``: a vehicle already sent straight by the plan; it stays
-    straight (sense 0) in every strategy and no further switch is looked for. Returns the pair
+    straight (sense 0) in every strategy and no further switch is looked for. ``alone_misses``:
+    False leaves ``miss_alone_m`` empty and ``miss_partner_straight_m`` ``None`` (a scan that
+    only needs the best predicted miss, ``last_moment``: they cost two more kernel calls per
+    sense). Returns the pair
     in the paper's units and, by strategy, its ``Outcome`` (misses in m, times in s from that
     instant). Raises ``InvalidInputError`` outside the supported speed ratios
     (``SPEED_RATIO_MIN`` .. ``SPEED_RATIO_MAX``) or when the tracks are not at the same
@@ -153,8 +157,12 @@ def outcomes(
     look = family and straight_sysid is None and pair.speed_ratio != 1.0
     buf = np.empty(MAX_SWITCH_CANDIDATES if look else 0)
     rest = (
-        profile(ref.airframe, ref.speed_mps, ref.turn_rate, 0, 0.0),
-        profile(other.airframe, other.speed_mps, other.turn_rate, 0, 0.0),
+        (
+            profile(ref.airframe, ref.speed_mps, ref.turn_rate, 0, 0.0),
+            profile(other.airframe, other.speed_mps, other.turn_rate, 0, 0.0),
+        )
+        if alone_misses
+        else ()
     )
     alone: dict[tuple[int, int], float | None] = {}  # (vehicle 1 or 2, its sense): miss, m
     by_strategy: dict[Strategy, Outcome] = {}
@@ -169,11 +177,11 @@ def outcomes(
         p2 = profile(other.airframe, other.speed_mps, other.turn_rate, sense2, 0.0)
         Tp, rp, status_p = _predicted(pair, p1, p2)
         ok_p, ok_i = status_p == closest_approach.OK, status_i == closest_approach.OK
-        if (1, sense1) not in alone:
+        if alone_misses and (1, sense1) not in alone:
             alone[1, sense1] = _alone(pair, p1, rest[1])
-        if (2, sense2) not in alone:
+        if alone_misses and (2, sense2) not in alone:
             alone[2, sense2] = _alone(pair, rest[0], p2)
-        m1, m2 = alone[1, sense1], alone[2, sense2]
+        m1, m2 = alone.get((1, sense1)), alone.get((2, sense2))
         outcome = Outcome(
             s,
             rp * length if ok_p else None,
@@ -181,7 +189,7 @@ def outcomes(
             ri * length if ok_i else None,
             Ti * time if ok_i else None,
             miss_partner_straight_m=None if m1 is None or m2 is None else min(m1, m2),
-            miss_alone_m={ref.sysid: m1, other.sysid: m2},
+            miss_alone_m={ref.sysid: m1, other.sysid: m2} if alone_misses else {},
         )
         if look and ok_i:
             outcome = _with_switch(outcome, pair, ref, other, (s1, s2), (p1, p2), Ti, buf)

@@ -1,0 +1,58 @@
+"""The last-moment search in ``traffic`` (the advisory cycle's largest cost): prints medians.
+
+    .venv/bin/python benchmarks/bench_last_moment.py
+
+Each call is ``last_moment.last_moment`` on one conflict of two default airframes (a head-on
+pair of trainers at equal speed, and a trainer / quad pair at ν = 0.59 where the unequal-speed
+switch search runs), 1.5 km apart. Baseline in the same process: one ``outcomes`` call on the
+same pair (the strategies' outcomes if commanded now, with the partner-does-nothing misses),
+so the ratio says how many outcome evaluations one last-moment search costs.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+from advisor.formats.airframe_file import default_config
+from advisor.physical.encounter import Track
+from advisor.physical.last_moment import last_moment
+from advisor.physical.outcomes import outcomes, warm_up
+
+REPEAT = 41
+
+
+def _pair(kind2: str, speed2: float) -> tuple[Track, Track, object]:
+    cfg = default_config({1: "trainer", 2: kind2})
+    a1, a2 = cfg.airframe_of(1), cfg.airframe_of(2)
+    one = Track(1, 0.0, 0.0, 0.0, 500.0, 0.0, 17.0, 0.0, 0.0, a1)
+    two = Track(2, 0.0, 900.0, 30.0, 500.0, 0.0, speed2, math.pi, 0.0, a2)
+    return one, two, cfg.alerting
+
+
+def _median_ms(fn) -> float:
+    times = []
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def main() -> None:
+    warm_up()
+    print(f"{'last moment in traffic (median of ' + str(REPEAT) + ')':<52} {'ms':>8} {'ratio':>8}")
+    for label, kind2, speed2 in (
+        ("trainer / trainer, nu = 1", "trainer", 17.0),
+        ("trainer / quad, nu = 0.59", "quad", 10.0),
+    ):
+        one, two, settings = _pair(kind2, speed2)
+        base = _median_ms(lambda: outcomes(one, two))  # noqa: B023
+        search = _median_ms(lambda: last_moment(one, two, 0.0, settings))  # noqa: B023
+        print(f"  {label:<50} {search:>8.2f} {search / base:>7.1f}x")
+        print(f"    {'baseline: one outcomes() with the alone misses':<48} {base:>8.2f}")
+
+
+if __name__ == "__main__":
+    main()
