@@ -88,6 +88,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.summary = LoopSummary()
         self.previous_modes: dict[int, int] = {}
         self.switched: dict[int, tuple[int, int]] = {}  # switched to GUIDED: by which pair
+        self.switched_at: dict[int, float] = {}  # when (s, the advisor's clock)
         self.refused: dict[int, str | None] = {}  # why a vehicle is not commanded, by id
         self.withheld: dict[int, int] = {}  # commands not sent to it for that reason, by id
         self._last_state: AlertState | None = None  # the fleet's (the most severe pair's)

@@ -9,6 +9,8 @@ change, the mode its HEARTBEAT shows, the loop's own refusal) goes to the adviso
 
 from __future__ import annotations
 
+import math
+
 from advisor.physical.advisory import Advisory
 from advisor.physical.airframes import Recovery
 from advisor.physical.compliance import Conduct
@@ -44,6 +46,7 @@ class ModeControl:
                 self.previous_modes[sysid] = v.custom_mode
             link.set_mode(sysid, guided_mode(self.config.airframe_of(sysid).kind))
             self.switched[sysid] = pair
+            self.switched_at[sysid] = now
         link.announce(engage_text(adv), Severity.WARNING)
 
     def _release(self, adv: Advisory, now: float, by_id, pair) -> None:
@@ -88,9 +91,13 @@ class ModeControl:
     def _conduct(self, sysid: int) -> Conduct:
         """What the link knows of vehicle ``sysid``'s answer, for the advisor: whether its
         HEARTBEAT shows GUIDED, and a refusal (its autopilot's COMMAND_ACK, or the loop's own:
-        disarmed, landed, the pilot's mode), only while it is one this loop switched."""
+        disarmed, landed, the pilot's mode), only while it is one this loop switched. A HEARTBEAT
+        older than the mode change says nothing of it (``guided`` None): during a telemetry
+        dropout the last one still shows the mode before, which is not a refusal."""
         v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
         guided = None if v.custom_mode is None else v.custom_mode == guided_mode(kind)
+        if v.last_heartbeat < self.switched_at.get(sysid, -math.inf):
+            guided = None
         refused = self.link.mode_refusal(sysid) if sysid in self.switched else None
         if refused is None and self.refused.get(sysid) is not None:
             refused = f"it {self.refused[sysid]}"

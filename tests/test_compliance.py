@@ -125,3 +125,35 @@ def test_controlled_false_is_read_and_the_other_vehicle_resolves_alone():
     assert set(a.commands) == {1} and a.alone.sysid == 1 and a.strategy is None
     with pytest.raises(Exception, match="controlled must be true or false"):
         parse_config(tomllib.loads(text.replace("controlled = false", 'controlled = "no"')))
+
+
+def test_a_mode_verdict_is_lifted_by_guided_a_turn_verdict_never():
+    """``refused`` / ``not_guided`` are lifted once the HEARTBEAT shows GUIDED (the mode it
+    reports is what it flies); ``wrong_way`` stands however well it flies afterwards."""
+    cfg = scene.config()
+    for conduct, kind in (
+        (Conduct(guided=False, refused="COMMAND_ACK DENIED"), "refused"),
+        (Conduct(guided=False), "not_guided"),
+    ):
+        mon = ComplianceMonitor(latency_s=0.3)
+        mon.command(_track(cfg, 0.0, 0.0), +1, 0.0)
+        t, v = 0.0, None
+        while v is None and t < 2.0:
+            t = round(t + 0.1, 9)
+            v = mon.check({1: _track(cfg, 0.0, t)}, {1: conduct}, (), t)
+        assert v is not None and v.kind == kind
+        assert mon.complied_since(1) is None
+        back = dataclasses.replace(conduct, guided=True)
+        assert mon.check({1: _track(cfg, 0.0, t + 0.1)}, {1: back}, (), t + 0.1) is None
+        assert mon.verdicts == {} and mon.complied_since(1)[0] == pytest.approx(t + 0.1)
+    mon = ComplianceMonitor(latency_s=0.3)
+    mon.command(_track(cfg, 0.0, 0.0), +1, 0.0)
+    t, v = 0.0, None
+    while v is None and t < 2.0:
+        t = round(t + 0.1, 9)
+        v = mon.check({1: _track(cfg, -0.3, t)}, {1: Conduct(guided=True)}, (), t)
+    assert v is not None and v.kind == "wrong_way"
+    for _ in range(20):
+        t = round(t + 0.1, 9)
+        assert mon.check({1: _track(cfg, 0.0, t)}, {1: Conduct(guided=True)}, (), t) is None
+    assert 1 in mon.verdicts and mon.complied_since(1) is None

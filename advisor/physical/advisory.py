@@ -71,7 +71,7 @@ from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
 from .release import release_check
 from .stale_steps import StaleSteps
 from .straight import plan_commands, plan_due
-from .third_party import screen_states
+from .third_party import screen_states, thirds_at
 from .tracks import ANCHOR_RANGE_M, Pair, pair_tracks
 
 #: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
@@ -108,6 +108,8 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self.alone = None  # the one-sided plan in force (``alone.Alone``), while in resolution
         self.commanded: tuple[int, ...] = ()  # the vehicles this resolution commands
         self.uncontrolled: frozenset[int] = config.uncontrolled
+        self.returned = False  # this resolution went back to a cooperative plan once
+        self.others: Sequence[VehicleState] = ()
         warm_up()  # the compiled kernels loaded now, not inside the first conflict's cycle
 
     def update(
@@ -124,7 +126,8 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         of each vehicle's mode (``compliance.Conduct``, by system id); ``uncontrolled``: the
         vehicles that may not be commanded now, beyond the airframe file's ``controlled =
         false`` ones (e.g. resolving another conflict); ``others``: the third vehicles' fresh
-        states, which a new resolution's paths must keep clear of (``third_party``)."""
+        states, which a new resolution's paths must keep clear of (``third_party``), and a
+        committed one's too (``committed.fly_committed``)."""
         self.uncontrolled = self.config.uncontrolled | uncontrolled
         self.conduct = conduct or {}
         self.others = others
@@ -264,6 +267,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self._straight_since = None
         self.straight_sysid = None
         self.alone = None
+        self.returned = False
         self.monitor = ComplianceMonitor(self.settings.latency_s, enabled=self.monitor.enabled)
 
     def _in_resolution(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory:
@@ -293,12 +297,16 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         verdict = self.monitor.check(by_id, self.conduct, (), now_s)
         if verdict is not None and self.alone is None:
             return self._go_alone(tracks, seen, now_s, verdict)
+        if self.alone is not None and (back := self._cooperate_again(tracks, seen, now_s)):
+            return back
         if self.alone is not None or self.strategy is None:
             why = "; ".join(v.reason for v in self.monitor.verdicts.values()) or "one-sided"
             return self._fly_alone(tracks, seen, now_s, (), f"holding: {why}")
+        t_eff = now_s + settings.latency_s
+        thirds = thirds_at(self.others, self.plane, self.config, t_eff) if self.others else ()
         try:
             step = fly_committed(
-                self.strategy, ref, other, now_s + settings.latency_s, settings, self.straight_sysid
+                self.strategy, ref, other, t_eff, settings, self.straight_sysid, thirds
             )
         except AdvisorError as e:
             return self._answer(
@@ -308,9 +316,12 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         reason = f"holding {self.strategy.value}{release.hold_note}"
         if step.switch is not None:
             self.strategy, reason, events = step.switch.strategy, step.switch.reason, ("switch",)
+            if step.third_party:
+                events = ("switch", "third_party")
             self.switches += 1
             for t, sense in zip(tracks, (self.strategy.sigma1, self.strategy.sigma2), strict=True):
-                self.monitor.command(t, sense, now_s, mode_change=False)
+                flown = 0 if t.sysid == self.straight_sysid else sense  # straight stays straight
+                self.monitor.command(t, flown, now_s, mode_change=False)
         if step.outside:
             reason += f"; speed ratio {step.pair.speed_ratio:.4g} outside [0.25, 4]"
         return self._resolution(

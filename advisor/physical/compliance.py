@@ -16,6 +16,14 @@ stale, and names the first vehicle that does not comply and why:
 - ``not_flown``: its turn rate stays more than ``RATE_MARGIN`` of the predicted rate away from
   the roll-in prediction (``roll_in.profile`` from its rate at the command), for ``PERSIST_S``.
 
+A ``link_lost`` verdict is lifted once the vehicle's telemetry is fresh again, a ``refused`` or
+``not_guided`` one once its HEARTBEAT shows GUIDED after all (the pilot or a ground station
+put it there, or its autopilot was only slow): the mode it reports is what it flies. Verdicts
+on the turn itself (``wrong_way``, ``not_flown``) are never lifted within a resolution: a
+vehicle that flew against its command has shown what it does. A vehicle whose verdict is lifted
+is told to fly straight (one of the motions the one-sided plan allows for); ``complied_since``
+says from when, for the advisor's decision to return to a cooperative plan.
+
 The rate is checked only once the predicted rate has reached ``CHECK_FRACTION`` of the
 commanded turn (the roll-in is then under way and the telemetry's roll says which way), and
 never where the command is straight flight (a turn of zero cannot be told from a refusal of
@@ -95,6 +103,7 @@ class ComplianceMonitor:
     enabled: bool = True  # False: never a verdict (the advice is not flown, e.g. a replay)
     watches: dict[int, _Watch] = field(default_factory=dict)
     verdicts: dict[int, Noncompliance] = field(default_factory=dict)
+    lifted: dict[int, tuple[float, Noncompliance]] = field(default_factory=dict)
 
     def command(self, track: Track, sense: int, now_s: float, *, mode_change: bool = True) -> None:
         """Vehicle ``track.sysid`` is told at ``now_s`` (s) to turn at its maximum in ``sense``
@@ -126,14 +135,19 @@ class ComplianceMonitor:
 
         ``tracks``: the vehicles now, by system id (their ``turn_rate`` measured, rad/s);
         ``conduct``: what the link knows of each; ``stale``: the system ids whose states are
-        stale now. A ``link_lost`` verdict is lifted once the vehicle's telemetry is fresh
-        again (its partner keeps the one-sided plan; the vehicle back is told to fly straight,
-        one of the motions that plan allows for)."""
+        stale now. Verdicts are lifted as the module docstring says (its partner keeps the
+        one-sided plan; the vehicle back is told to fly straight, one of the motions that
+        plan allows for)."""
         if not self.enabled:
             return None
-        for sysid in [k for k, v in self.verdicts.items() if v.kind == "link_lost"]:
-            if sysid not in stale and sysid in tracks:
+        for sysid, v in list(self.verdicts.items()):
+            if sysid in stale or sysid not in tracks:
+                continue
+            c = conduct.get(sysid)
+            guided = c is not None and c.guided is True
+            if v.kind == "link_lost" or (v.kind in ("refused", "not_guided") and guided):
                 del self.verdicts[sysid]
+                self.lifted[sysid] = (now_s, v)
                 w = self.watches.get(sysid)
                 if w is not None:
                     w.sense, w.off_since = 0, None  # it is told to fly straight from here
@@ -147,9 +161,17 @@ class ComplianceMonitor:
                 return v
         return None
 
+    def complied_since(self, sysid: int) -> tuple[float, Noncompliance] | None:
+        """When (s) vehicle ``sysid``'s latest verdict was lifted, and that verdict; None
+        while it is judged, or when it never was."""
+        if sysid in self.verdicts:
+            return None
+        return self.lifted.get(sysid)
+
     def _judge(self, sysid, w: _Watch, track, conduct, stale, now_s) -> tuple[str | None, str]:
         since = now_s - w.sent_s
-        if conduct is not None and conduct.refused is not None:
+        refused = conduct is not None and conduct.refused is not None
+        if refused and conduct.guided is not True:  # its HEARTBEAT showing GUIDED outranks it
             return "refused", f"refused GUIDED ({conduct.refused})"
         if sysid in stale or track is None:
             return "link_lost", "telemetry lost"

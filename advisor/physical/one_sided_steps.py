@@ -3,8 +3,11 @@
 Part of ``advisory.Advisor`` (a mixin, kept apart so each module holds one concern): engaging
 when the partner may not be commanded (``controlled = false``, or resolving another conflict),
 re-planning at once when a commanded vehicle does not comply (``compliance``), and flying the
-one-sided plan (``alone``) each cycle, with hysteresis. The advisor's state (``monitor``,
-``alone``, ``commanded``, ``uncontrolled``, ``conduct``) is set by ``Advisor``.
+one-sided plan (``alone``) each cycle, with hysteresis, and returning to a cooperative plan
+when the partner complies again (``_cooperate_again``: once per resolution, its verdict lifted
+for ``RETURN_HOLD_S``, the cooperative miss beating the one-sided one by the switch margin).
+The advisor's state (``monitor``, ``alone``, ``commanded``, ``uncontrolled``, ``conduct``,
+``returned``) is set by ``Advisor``.
 """
 
 from __future__ import annotations
@@ -12,11 +15,15 @@ from __future__ import annotations
 from ..errors import AdvisorError
 from .alone import alone_commands, hold_alone
 from .answer import Advisory
+from .choice import engagement_choice
 from .compliance import Noncompliance
 from .detection import Detection
-from .last_moment import alone_at
-from .third_party import thirds_at
+from .last_moment import alone_at, commanded_at
+from .third_party import screen_states, thirds_at
 from .tracks import Pair
+
+#: A partner's verdict must stay lifted this long (s) before the cooperative plan may return.
+RETURN_HOLD_S = 0.5
 
 
 class OneSidedSteps:
@@ -55,7 +62,9 @@ class OneSidedSteps:
         margin (``alone.hold_alone``)."""
         settings = self.settings
         free = [s for s in self.commanded if s not in self.monitor.verdicts]
-        if free:
+        if self.alone is not None and self.alone.sysid in free:
+            own_id = self.alone.sysid  # the one flying alone goes on (a partner back stays)
+        elif free:
             own_id = free[0]
         else:  # none complies: the command stands (never silence), for the one flying alone
             own_id = self.alone.sysid if self.alone is not None else self.commanded[0]
@@ -96,4 +105,62 @@ class OneSidedSteps:
             commands=cmds,
             reason=f"{why}; {plan.label}: worse-case miss {miss}",
             events=events,
+        )
+
+    def _cooperate_again(self, tracks: Pair, seen: Detection, now_s: float) -> Advisory | None:
+        """The cooperative plan back, or None to go on alone: both vehicles of a cooperative
+        resolution that went one-sided are free of verdicts, the partner's lifted for
+        ``RETURN_HOLD_S`` (``compliance.ComplianceMonitor.complied_since``), and the best
+        cooperative strategy now (chosen as at engagement, third vehicles screened) beats the
+        one-sided plan's worse-case miss by more than the switch margin. Once per resolution:
+        a vehicle judged again after the return keeps the one-sided plan to the end (no
+        flip-flop)."""
+        settings = self.settings
+        if self.returned or self.alone is None or self.alone.miss_m is None:
+            return None
+        if len(self.commanded) != 2 or self.monitor.verdicts:
+            return None
+        if any(t.sysid in self.uncontrolled for t in tracks):
+            return None
+        partner = next(t.sysid for t in tracks if t.sysid != self.alone.sysid)
+        back = self.monitor.complied_since(partner)
+        if back is None or now_s - back[0] < RETURN_HOLD_S:
+            return None
+        t_eff = now_s + settings.latency_s
+        try:
+            pair, by_strategy, _ = commanded_at(*tracks, t_eff)
+        except AdvisorError:
+            return None  # the one-sided plan goes on
+        choose_from, third_note = screen_states(
+            tracks, t_eff, by_strategy, self.others, self.plane, self.config
+        )
+        strategy, tie = engagement_choice(
+            choose_from,
+            settings.tie_tol_m,
+            settings.switch_margin_m,
+            settings.required_miss_m + settings.engage_margin_m,
+            required_m=settings.required_miss_m,
+        )
+        if strategy is None:
+            return None
+        together = choose_from[strategy].predicted_miss_m
+        alone, own = self.alone.miss_m, self.alone.sysid
+        if together is None or together <= alone + settings.switch_margin_m:
+            return None
+        self.returned = True
+        self.strategy, self.tie_break, self.alone = strategy, tie, None
+        self.straight_sysid = None
+        for t, sense in zip(tracks, (strategy.sigma1, strategy.sigma2), strict=True):
+            self.monitor.command(t, sense, now_s, mode_change=False)
+        self.switches += 1
+        verdict = back[1]
+        reason = (
+            f"V{partner} complies again ({verdict.kind} lifted {now_s - back[0]:.1f} s ago): "
+            f"cooperative {strategy.value} {together:.0f} m beats V{own} alone "
+            f"{alone:.0f} m by more than the switch margin"
+        )
+        if third_note:
+            reason += f"; {third_note}"
+        return self._resolution(
+            tracks, seen, now_s, pair, by_strategy, ("cooperative", "switch"), reason, 0.0
         )
