@@ -43,7 +43,14 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..physical.airframes import Airframe, AlertSettings, Config, Recovery, Response
+from ..physical.airframes import (
+    ADVISOR_SYSID,
+    Airframe,
+    AlertSettings,
+    Config,
+    Recovery,
+    Response,
+)
 
 #: The packaged default airframes and alerting settings (no [vehicles] table).
 DEFAULT_FILE = "default_airframes.toml"
@@ -169,7 +176,8 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     ``Config``; ``source`` (a file name) starts every error message. Raises ``ConfigError``
     naming the table and the key."""
     rd = _Reader(source)
-    rd.unknown(data, "top level", {"airframes", "vehicles", "alerting"})
+    # [link] (the signing key) is the link's own table: allowed here, read by the link
+    rd.unknown(data, "top level", {"airframes", "vehicles", "alerting", "link"})
     frames = data.get("airframes")
     if not isinstance(frames, dict) or not frames:
         raise rd.fail("[airframes]", "at least one airframe table is required")
@@ -180,13 +188,10 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
         raise rd.fail("[vehicles]", 'required: system id = airframe name, e.g. 1 = "trainer"')
     vehicles: dict[int, str] = {}
     uncontrolled: set[int] = set()
+    keys: dict[int, str] = {}
     for key, entry in vt.items():
-        try:
-            sysid = int(key)
-        except ValueError:
-            raise rd.fail("[vehicles]", f"key {key!r} is not a MAVLink system id") from None
-        if not 1 <= sysid <= 255:
-            raise rd.fail("[vehicles]", f"system id {sysid} is outside 1..255")
+        sysid = _sysid(rd, key, keys)
+        keys[sysid] = key
         name, controlled = _vehicle_entry(rd, key, entry)
         if name not in airframes:
             known = ", ".join(sorted(airframes))
@@ -218,6 +223,27 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     return Config(airframes, vehicles, settings, source, frozenset(uncontrolled))
 
 
+def _sysid(rd: _Reader, key: str, seen: Mapping[int, str]) -> int:
+    """The system id of the ``[vehicles]`` key ``key`` (decimal digits, 1..255, not the
+    advisor's own ``ADVISOR_SYSID``); ``seen`` maps the ids read so far to their keys, so that
+    "1" and "01" cannot both name vehicle 1."""
+    where = "[vehicles]"
+    if not (key.isascii() and key.isdigit()):
+        raise rd.fail(where, f"key {key!r} is not a MAVLink system id (1..255)")
+    if len(key.lstrip("0")) > 3:
+        raise rd.fail(where, f"system id {key} is outside 1..255")
+    sysid = int(key)
+    if sysid in seen:
+        raise rd.fail(where, f"keys {seen[sysid]!r} and {key!r} are both system id {sysid}")
+    if key != str(sysid):
+        raise rd.fail(where, f"key {key!r}: write system id {sysid} without leading zeros")
+    if not 1 <= sysid <= 255:
+        raise rd.fail(where, f"system id {sysid} is outside 1..255")
+    if sysid == ADVISOR_SYSID:
+        raise rd.fail(where, f"system id {sysid} is the advisor's own, not a vehicle's")
+    return sysid
+
+
 def _vehicle_entry(rd: _Reader, key: str, entry: Any) -> tuple[str, bool]:
     """One ``[vehicles]`` entry: ``1 = "trainer"``, or ``3 = { airframe = "surveyor",
     controlled = false }`` for a vehicle the advisor may watch but never command (a manned
@@ -242,14 +268,27 @@ def load_config(path: str | Path) -> Config:
     missing, unreadable, not TOML or invalid."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        raw = p.read_bytes()
     except OSError as e:
         raise ConfigError(f"{p}: cannot read: {e.strerror}") from None
     try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(
+            f"{p}: not UTF-8 text (byte {e.start}: 0x{raw[e.start]:02x}); TOML is UTF-8"
+        ) from None
+    try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+        raise ConfigError(f"{p}: not valid TOML: {_one_line(e)}") from None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise ConfigError(f"{p}: not valid TOML: nested too deeply") from None
     return parse_config(data, str(p))
+
+
+def _one_line(e: Exception) -> str:
+    """The message of ``e`` on one line (a message may quote the input's newlines)."""
+    return " ".join(str(e).split())
 
 
 def default_airframes_text() -> str:

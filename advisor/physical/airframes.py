@@ -20,6 +20,8 @@ from enum import StrEnum
 from ..errors import ConfigError
 
 G = 9.80665  # standard gravity, m/s²
+#: The advisor's own MAVLink system id (the link's ``OWN_SYSID``): never a vehicle's.
+ADVISOR_SYSID = 250
 
 
 class Recovery(StrEnum):
