@@ -6,6 +6,13 @@
 
 ``roll_deg`` and ``yaw_rate_dps`` are optional (the current turn, for roll-in). Degrees become
 radians here, at the edge.
+
+Checked where it is read: every number finite and of a plausible size (``VehicleState``'s
+checks), no state stamped more than ``FUTURE_TOL_S`` after the snapshot's time (a state
+cannot come from the future), and the two vehicles not overlapping (closer than
+``encounter.COLLISION_RANGE_M`` horizontally and vertically: a collision already, refused,
+never "clear"). A file that is not UTF-8 JSON, nests too deeply or holds a number no float
+can hold is refused in one line.
 """
 
 from __future__ import annotations
@@ -16,7 +23,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import AdvisorError
-from ..physical.encounter import VehicleState
+from ..physical.encounter import VehicleState, overlap_reason
+
+#: A vehicle's state may be stamped at most this far after the snapshot's time (s): clocks
+#: that disagree a little; a state from farther in the future is wrong data.
+FUTURE_TOL_S = 1.0
 
 REQUIRED = ("sysid", "lat_deg", "lon_deg", "alt_m", "vn_mps", "ve_mps", "vd_mps", "time_s")
 OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")
@@ -25,9 +36,13 @@ OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")
 def _num(where: str, key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise AdvisorError(f"{where}: {key} must be a number, got {v!r}")
-    if not math.isfinite(v):
+    try:
+        f = float(v)
+    except OverflowError:  # an integer of hundreds of digits
+        raise AdvisorError(f"{where}: {key} is too large ({len(str(abs(v)))} digits)") from None
+    if not math.isfinite(f):
         raise AdvisorError(f"{where}: {key} must be finite, got {v!r}")
-    return float(v)
+    return f
 
 
 def vehicle_from_dict(d: Any, where: str) -> VehicleState:
@@ -45,6 +60,9 @@ def vehicle_from_dict(d: Any, where: str) -> VehicleState:
     sysid = d["sysid"]
     if isinstance(sysid, bool) or not isinstance(sysid, int):
         raise AdvisorError(f"{where}: sysid must be an integer, got {sysid!r}")
+    if not 1 <= sysid <= 255:
+        shown = sysid if abs(sysid) < 10**6 else f"of {len(str(abs(sysid)))} digits"
+        raise AdvisorError(f"{where}: sysid {shown} is outside 1..255")
     opt = {k: (None if d.get(k) is None else _num(where, k, d[k])) for k in OPTIONAL}
     return VehicleState(
         sysid=sysid,
@@ -96,6 +114,19 @@ def parse(data: Any, source: str = "<snapshot>") -> tuple[float, list[VehicleSta
     states = [vehicle_from_dict(v, f"{source}: vehicles[{i}]") for i, v in enumerate(vs)]
     if states[0].sysid == states[1].sysid:
         raise AdvisorError(f"{source}: both vehicles have system id {states[0].sysid}")
+    for i, st in enumerate(states):
+        try:
+            st.validate()
+        except AdvisorError as e:
+            raise AdvisorError(f"{source}: vehicles[{i}]: {e}") from None
+        if st.time_s > now + FUTURE_TOL_S:
+            raise AdvisorError(
+                f"{source}: vehicles[{i}]: time_s {st.time_s:g} is {st.time_s - now:.4g} s after "
+                f"the snapshot's time_s {now:g} (a state from the future)"
+            )
+    overlap = overlap_reason(*states)
+    if overlap:
+        raise AdvisorError(f"{source}: {overlap}")
     return now, states
 
 
@@ -104,9 +135,17 @@ def load(path: str | Path) -> tuple[float, list[VehicleState]]:
     ``AdvisorError`` (one line) when it cannot be read or is not a valid snapshot."""
     p = Path(path)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        raw = p.read_bytes()
     except OSError as e:
         raise AdvisorError(f"{p}: cannot read: {e.strerror}") from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise AdvisorError(f"{p}: not UTF-8 text (byte {e.start}), JSON is UTF-8") from None
     except json.JSONDecodeError as e:
         raise AdvisorError(f"{p}: not valid JSON: {e}") from None
+    except RecursionError:  # json recurses once per nesting level
+        raise AdvisorError(f"{p}: not valid JSON: nested too deeply") from None
+    except ValueError as e:  # an integer beyond Python's digit limit
+        raise AdvisorError(f"{p}: not valid JSON: {' '.join(str(e).split())}") from None
     return parse(data, str(p))

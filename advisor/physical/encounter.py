@@ -29,6 +29,10 @@ MIN_SPEED_MPS = 0.5
 MAX_SPEED_MPS = 400.0
 ALT_MIN_M = -1000.0
 ALT_MAX_M = 100_000.0
+#: Two vehicles closer than this horizontally and vertically overlap (m): the size of the
+#: small aircraft the advisor flies (wingspans up to ~3 m) with a margin. They are colliding,
+#: or the data is wrong: no turn resolves that, and it is never "clear" (``overlap_reason``).
+COLLISION_RANGE_M = 5.0
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,28 @@ class VehicleState:
         v = math.hypot(self.vn_mps, self.ve_mps)
         if v > MAX_SPEED_MPS:
             raise InvalidInputError(f"{who}: ground speed {v:.4g} m/s is not plausible")
+        if abs(self.vd_mps) > MAX_SPEED_MPS:  # 1e300 m/s down read as "vertically separated"
+            raise InvalidInputError(
+                f"{who}: vertical speed {self.vd_mps:.4g} m/s is not plausible "
+                f"(beyond {MAX_SPEED_MPS:g} m/s)"
+            )
+
+
+def overlap_reason(a: VehicleState, b: VehicleState) -> str | None:
+    """Why two states ``a`` and ``b`` (checked ones) cannot be advised on because the vehicles
+    overlap: closer than ``COLLISION_RANGE_M`` horizontally and vertically, which is a
+    collision already (or wrong data), not a conflict a turn can resolve. None when they do
+    not overlap."""
+    plane = TangentPlane(a.lat_rad, a.lon_rad, 0.0)
+    n, e, _ = plane.to_ned(b.lat_rad, b.lon_rad, 0.0)
+    horizontal, vertical = math.hypot(n, e), abs(b.alt_m - a.alt_m)
+    if horizontal >= COLLISION_RANGE_M or vertical >= COLLISION_RANGE_M:
+        return None
+    return (
+        f"vehicles {a.sysid} and {b.sysid} are {horizontal:.1f} m apart ({vertical:.1f} m "
+        f"vertically): closer than {COLLISION_RANGE_M:g} m, already in collision (or the "
+        "data is wrong); no advisory"
+    )
 
 
 @dataclass(frozen=True)
