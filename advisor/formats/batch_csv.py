@@ -96,12 +96,19 @@ def read_chunks(path: str, size: int = CHUNK) -> Iterator[Chunk]:
     """The rows of the CSV file ``path`` (``-`` for stdin), ``size`` rows at a time.
 
     Raises ``AdvisorError`` (one line, on the first ``next``) when the file cannot be read, is
-    empty or its header lacks a column. The file is closed when the iteration ends.
+    empty or its header lacks a column, and (when the iteration reaches it) at text that is
+    not UTF-8 or a record the CSV reader refuses (a field over 128 KiB): the chunks before it
+    stand. The file is closed when the iteration ends.
     """
     f = _open(path)
+    reader = csv.reader(f)
     try:
-        reader = csv.reader(f)
         index = _column_index(reader, path)
         yield from _chunks(reader, index, path, size)
+    except UnicodeDecodeError:  # text is decoded ahead in blocks: the line is a lower bound
+        after = f" (after line {reader.line_num})" if reader.line_num else ""
+        raise AdvisorError(f"{path}: not UTF-8 text{after}") from None
+    except csv.Error as e:  # e.g. a field over csv.field_size_limit() (128 KiB)
+        raise AdvisorError(f"{path} line {reader.line_num}: {e}") from None
     finally:
         f.close()
