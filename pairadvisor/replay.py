@@ -146,6 +146,13 @@ def replay(
     for p in paths:
         if not p.exists():
             raise RunError(f"{p}: no such file")
+        if not p.is_file():
+            raise RunError(f"{p}: not a file (a tlog is a file)")
+        try:
+            with p.open("rb"):
+                pass
+        except OSError as e:
+            raise RunError(f"{p}: cannot read: {e.strerror}") from None
     name = ", ".join(str(p) for p in paths)
     found = _merged_survey(paths)
     config, pairs = _pairs(Path(name), found.vehicles, config, sysids)

@@ -49,7 +49,26 @@ def _rerun_args(p: argparse.ArgumentParser, connect_flag: str = "--connect") -> 
 def _viewer(args: argparse.Namespace) -> Viewer:
     from ..runs import Viewer
 
+    if args.save:
+        check_output_path(args.save, "--save")
+        check_output_path(str(Path(args.save).with_suffix(".tlog")), "--save (its .tlog)")
     return Viewer(save=args.save, spawn=args.spawn, connect=args.rerun_connect)
+
+
+def check_output_path(path: str, flag: str) -> None:
+    """Refuse, before anything runs, an output file ``path`` (given with ``flag``) that cannot
+    be written: a directory, or under a regular file (no directory can be made there).
+    Raises ``AdvisorError`` (one line)."""
+    from advisor import AdvisorError
+
+    p = Path(path)
+    if p.is_dir():
+        raise AdvisorError(f"{flag} {path}: is a directory, expected a file name")
+    parent = p.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise AdvisorError(f"{flag} {path}: {parent} is a file, not a directory")
 
 
 def add_demo(sub: argparse._SubParsersAction) -> None:
@@ -288,6 +307,8 @@ def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
 
     config = load_config(args.airframes) if args.airframes else None
     stem = Path(args.tlog[0]).stem
+    if args.out:
+        check_output_path(args.out, "--out")
     rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{stem}")[0]
     r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr, sysids=args.sysids)
     if args.json:
