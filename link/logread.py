@@ -3,7 +3,8 @@
 Each record's packet is decoded on its own (one ``MAVLink(None)`` parser, no stream state
 carried between records), so a damaged record can never swallow the ones after it. Packets
 that do not decode (bad CRC, a message this dialect does not know the CRC of) are counted,
-not raised.
+not raised; a record whose timestamp is damaged (an outlier alone among its neighbours) is
+dropped and counted.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from advisor.formats.tlog import open_tlog, packet_msgid
+from advisor.formats.tlog import drop_misstamped, open_tlog, packet_msgid
 
 from .announce import is_lockstep_marker
 from .mavlink import mavlink
@@ -42,11 +43,14 @@ class LogEntry:
 @dataclass
 class LogCounts:
     """What a pass over a log met: ``packets`` framed (decoded or not), ``undecodable``
-    packets among them, and ``skipped_bytes`` that belonged to no record."""
+    packets among them, ``misstamped`` records dropped for a damaged timestamp (not among
+    ``packets``; ``advisor.formats.tlog.drop_misstamped``), and ``skipped_bytes`` that
+    belonged to no record."""
 
     packets: int = 0
     undecodable: int = 0
     skipped_bytes: int = 0
+    misstamped: int = 0
 
 
 class TlogMessages:
@@ -70,9 +74,13 @@ class TlogMessages:
     def __iter__(self) -> Iterator[LogEntry]:
         mav = mavlink.MAVLink(None)
         c = self.counts
+
+        def dropped(_record) -> None:
+            c.misstamped += 1
+
         with open_tlog(self.path) as reader:
             size = max(reader.size, 1)
-            for time_s, packet in reader:
+            for time_s, packet in drop_misstamped(iter(reader), dropped):
                 c.packets += 1
                 if self.first_s is None or time_s < self.first_s:
                     self.first_s = time_s

@@ -116,7 +116,8 @@ class PairRun:
             "closest_range_m": None if near is None else near.advisory.range_m,
             "closest_range_s": _since(near, start_s),
             "engage_s": _since(engage, start_s),
-            "strategy": None if engage is None else engage.advisory.strategy.value,
+            # a one-sided engagement has no strategy: its plan's label ("V2 L alone")
+            "strategy": None if engage is None else engage.advisory.label or None,
             "states": state_sequence(self.advisories, stale_label=True),
             "cycles": self.slots,
             "refused": self.refused.counts(),

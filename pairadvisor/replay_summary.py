@@ -49,7 +49,7 @@ def summarise(rp, chosen: PairRun, why: str, path, out, *, messages: int) -> Rep
         cycles=rp.cycles,
         messages=messages,
         states=state_sequence(advisories),
-        strategy=None if first is None else first.strategy.value,
+        strategy=None if first is None else first.label or None,  # one-sided: "V2 L alone"
         tie_break=None if first is None else first.tie_break,
         engage_time_s=None if first is None else first.time_s,
         predicted_miss_m=None if first is None else first.predicted_miss_m,

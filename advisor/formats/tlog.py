@@ -24,7 +24,7 @@ import contextlib
 import math
 import mmap
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import BinaryIO, NamedTuple
 
@@ -220,6 +220,46 @@ class TlogReader:
             self.records += 1
             yield TlogRecord(last_us * 1e-6, packet)
         self.offset = self.size
+
+
+#: A record whose timestamp is further than this (s) from both neighbours, while the two
+#: neighbours are this close to each other, has a damaged timestamp (``drop_misstamped``).
+MISSTAMP_S = 5.0
+
+
+def drop_misstamped(
+    records: Iterator[TlogRecord], on_drop: Callable[[TlogRecord], None] | None = None
+) -> Iterator[TlogRecord]:
+    """``records`` without those whose timestamp is an isolated outlier: further than
+    ``MISSTAMP_S`` from both the record before and the record after, which agree with each
+    other within it. A stamp is not covered by the packet's CRC, so a damaged one frames and
+    decodes: one flipped high bit put a message hours or years away from its neighbours, and
+    a replay cycled every 0.1 s through the invented time (23 times the cycles of the clean
+    log for 1 % of bytes damaged). The logs that reorder records (MAVProxy's, by tens of
+    seconds) move runs of records, never one alone; the first and last records are kept.
+
+    :param records: records in file order.
+    :param on_drop: called with each record dropped (e.g. to count it).
+    :returns: the records kept, in file order.
+    """
+    prev: TlogRecord | None = None
+    cur: TlogRecord | None = None
+    for nxt in records:
+        if cur is not None:
+            if (
+                prev is not None
+                and abs(prev.time_s - nxt.time_s) <= MISSTAMP_S
+                and abs(cur.time_s - prev.time_s) > MISSTAMP_S
+                and abs(cur.time_s - nxt.time_s) > MISSTAMP_S
+            ):
+                if on_drop is not None:
+                    on_drop(cur)
+            else:
+                yield cur
+                prev = cur
+        cur = nxt
+    if cur is not None:
+        yield cur
 
 
 @contextlib.contextmanager

@@ -213,7 +213,7 @@ def print_replay(r: ReplayResult, out: TextIO) -> None:
         tb = " (tie-break)" if r.tie_break else ""
         w(
             f"strategy   {r.strategy}{tb} at t = {r.engage_s:.1f} s ({r.engage_utc}), predicted "
-            f"{r.predicted_miss_m:.1f} m; {r.commands} commands\n"
+            f"{_metres(r.predicted_miss_m)}; {r.commands} commands\n"
         )
     else:
         w("strategy   none: the advisor would not have commanded a turn\n")
@@ -257,6 +257,12 @@ def print_sitl(r: SitlResult, out: TextIO) -> None:
     for why in r.refusals.values():
         n, hot = why["count"], why["in_conflict"]
         w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
+
+
+def _metres(x: float | None) -> str:
+    """A distance ``x`` (m) to 0.1 m, "none" when there is none (a one-sided plan without a
+    closest approach)."""
+    return "none" if x is None else f"{x:.1f} m"
 
 
 def _num(x) -> str:
