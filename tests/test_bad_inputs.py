@@ -349,3 +349,20 @@ def test_a_corrupted_real_tlog_replays_in_bounded_time(tmp_path):
         got = replay(damaged, config=None, out=tmp_path / "d.rrd")
         assert time.monotonic() - t0 < 20.0
         assert abs(got.cycles - base) <= 0.05 * base, (damaged.name, got.cycles, base)
+
+
+def test_a_one_sided_first_engagement_is_summarised():
+    """The replay of a damaged lockstep log (1 % of its bits flipped, seed 6) first engaged
+    one-sided (vehicle 1's data stale: "V2 L alone", no strategy): the summary raised
+    AttributeError on ``strategy.value``. It now names the one-sided plan."""
+    from advisor.physical.advisory import Advisory, AlertState
+    from advisor.physical.alone import Alone
+    from pairadvisor.recorder import LinkStats
+    from pairadvisor.replay_pairs import Cycle, PairRun
+
+    run = PairRun((1, 2), scene.config())
+    alone = Alone(2, 1, -1, 97.0, 12.0, {-1: (97.0, 12.0)})
+    adv = Advisory(10.0, AlertState.RESOLUTION, events=("engage", "one_sided"), alone=alone)
+    run.cycles.append(Cycle(10.0, 1010.0, adv, [], LinkStats()))
+    report = run.report(1000.0)
+    assert report["strategy"] == "V2 L alone" and report["engage_s"] == 10.0
