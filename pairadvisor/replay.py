@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import statistics
 from collections.abc import Sequence
 from itertools import combinations
@@ -170,9 +171,27 @@ def replay(
             progress.write(f"\rreplay [{'#' * 30}] 100.0 %\n")
     chosen, why = resolved_pair(run.runs, sysids is not None, found.start_s or 0.0)
     names = " + ".join(p.name for p in paths)
-    _record(chosen, config, Recorder(out, recording_name=f"replay of {names}"))
+    _record_whole(chosen, config, Path(out), f"replay of {names}")
     # every packet framed in the logs, decodable or not
     return summarise(run, chosen, why, name, out, messages=read()[0])
+
+
+def _record_whole(chosen: PairRun, config: Config, out: Path, name: str) -> None:
+    """The recording of ``chosen`` written to ``out`` whole or not at all: to a hidden
+    ``.NAME.part`` beside it, renamed when complete, deleted on any failure (a full disk
+    left a valid-looking 1 MB recording and a RuntimeError traceback); ``name`` is the
+    recording's name. Raises ``RunError`` (one line) when it cannot be written."""
+    part = out.with_name(f".{out.name}.part")
+    try:
+        _record(chosen, config, Recorder(part, recording_name=name))
+        os.replace(part, out)
+    except (OSError, RuntimeError) as e:  # rerun's file writer fails with RuntimeError
+        part.unlink(missing_ok=True)
+        why = " ".join(str(e).split())
+        raise RunError(f"{out}: cannot write the recording: {why}") from None
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
 
 
 def _record(chosen: PairRun, config: Config, recorder: Recorder) -> None:

@@ -366,3 +366,38 @@ def test_a_one_sided_first_engagement_is_summarised():
     run.cycles.append(Cycle(10.0, 1010.0, adv, [], LinkStats()))
     report = run.report(1000.0)
     assert report["strategy"] == "V2 L alone" and report["engage_s"] == 10.0
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 256 KiB tmpfs (as root; skipped where it cannot be mounted)."""
+    import os
+    import subprocess
+
+    mnt = tmp_path / "full"
+    mnt.mkdir()
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    p = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], capture_output=True
+    )
+    if p.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs: {p.stderr.decode().strip()}")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], check=False)
+
+
+@pytest.mark.skipif(not FIVE.exists(), reason=f"the real logs are absent ({FIVE})")
+def test_a_full_disk_leaves_no_partial_recording(tmp_path, full_disk):
+    """``replay --out`` on a full disk raised rerun's RuntimeError (a traceback) and left a
+    valid-looking recording of the first 256 KiB; now exit 2 with the reason, nothing left."""
+    tlog = tmp_path / "slice.tlog"
+    _write(tlog, read_tlog(FIVE.read_bytes())[:6000])
+    out = full_disk / "r.rrd"
+    p = cli("replay", str(tlog), "--out", str(out), timeout=120)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr[-3000:]
+    ours = [x for x in p.stderr.splitlines() if x.startswith("pairadvisor: error: ")]
+    assert len(ours) == 1 and "cannot write the recording" in ours[0], p.stderr[-3000:]
+    assert list(full_disk.iterdir()) == []
