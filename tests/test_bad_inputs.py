@@ -97,6 +97,30 @@ def test_bad_airframe_file(capsys, files, content, fragment):
     _one_line_error(code, err, fragment)
 
 
+def test_a_400_digit_airframe_number(capsys, files):
+    af, snap = files
+    text = scene.CONFIG_TEXT.replace("required_miss_m = 50.0", "required_miss_m = 1" + "0" * 399)
+    assert text != scene.CONFIG_TEXT
+    af.write_text(text)
+    code, _, err = _pa(capsys, "advise", snap, "--airframes", af)
+    _one_line_error(code, err, "required_miss_m must be in [1, 100000], got 400 digits")
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero here")
+@pytest.mark.parametrize("which", ["airframes", "snapshot"])
+def test_an_endless_file_is_refused_unread(files, which):
+    """``/dev/zero`` as the airframe file or the snapshot was read until killed."""
+    af, snap = files
+    args = (
+        ("/dev/zero", "--airframes", str(af))
+        if which == "snapshot"
+        else (str(snap), "--airframes", "/dev/zero")
+    )
+    p = cli("advise", *args, timeout=30)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and "larger than 1048576 bytes" in lines[0]
+
+
 def _with_vehicles(table: str) -> dict:
     text = scene.CONFIG_TEXT.rsplit("\n[vehicles]", 1)[0] + "\n" + table
     return tomllib.loads(text)
@@ -251,6 +275,15 @@ def test_bad_batch_csv(capsys, tmp_path, raw, fragment):
     f.write_bytes(raw)
     code, _, err = _pa(capsys, "solve", "--batch", f, "--json")
     _one_line_error(code, err, fragment)
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero here")
+def test_an_endless_batch_csv_is_refused():
+    """``solve --batch /dev/zero`` read one endless line into memory until killed."""
+    p = cli("solve", "--batch", "/dev/zero", "--json", timeout=60)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1, p.stderr[-2000:]
+    assert "a line longer than 1048576 characters" in lines[0]
 
 
 # --- paths --------------------------------------------------------------------------------

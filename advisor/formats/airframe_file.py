@@ -54,6 +54,8 @@ from ..physical.airframes import (
 
 #: The packaged default airframes and alerting settings (no [vehicles] table).
 DEFAULT_FILE = "default_airframes.toml"
+#: An airframe file is a few kB; a larger one is refused unread (e.g. /dev/zero, which hung).
+MAX_FILE_BYTES = 1 << 20
 
 
 _FIXED_WING_KEYS = {
@@ -114,7 +116,13 @@ class _Reader:
         v = table[key]
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise self.fail(where, f"{key} must be a number, got {v!r}")
-        v = float(v)
+        try:
+            v = float(v)
+        except OverflowError:  # an integer of hundreds of digits
+            digits = len(str(abs(v)))
+            raise self.fail(
+                where, f"{key} must be in [{lo:g}, {hi:g}], got {digits} digits"
+            ) from None
         if not (math.isfinite(v) and lo <= v <= hi):
             raise self.fail(where, f"{key} must be in [{lo:g}, {hi:g}], got {v!r}")
         return v
@@ -268,9 +276,12 @@ def load_config(path: str | Path) -> Config:
     missing, unreadable, not TOML or invalid."""
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # /dev/zero never ends
     except OSError as e:
         raise ConfigError(f"{p}: cannot read: {e.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{p}: larger than {MAX_FILE_BYTES} bytes: not an airframe file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -19,6 +19,8 @@ from typing import TextIO
 from ..errors import AdvisorError
 
 CHUNK = 4096
+#: The longest line read (characters, its end included): a row is a few numbers.
+MAX_LINE_CHARS = 1 << 20
 COLUMNS = ("x", "y", "theta", "omega")
 #: Optional columns and the value a row gets when the header does not name them.
 OPTIONAL = (("speed_ratio", 1.0),)
@@ -41,6 +43,18 @@ def _open(path: str) -> TextIO:
         return open(path, encoding="utf-8", newline="")
     except OSError as e:
         raise AdvisorError(f"cannot read {path}: {e.strerror}") from None
+
+
+def _lines(f: TextIO, path: str) -> Iterator[str]:
+    """The lines of ``f``, each read with a bound: a file without line ends (/dev/zero) was
+    read into memory until killed."""
+    while True:
+        line = f.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        if len(line) > MAX_LINE_CHARS:
+            raise AdvisorError(f"{path}: a line longer than {MAX_LINE_CHARS} characters")
+        yield line
 
 
 def _column_index(reader: Iterator[list[str]], path: str) -> list[int | None]:
@@ -101,7 +115,7 @@ def read_chunks(path: str, size: int = CHUNK) -> Iterator[Chunk]:
     stand. The file is closed when the iteration ends.
     """
     f = _open(path)
-    reader = csv.reader(f)
+    reader = csv.reader(_lines(f, path))
     try:
         index = _column_index(reader, path)
         yield from _chunks(reader, index, path, size)

@@ -28,6 +28,8 @@ from ..physical.encounter import VehicleState, overlap_reason
 #: A vehicle's state may be stamped at most this far after the snapshot's time (s): clocks
 #: that disagree a little; a state from farther in the future is wrong data.
 FUTURE_TOL_S = 1.0
+#: A snapshot is under 1 kB; a larger file is refused unread (e.g. /dev/zero, which hung).
+MAX_FILE_BYTES = 1 << 20
 
 REQUIRED = ("sysid", "lat_deg", "lon_deg", "alt_m", "vn_mps", "ve_mps", "vd_mps", "time_s")
 OPTIONAL = ("heading_deg", "roll_deg", "yaw_rate_dps")
@@ -135,9 +137,12 @@ def load(path: str | Path) -> tuple[float, list[VehicleState]]:
     ``AdvisorError`` (one line) when it cannot be read or is not a valid snapshot."""
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # /dev/zero never ends
     except OSError as e:
         raise AdvisorError(f"{p}: cannot read: {e.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise AdvisorError(f"{p}: larger than {MAX_FILE_BYTES} bytes: not a snapshot")
     try:
         data = json.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as e:
