@@ -331,14 +331,31 @@ def test_save_is_checked_before_anything_runs(tmp_path, where):
 def test_isolated_stamp_outliers_are_dropped_runs_are_kept():
     from advisor.formats.tlog import TlogRecord, drop_misstamped
 
-    t = [100.0, 100.1, 5000.0, 100.3, 100.4, 40.0, 41.0, 42.0, 100.8, 100.9, 7.0]
+    t = [100.0, 100.1, 5000.0, 100.3, 100.4, 40.0, 41.0, 42.0, 100.8, 100.9, 3e6, 9e5, 101.2]
+    t += [101.3, 7.0, 0.0]
     recs = [TlogRecord(x, b"") for x in t]
     dropped = []
     kept = [r.time_s for r in drop_misstamped(iter(recs), dropped.append)]
-    # 5000 is alone among neighbours 100.1 and 100.3; the run 40-42 (as MAVProxy reorders)
-    # stays; the last record has no neighbour after it and stays
-    assert [r.time_s for r in dropped] == [5000.0]
-    assert kept == [100.0, 100.1, 100.3, 100.4, 40.0, 41.0, 42.0, 100.8, 100.9, 7.0]
+    # 5000 is alone among neighbours 100.1 and 100.3, and so are 3e6 and 9e5 side by side;
+    # the run 40-42 (as MAVProxy reorders) stays; the last two have no context and stay
+    assert [r.time_s for r in dropped] == [5000.0, 3e6, 9e5]
+    assert kept == [
+        100.0,
+        100.1,
+        100.3,
+        100.4,
+        40.0,
+        41.0,
+        42.0,
+        100.8,
+        100.9,
+        101.2,
+        101.3,
+        7.0,
+        0.0,
+    ]
+    sparse = [TlogRecord(10.0 * k, b"") for k in range(6)]  # one record every 10 s
+    assert list(drop_misstamped(iter(sparse))) == sparse
 
 
 def _damaged_stamps(records, seed: int, fraction: float = 0.01):

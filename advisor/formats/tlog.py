@@ -230,36 +230,47 @@ MISSTAMP_S = 5.0
 def drop_misstamped(
     records: Iterator[TlogRecord], on_drop: Callable[[TlogRecord], None] | None = None
 ) -> Iterator[TlogRecord]:
-    """``records`` without those whose timestamp is an isolated outlier: further than
-    ``MISSTAMP_S`` from both the record before and the record after, which agree with each
-    other within it. A stamp is not covered by the packet's CRC, so a damaged one frames and
-    decodes: one flipped high bit put a message hours or years away from its neighbours, and
-    a replay cycled every 0.1 s through the invented time (23 times the cycles of the clean
-    log for 1 % of bytes damaged). The logs that reorder records (MAVProxy's, by tens of
-    seconds) move runs of records, never one alone; the first and last records are kept.
+    """``records`` without those whose timestamp is an outlier: further than ``MISSTAMP_S``
+    from both the record kept before it and the record after it, where the record kept before
+    agrees within it with one of the next two (the log goes on around it). A stamp is not
+    covered by the packet's CRC, so a damaged one frames and decodes: one flipped high bit put
+    a message hours or years away from its neighbours, and a replay cycled every 0.1 s through
+    the invented time (1218 -> 4536 cycles for 1 % of a real log's stamps). Two damaged
+    stamps in a row go too (each is far from the other). Logs that reorder records
+    (MAVProxy's, by tens of seconds) move runs of records, which agree among themselves; a
+    sparse log (records seconds apart) has no context to judge by and is kept whole, as are
+    the first and the last two records.
 
     :param records: records in file order.
     :param on_drop: called with each record dropped (e.g. to count it).
     :returns: the records kept, in file order.
     """
+
+    def near(a: TlogRecord, b: TlogRecord | None) -> bool:
+        return b is not None and abs(a.time_s - b.time_s) <= MISSTAMP_S
+
     prev: TlogRecord | None = None
-    cur: TlogRecord | None = None
-    for nxt in records:
-        if cur is not None:
-            if (
-                prev is not None
-                and abs(prev.time_s - nxt.time_s) <= MISSTAMP_S
-                and abs(cur.time_s - prev.time_s) > MISSTAMP_S
-                and abs(cur.time_s - nxt.time_s) > MISSTAMP_S
-            ):
-                if on_drop is not None:
-                    on_drop(cur)
-            else:
-                yield cur
-                prev = cur
-        cur = nxt
-    if cur is not None:
-        yield cur
+    window: list[TlogRecord] = []  # the record judged, then the next two
+
+    def judge() -> TlogRecord | None:
+        cur, nxt1 = window[0], window[1]
+        nxt2 = window[2] if len(window) > 2 else None
+        around = prev is not None and (near(prev, nxt1) or near(prev, nxt2))
+        if around and not near(cur, prev) and not near(cur, nxt1):
+            if on_drop is not None:
+                on_drop(cur)
+            return None
+        return cur
+
+    for rec in records:
+        window.append(rec)
+        if len(window) == 3:
+            kept = judge()
+            window.pop(0)
+            if kept is not None:
+                prev = kept
+                yield kept
+    yield from window
 
 
 @contextlib.contextmanager
