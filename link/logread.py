@@ -43,9 +43,9 @@ class LogEntry:
 @dataclass
 class LogCounts:
     """What a pass over a log met: ``packets`` framed (decoded or not), ``undecodable``
-    packets among them, ``misstamped`` records dropped for a damaged timestamp (not among
-    ``packets``; ``advisor.formats.tlog.drop_misstamped``), and ``skipped_bytes`` that
-    belonged to no record."""
+    packets among them, ``misstamped`` records among them dropped for a damaged timestamp
+    (``advisor.formats.tlog.drop_misstamped``), and ``skipped_bytes`` that belonged to no
+    record."""
 
     packets: int = 0
     undecodable: int = 0
@@ -76,6 +76,7 @@ class TlogMessages:
         c = self.counts
 
         def dropped(_record) -> None:
+            c.packets += 1  # framed, though not yielded
             c.misstamped += 1
 
         with open_tlog(self.path) as reader:
