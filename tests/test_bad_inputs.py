@@ -258,6 +258,13 @@ def test_vehicles_stacked_beyond_their_size_are_advised(capsys, files):
     assert code == 0, err
 
 
+def test_a_reference_that_is_neither_vehicle(capsys, files):
+    """``--reference 999`` silently took vehicle 2 as the reference."""
+    af, snap = files
+    code, _, err = _pa(capsys, "advise", snap, "--airframes", af, "--reference", "999")
+    _one_line_error(code, err, "--reference 999: the snapshot's vehicles are 1 and 2")
+
+
 # --- the batch CSV ------------------------------------------------------------------------
 
 

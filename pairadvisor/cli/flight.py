@@ -331,6 +331,9 @@ def cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
     now, states = snapshot_json.load(args.snapshot)
     for s in states:
         config.airframe_of(s.sysid)  # an unknown system id is bad input, not a quiet skip
+    if args.reference is not None and args.reference not in {s.sysid for s in states}:
+        found = " and ".join(str(s.sysid) for s in states)
+        raise AdvisorError(f"--reference {args.reference}: the snapshot's vehicles are {found}")
     adv = Advisor(config, reference_sysid=args.reference).update(states, now)
     if adv.error:
         raise AdvisorError(adv.error)
