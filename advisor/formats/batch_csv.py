@@ -19,6 +19,8 @@ from typing import TextIO
 from ..errors import AdvisorError
 
 CHUNK = 4096
+#: The longest line read (characters, its end included): a row is a few numbers.
+MAX_LINE_CHARS = 1 << 20
 COLUMNS = ("x", "y", "theta", "omega")
 #: Optional columns and the value a row gets when the header does not name them.
 OPTIONAL = (("speed_ratio", 1.0),)
@@ -41,6 +43,18 @@ def _open(path: str) -> TextIO:
         return open(path, encoding="utf-8", newline="")
     except OSError as e:
         raise AdvisorError(f"cannot read {path}: {e.strerror}") from None
+
+
+def _lines(f: TextIO, path: str) -> Iterator[str]:
+    """The lines of ``f``, each read with a bound: a file without line ends (/dev/zero) was
+    read into memory until killed."""
+    while True:
+        line = f.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        if len(line) > MAX_LINE_CHARS:
+            raise AdvisorError(f"{path}: a line longer than {MAX_LINE_CHARS} characters")
+        yield line
 
 
 def _column_index(reader: Iterator[list[str]], path: str) -> list[int | None]:
@@ -96,12 +110,19 @@ def read_chunks(path: str, size: int = CHUNK) -> Iterator[Chunk]:
     """The rows of the CSV file ``path`` (``-`` for stdin), ``size`` rows at a time.
 
     Raises ``AdvisorError`` (one line, on the first ``next``) when the file cannot be read, is
-    empty or its header lacks a column. The file is closed when the iteration ends.
+    empty or its header lacks a column, and (when the iteration reaches it) at text that is
+    not UTF-8 or a record the CSV reader refuses (a field over 128 KiB): the chunks before it
+    stand. The file is closed when the iteration ends.
     """
     f = _open(path)
+    reader = csv.reader(_lines(f, path))
     try:
-        reader = csv.reader(f)
         index = _column_index(reader, path)
         yield from _chunks(reader, index, path, size)
+    except UnicodeDecodeError:  # text is decoded ahead in blocks: the line is a lower bound
+        after = f" (after line {reader.line_num})" if reader.line_num else ""
+        raise AdvisorError(f"{path}: not UTF-8 text{after}") from None
+    except csv.Error as e:  # e.g. a field over csv.field_size_limit() (128 KiB)
+        raise AdvisorError(f"{path} line {reader.line_num}: {e}") from None
     finally:
         f.close()
