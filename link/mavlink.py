@@ -11,9 +11,11 @@ Endpoints are written as pymavlink and MAVProxy write them: ``udpin:127.0.0.1:14
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import socket
+import time
 
 os.environ["MAVLINK20"] = "1"
 
@@ -21,6 +23,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from .errors import EndpointError
+from .signing import now_stamp
 
 __all__ = [
     "Endpoint",
@@ -31,6 +34,7 @@ __all__ = [
     "open_endpoint",
     "parse_endpoint",
     "receive",
+    "send_to",
 ]
 
 _ENDPOINT = re.compile(r"^(udpin|udpout|udp|tcp|tcpin):([^:]+):(\d{1,5})$")
@@ -121,32 +125,46 @@ class Identity:
         number.
 
         :param msg: a pymavlink message object.
-        :param link: the connection the packet goes out on (each has its own sequence), or
-            None where this identity uses one link only.
+        :param link: the connection the packet goes out on (each has its own sequence), a
+            tuple naming a link (a connection's id and a peer's address), or None where this
+            identity uses one link only.
         :returns: the packet's bytes.
         """
-        key = 0 if link is None else id(link)
+        key = 0 if link is None else link if isinstance(link, tuple) else id(link)
         seq = self._seq.get(key, 0)
         self.mav.seq = seq
+        if self.mav.signing.sign_outgoing:  # the timestamp keeps up with the host's clock
+            self.mav.signing.timestamp = max(self.mav.signing.timestamp, now_stamp())
         data = msg.pack(self.mav)
         self._seq[key] = (seq + 1) % 256
         return data
 
 
-def receive(conn) -> tuple[list, int]:
+def receive(conn, guard=None, *, learn: bool = True) -> tuple[list, int]:
     """Everything waiting on a connection: ``(messages, malformed)``.
 
     Over UDP every datagram holds whole packets, so the parser is reset at each datagram
     boundary: a malformed datagram whose header claims a long payload cannot swallow the
     packets that follow it (pymavlink's stream parser would wait for those bytes, and eat
-    the next datagrams). BAD_DATA and undecodable bytes are counted, never raised; only
-    pymavlink's own decoding error (``MAVError``) is caught, anything else propagates.
+    the next datagrams). BAD_DATA and undecodable bytes are counted once per datagram (not
+    per fragment), never raised; only pymavlink's own decoding error (``MAVError``) is
+    caught, anything else propagates. Each message read from a datagram carries the address
+    it came from as ``msg._src_addr`` (None on a byte stream), so that a receiver can tell
+    who sent it (``link.identity``).
 
     :param conn: a connection from ``open_endpoint``.
-    :returns: the decoded messages and the number of malformed packets or datagrams.
+    :param guard: a ``link.signing.Guard`` that checks each packet's signature before it is
+        decoded (rejected packets are counted there, not as malformed), or None.
+    :param learn: add each sender to a listening UDP connection's peers, as pymavlink does
+        (its ``write`` then goes to every one of them); False to leave them untouched.
+    :returns: the decoded messages and the number of malformed datagrams (or, on a byte
+        stream, packets).
     """
     if hasattr(conn, "receive"):  # a TcpClient frames its own stream
-        return conn.receive()
+        msgs, bad = conn.receive()
+        if guard is not None:
+            msgs = [m for m in msgs if guard.accepts(bytes(m.get_msgbuf()))]
+        return msgs, bad
     msgs: list = []
     bad = 0
     mav = conn.mav
@@ -161,27 +179,54 @@ def receive(conn) -> tuple[list, int]:
                 return msgs, bad
             if m.get_type() == "BAD_DATA":
                 bad += 1
-            else:
+            elif guard is None or guard.accepts(bytes(m.get_msgbuf())):
+                m._src_addr = None
                 msgs.append(m)
     while True:
         try:
-            data = conn.recv()
-        except OSError:
+            data, addr = conn.port.recvfrom(65535)
+        except OSError:  # nothing waiting (EAGAIN), or an ICMP error from a closed peer
             return msgs, bad
         if not data:
             return msgs, bad
+        if learn and getattr(conn, "udp_server", False):
+            conn.clients.add(addr)
+            conn.clients_last_alive[addr] = time.time()
+        broken = False
+        if guard is not None:
+            data, broken = guard.screen(data)
         try:
             got = mav.parse_buffer(data) or []
         except mavlink.MAVError:
             got = []
-            bad += 1
+            broken = True
         for m in got:
             if m.get_type() == "BAD_DATA":
-                bad += 1
+                broken = True
             else:
+                m._src_addr = addr
                 msgs.append(m)
         if mav.buf_len() > 0:  # a partial packet at the end of a datagram: garbage
-            bad += 1
+            broken = True
+        bad += broken
         mav.buf = bytearray()
         mav.buf_index = 0
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+
+def send_to(conn, data: bytes, addr=None) -> None:
+    """Send ``data`` on ``conn``: to ``addr`` alone on a listening UDP connection (never to
+    every peer that ever wrote to it, as pymavlink's ``write`` would), else to the
+    connection's own peer. Socket errors are dropped, as pymavlink drops them.
+
+    :param conn: a connection from ``open_endpoint``.
+    :param data: one or more packets.
+    :param addr: the (host, port) to send to on a listening UDP connection; None there sends
+        nothing.
+    """
+    if getattr(conn, "udp_server", False):
+        if addr is not None:
+            with contextlib.suppress(OSError):
+                conn.port.sendto(data, addr)
+        return
+    conn.write(data)

@@ -16,9 +16,22 @@ Time: a state carries the vehicle's time mapped onto the advisor's clock, from i
 (the least-delayed of the last few seconds), or from SYSTEM_TIME (unix time against
 time_boot_ms) while that agrees with them (``link.telemetry``); a disagreeing vehicle clock is
 said once in ``events``. A malformed datagram or a message from a system that is not one of
-the two vehicles is counted and dropped, never fatal. Every datagram in and out goes to the
-tlog if one is given, through ``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet],
-the format MAVProxy and Mission Planner write).
+the two vehicles is counted and dropped, never fatal.
+
+Trust: with a signing key (``use_signing``, ``link.signing``) every packet sent is signed and
+every packet received is checked before it is decoded (with ``require``, unsigned, MAVLink 1,
+wrong-key and replayed frames are rejected, counted per reason in ``counts["rejected"]``). A
+vehicle is bound to the connection and address its autopilot's first HEARTBEAT came from
+(``link.identity``): the same system id from elsewhere is a spoof, ignored and counted. What
+goes out goes only where the vehicles are: a command to its vehicle's connection and address,
+announcements to every vehicle's and to the ground station's, never to a peer that merely
+wrote to a listening port (pymavlink's ``udpin`` would answer every one of them).
+
+Logging: every message is decoded first and logged after, to the tlog if one is given, through
+``advisor.formats.tlog`` ([uint64 big-endian unix µs][packet], the format MAVProxy and
+Mission Planner write). Advising never depends on it: the first failed write (a full disk, a
+revoked permission) is counted (``log_errors``), said once in the events, and the tlog is
+not written again.
 """
 
 from __future__ import annotations
@@ -37,14 +50,15 @@ from advisor.physical.encounter import VehicleState
 from .announce import Severity, ThreatLevel, collision, statustext
 from .commands import CourseKeeper, attitude_target
 from .errors import LinkError
-from .mavlink import Identity, mavlink, open_endpoint, receive
+from .identity import Identities
+from .mavlink import Identity, mavlink, open_endpoint, receive, send_to
+from .mode_changes import ModeChanges, ModeRequest
+from .signing import Guard, sign_outgoing
 from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
-MODE_ACK_TIMEOUT_S = 1.0
-MODE_RETRIES = 3
 SYSTEM_TIME_HZ = 1.0
 
 
@@ -54,35 +68,15 @@ class Tick:
 
     :param conn: the connection it arrived on (the answer goes back there).
     :param ts1: the sender's clock, ns.
+    :param addr: the address it came from (None on a byte stream).
     """
 
     conn: object
     ts1: int
+    addr: tuple | None = None
 
 
-@dataclass
-class ModeRequest:
-    """A mode change awaiting its COMMAND_ACK (or a HEARTBEAT showing the mode).
-
-    :param sysid: the vehicle.
-    :param mode: the ArduPilot custom mode number asked for (see ``link.modes``).
-    :param sent_at: the advisor's clock when last sent, s.
-    :param tries: how many times it has been sent.
-    :param done: acknowledged, or the vehicle's HEARTBEAT shows the mode.
-    :param failed: given up after ``MODE_RETRIES`` unacknowledged tries.
-    :param refused: the COMMAND_ACK result when the autopilot refused it (MAV_RESULT), or None.
-    """
-
-    sysid: int
-    mode: int
-    sent_at: float
-    tries: int = 1
-    done: bool = False
-    failed: bool = False
-    refused: int | None = None
-
-
-class PairLink:
+class PairLink(ModeChanges):
     """Both vehicles over MAVLink. ``clock()`` is the advisor's time (wall, or lockstep).
 
     :param endpoints: endpoint strings (see ``link.mavlink.parse_endpoint``), at least one.
@@ -118,8 +112,11 @@ class PairLink:
         self.me = Identity(OWN_SYSID, OWN_COMPID)
         self.modes: dict[int, ModeRequest] = {}
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
+        self.counts["log_errors"] = 0
         self.busy_s = 0.0  # time spent reading and decoding (not waiting)
         self.events: list[str] = []
+        self.identities = Identities(self.counts, self.events)
+        self.guard: Guard | None = None  # the signature check (``use_signing``)
         self.courses = CourseKeeper()  # each multirotor's commanded course (link.commands)
         self.streams = StreamNegotiation(
             self._to,
@@ -131,11 +128,43 @@ class PairLink:
             self.events,
         )
 
+    def use_signing(self, key: bytes, *, require: bool = False, link_id: int = 0) -> None:
+        """Sign every packet sent with ``key`` and check every packet received against it
+        (``link.signing.Guard``); rejections are counted in ``counts["rejected"]`` by reason.
+
+        :param key: the 32-byte secret key.
+        :param require: also reject unsigned MAVLink 2 and all MAVLink 1 frames.
+        :param link_id: the link id written into this side's signatures.
+        :raises SigningError: for a key that is not 32 bytes.
+        """
+        self.guard = Guard(key, require=require)
+        sign_outgoing(self.me.mav, key, link_id)
+        self.counts["rejected"] = self.guard.rejected  # the same dict: counted as it goes
+
+    def set_kinds(self, kinds: dict[int, str]) -> None:
+        """The configured airframe kind of each vehicle ("fixed_wing" or "multirotor"): what
+        its state carries (roll, or yaw rate) follows it, never what a HEARTBEAT claims.
+
+        :param kinds: system id → kind.
+        """
+        for sysid, kind in kinds.items():
+            if sysid in self.vehicles:
+                self.vehicles[sysid].kind = kind
+
     # --- reading -----------------------------------------------------------------------
 
     def _log(self, data: bytes) -> None:
-        if self.tlog is not None:
+        """Log one packet; a failed write is counted, said once, and ends the logging."""
+        if self.tlog is None:
+            return
+        try:
             self.tlog.write(self.clock(), data)
+        except OSError as e:
+            self.counts["log_errors"] += 1
+            self.tlog = None
+            self.events.append(
+                f"tlog: cannot write ({e.strerror or e}); advising continues without it"
+            )
 
     def poll(self, timeout: float = 0.0) -> list[Tick]:
         """Read everything pending, update the vehicles, retry unacknowledged mode changes.
@@ -149,7 +178,7 @@ class PairLink:
         t0 = time.perf_counter()
         ticks: list[Tick] = []
         for conn in self.conns:
-            msgs, bad = receive(conn)
+            msgs, bad = receive(conn, self.guard, learn=False)
             self.counts["malformed"] += bad
             for msg in msgs:
                 self._handle(conn, msg, ticks)
@@ -165,13 +194,13 @@ class PairLink:
         if v is None:
             self.counts["foreign"] += 1
             return
+        addr = getattr(msg, "_src_addr", None)
+        if not self.identities.admit(src, conn, addr, msg):
+            return
         self.counts["received"] += 1
-        buf = msg.get_msgbuf()
-        if buf:
-            self._log(bytes(buf))
         now = self.clock()
         kind = msg.get_type()
-        v.conn = conn
+        v.conn, v.addr = conn, addr
         v.counts[kind] = v.counts.get(kind, 0) + 1
         decode(v, msg, now)
         if v.events:  # the clock notes, once per onset (see link.telemetry)
@@ -181,22 +210,18 @@ class PairLink:
             self.request_streams(src)  # once per vehicle, at its autopilot's first HEARTBEAT
         if kind == "COMMAND_ACK":
             self.counts["acks"] += 1
-            req = self.modes.get(src)
             if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and msg.target_system in (
                 0,
                 OWN_SYSID,
             ):
                 self.streams.on_ack(src, msg.result)
-            elif req is not None and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-                if msg.result == mavlink.MAV_RESULT_ACCEPTED:
-                    req.done = True
-                elif msg.result != mavlink.MAV_RESULT_IN_PROGRESS and not req.done:
-                    req.refused, req.done = msg.result, True
-                    self.events.append(
-                        f"vehicle {src}: mode {req.mode} refused ({_result_name(msg.result)})"
-                    )
+            elif msg.command == mavlink.MAV_CMD_DO_SET_MODE:
+                self._mode_ack(src, msg.result)
         elif (ts1 := tick_ns(msg)) is not None:
-            ticks.append(Tick(conn, ts1))
+            ticks.append(Tick(conn, ts1, addr))
+        buf = msg.get_msgbuf()
+        if buf:  # logged after it was decoded: advising never waits on the log
+            self._log(bytes(buf))
 
     def state(self, sysid: int) -> VehicleState | None:
         """The latest state of a vehicle, stamped with its own time on the advisor's clock.
@@ -208,21 +233,42 @@ class PairLink:
 
     # --- writing -----------------------------------------------------------------------
 
-    def _send(self, msg, conn=None, *, gcs: bool = False) -> None:
+    def _send(self, msg, targets=None, *, gcs: bool = False) -> None:
         """``msg`` packed for each link it goes out on (each has its own sequence numbers):
-        ``conn``, or every vehicle connection, and the ground station's if ``gcs``."""
-        targets = [conn] if conn is not None else list(self.conns)
+        the (connection, address) ``targets``, or where the vehicles are (``_everywhere``),
+        and the ground station's if ``gcs``."""
+        targets = self._everywhere() if targets is None else list(targets)
         if gcs and self.gcs is not None:
-            targets.append(self.gcs)
-        for c in targets:
-            data = self.me.pack(msg, c)
-            c.write(data)
+            targets.append((self.gcs, None))
+        for c, addr in targets:
+            data = self.me.pack(msg, (id(c), addr) if addr is not None else c)
+            if c is self.gcs:
+                c.write(data)  # the ground station's output: its own peer(s)
+            else:
+                send_to(c, data, addr)
             self._log(data)
         self.counts["sent"] += 1
 
+    def _everywhere(self) -> list:
+        """Where the vehicles are: each listening connection's vehicle addresses (the ones
+        their frames came from), and each connection that has a peer of its own (udpout, TCP).
+        """
+        out: list = []
+        for c in self.conns:
+            if getattr(c, "udp_server", False):
+                for v in self.vehicles.values():
+                    if v.conn is c and v.addr is not None and (c, v.addr) not in out:
+                        out.append((c, v.addr))
+            else:
+                out.append((c, None))
+        return out
+
     def _to(self, sysid: int, msg) -> None:
+        """``msg`` to vehicle ``sysid`` alone: its connection and address (nowhere before it
+        was heard)."""
         v = self.vehicles[sysid]
-        self._send(msg, v.conn)
+        if v.conn is not None:
+            self._send(msg, [(v.conn, v.addr)])
 
     def answer_tick(self, tick: Tick, now: float) -> None:
         """Answer a TIMESYNC request (releases the simulator's next step in lockstep).
@@ -230,7 +276,10 @@ class PairLink:
         :param tick: the request.
         :param now: the advisor's clock, s (sent as tc1 in ns).
         """
-        self._send(mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1), tick.conn)
+        self._send(
+            mavlink.MAVLink_timesync_message(max(1, round(now * 1e9)), tick.ts1),
+            [(tick.conn, tick.addr)],
+        )
 
     def request_streams(self, sysid: int) -> None:
         """Begin negotiating a vehicle's streams (once; ``link.streams``): GLOBAL_POSITION_INT
@@ -257,65 +306,6 @@ class PairLink:
     def stream_report(self) -> dict:
         """The rates each vehicle settled on (``StreamNegotiation.report``)."""
         return self.streams.report()
-
-    def set_mode(self, sysid: int, mode: int) -> None:
-        """Ask for a mode (COMMAND_LONG MAV_CMD_DO_SET_MODE); ACK awaited, retried.
-
-        :param sysid: the vehicle.
-        :param mode: an ArduPilot custom mode number for the vehicle's kind (``link.modes``).
-        """
-        self.modes[sysid] = ModeRequest(sysid, mode, self.clock())
-        self._send_mode(sysid, mode)
-
-    def mode_refusal(self, sysid: int) -> str | None:
-        """Vehicle ``sysid``'s refusal of the latest mode change, in words (its COMMAND_ACK result,
-        or no answer after ``MODE_RETRIES`` tries), or None: data for the advisor, which
-        judges what it means."""
-        req = self.modes.get(sysid)
-        if req is None:
-            return None
-        if req.refused is not None:
-            return f"COMMAND_ACK {_result_name(req.refused)}"
-        if req.failed:
-            return f"mode {req.mode} not acknowledged after {req.tries} tries"
-        return None
-
-    def _send_mode(self, sysid: int, mode: int) -> None:
-        self._to(
-            sysid,
-            mavlink.MAVLink_command_long_message(
-                sysid,
-                1,
-                mavlink.MAV_CMD_DO_SET_MODE,
-                0,
-                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                mode,
-                0,
-                0,
-                0,
-                0,
-                0,
-            ),
-        )
-
-    def _service_modes(self) -> None:
-        """Retry unacknowledged mode changes and stream requests."""
-        now = self.clock()
-        self.streams.service()
-        for req in self.modes.values():
-            if req.done or req.failed:
-                continue
-            v = self.vehicles[req.sysid]
-            if v.custom_mode == req.mode:
-                req.done = True
-            elif now - req.sent_at > MODE_ACK_TIMEOUT_S:
-                if req.tries >= MODE_RETRIES:
-                    req.failed = True
-                    self.events.append(f"vehicle {req.sysid}: mode {req.mode} not acknowledged")
-                else:
-                    req.tries += 1
-                    req.sent_at = now
-                    self._send_mode(req.sysid, req.mode)
 
     def send_command(self, cmd: Command, state: VehicleState, now: float) -> None:
         """One vehicle's half of the strategy, translated for its autopilot (``link.commands``).
@@ -359,7 +349,7 @@ class PairLink:
 
     def send_own(self, msg, *, gcs: bool = True) -> None:
         """One of the advisor's own messages (``link.announce``: its HEARTBEAT, the lockstep
-        marker) on every vehicle link, and to the ground station if ``gcs``.
+        marker) where the vehicles are, and to the ground station if ``gcs``.
 
         :param msg: the message, as ``link.announce`` builds it.
         :param gcs: to the ground station too.
@@ -385,9 +375,3 @@ class PairLink:
         for c in [*self.conns, *([self.gcs] if self.gcs is not None else [])]:
             with contextlib.suppress(OSError):
                 c.close()
-
-
-def _result_name(result: int) -> str:
-    """A MAV_RESULT's name without its prefix, e.g. "DENIED"."""
-    entry = mavlink.enums["MAV_RESULT"].get(result)
-    return entry.name.removeprefix("MAV_RESULT_") if entry is not None else str(result)

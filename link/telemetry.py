@@ -47,7 +47,8 @@ class LinkVehicle:
 
     Times are on the advisor's clock in seconds; ``gpi`` is (boot s, lat deg, lon deg, alt m,
     vn, ve, vd m/s, heading cdeg) and ``att`` (boot s, roll rad, yaw rate rad/s). ``fixed_wing``
-    is None until a HEARTBEAT from the vehicle's autopilot arrives. ``no_fix``: positions not
+    is None until a HEARTBEAT from the vehicle's autopilot arrives; ``kind``, the configured
+    airframe's ("fixed_wing" or "multirotor"), overrides it where given. ``no_fix``: positions not
     taken as positions — at exactly (0, 0), or within ``NULL_ISLAND_DEG`` of it before the
     vehicle's first 3D GPS fix (``gps_fixed``, from GPS_RAW_INT): ArduPilot without an EKF
     origin reports its dead reckoning from (0, 0) (0.0003°, -0.00006° on SITL), and two such
@@ -56,6 +57,8 @@ class LinkVehicle:
 
     sysid: int
     conn: object = None  # the connection it was last heard on
+    addr: tuple | None = None  # the address it was last heard from (None on TCP)
+    kind: str | None = None  # the configured airframe kind, when the link was told it
     fixed_wing: bool | None = None
     custom_mode: int | None = None
     armed: bool | None = None  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED; None before one
@@ -232,6 +235,7 @@ def vehicle_state(v: LinkVehicle) -> VehicleState | None:
     t = v.to_clock(t_boot)
     if t is None:
         return None
+    fixed_wing = v.fixed_wing if v.kind is None else v.kind == "fixed_wing"
     roll = yaw_rate = None
     if v.att is not None and abs(v.att[0] - t_boot) < 1.0:
         roll, yaw_rate = v.att[1], v.att[2]
@@ -245,6 +249,6 @@ def vehicle_state(v: LinkVehicle) -> VehicleState | None:
         ve_mps=ve,
         vd_mps=vd,
         heading_rad=None if hdg == 65535 else math.radians(hdg * 0.01),
-        roll_rad=roll if v.fixed_wing else None,
-        yaw_rate_rps=yaw_rate if v.fixed_wing is False else None,
+        roll_rad=roll if fixed_wing else None,
+        yaw_rate_rps=yaw_rate if fixed_wing is False else None,
     )
