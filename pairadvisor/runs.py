@@ -9,13 +9,10 @@ import math
 import os
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
-
-import numpy as np
 
 from advisor import AdvisorError
 from advisor.physical.airframes import Config
@@ -23,7 +20,8 @@ from advisor.physical.airframes import Config
 from .loop import AdvisoryLoop
 from .loop_summary import LoopSummary
 from .recorder import Recorder
-from .results import EncounterResult, EvalResult, RatioQuantiles
+from .results import EncounterResult
+from .trust import Signing, Trust
 
 if TYPE_CHECKING:
     from sim.scenarios import Scenario
@@ -79,11 +77,13 @@ def sim_command(
     faults: str | None = None,
     seed: int = 0,
     duration: float | None = None,
+    signing_key: str | None = None,
 ) -> list[str]:
     """The command that starts the simulated pair in its own process (``python -m sim``, run
     from the project's root): ``scenario`` on the MAVLink endpoint ``out``, in lockstep if
     ``fast``, with the ``faults`` string and its ``seed``, for ``duration`` simulated seconds
-    (None: the scenario's own). It prints its truth as JSON at the end."""
+    (None: the scenario's own), signing with the key file ``signing_key`` if not None. It
+    prints its truth as JSON at the end."""
     cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--out", out, "--json"]
     cmd += ["--seed", str(seed)]
     if fast:
@@ -92,6 +92,8 @@ def sim_command(
         cmd += ["--faults", faults]
     if duration is not None:
         cmd += ["--duration", str(duration)]
+    if signing_key is not None:  # absolute: it runs in SIM_CWD
+        cmd += ["--signing-key", str(Path(signing_key).resolve())]
     return cmd
 
 
@@ -110,6 +112,7 @@ def simulate(
     progress: TextIO | None = None,
     duration: float | None = None,
     viewer: Viewer | None = None,
+    signing: Signing | None = None,
 ) -> EncounterResult:
     """``pairadvisor demo``: one encounter, the simulator in its own process on loopback UDP,
     the advisor here.
@@ -117,7 +120,8 @@ def simulate(
     ``scenario_name`` is a named scenario or ``random_SEED``; ``fast`` runs lockstep, faster
     than real time; ``faults`` and ``seed`` are the simulator's; the run is recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False; events are printed on
-    ``progress``; ``duration`` (s) overrides the scenario's. Returns the advisor's account and
+    ``progress``; ``duration`` (s) overrides the scenario's; ``signing``: both sides' key
+    (``pairadvisor.trust``). Returns the advisor's account and
     the simulator's truth. Raises ``RunError`` for an unknown scenario or a failed simulator.
     """
     from sim.scenarios import get
@@ -127,6 +131,7 @@ def simulate(
     except KeyError as e:
         raise RunError(str(e.args[0])) from None
     config = scenario.config()
+    trust = Trust.of(config, signing)
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -134,6 +139,7 @@ def simulate(
         recorder = (viewer or Viewer()).recorder(rrd, f"{scenario.name}: {scenario.description}")
         tlog = tlog_path.open("wb")
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
+    trust.apply(loop.link)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])
     if progress is not None:
         loop.on_event = _event_printer(progress)
@@ -146,6 +152,7 @@ def simulate(
             faults=faults,
             seed=seed,
             duration=duration,
+            signing_key=trust.key_file,
         ),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -296,6 +303,7 @@ def run_advisor(
     viewer: Viewer | None = None,
     listen: TextIO | None = None,
     gcs: str | None = None,
+    signing: Signing | None = None,
 ) -> EncounterResult:
     """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
     ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
@@ -304,7 +312,8 @@ def run_advisor(
     did (times of its clock). The UDP endpoints it listens on are told on ``listen`` (e.g.
     stderr), with the port the OS chose for ``udpin:HOST:0``, and the TCP ones not up yet.
     ``gcs``: a ground station's endpoint that the announcements (STATUSTEXT, COLLISION) also
-    go to, or None."""
+    go to, or None. ``signing``: the link's key (``pairadvisor.trust``)."""
+    trust = Trust.of(config, signing)
     rrd = tlog_path = None
     recorder = tlog = None
     if record:
@@ -313,6 +322,7 @@ def run_advisor(
         tlog = tlog_path.open("wb")
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog, gcs=gcs)
+        trust.apply(loop.link)
         if listen is not None:
             for where in loop.link.listening():
                 listen.write(f"pairadvisor: listening on {where}\n")
@@ -337,60 +347,4 @@ def run_advisor(
         ),
         refusals=d["refusals"],
         vehicles=sorted(config.vehicles),
-    )
-
-
-def evaluate(
-    n: int,
-    *,
-    faults: str | None,
-    seed: int,
-    progress: TextIO,
-    record: bool = True,
-    viewer: Viewer | None = None,
-) -> EvalResult:
-    """Monte-Carlo over ``n`` seeded random encounters (``random_SEED`` from ``seed`` on, with
-    the simulated ``faults``), each a lockstep run over real UDP, each recorded under ``logs/``
-    unless ``record`` is False, streamed as ``viewer`` says (its ``save`` names no single file
-    here; it is ignored). A progress bar goes to ``progress``. Returns the totals and every
-    encounter."""
-    rows: list[EncounterResult] = []
-    t0 = time.monotonic()
-    for i in range(n):
-        r = simulate(
-            f"random_{seed + i}",
-            fast=True,
-            faults=faults,
-            seed=seed + i,
-            record=record,
-            viewer=None if viewer is None or viewer.save else viewer,
-        )
-        rows.append(r)
-        done = i + 1
-        bar = "#" * (30 * done // n) + "." * (30 - 30 * done // n)
-        eta = (time.monotonic() - t0) / done * (n - done)
-        progress.write(f"\reval [{bar}] {done}/{n}  eta {eta:4.0f} s")
-        progress.flush()
-    progress.write("\n")
-    coop = [r for r in rows if r.ideal_miss_m]  # cooperative: the synthesis's ideal miss
-    ratio = np.array([r.achieved_miss_m / r.ideal_miss_m for r in coop]) if coop else np.array([])
-    req = rows[0].required_miss_m if rows else math.nan
-    below = sum(1 for r in rows if r.achieved_miss_m < req)
-    pct = (lambda q: float(np.percentile(ratio, q))) if ratio.size else (lambda q: None)
-    judged = [r for r in rows if r.noncompliant and r.noncompliant[0].get("best_available_m")]
-    vs_best = np.array([r.achieved_miss_m / r.noncompliant[0]["best_available_m"] for r in judged])
-    bq = (lambda q: float(np.percentile(vs_best, q))) if vs_best.size else (lambda q: None)
-    return EvalResult(
-        n=n,
-        faults=faults,
-        engaged=sum(1 for r in rows if r.engagements),
-        one_sided=sum(1 for r in rows if r.engagements and not r.ideal_miss_m),
-        below_required=below,
-        required_miss_m=req,
-        achieved_over_optimal=RatioQuantiles(pct(0), pct(5), pct(50), pct(95), pct(100)),
-        stale_commands=sum(r.stale_commands for r in rows),
-        switches=sum(r.switches for r in rows),
-        runs=rows,
-        noncompliant=len(judged),
-        achieved_over_best_available=RatioQuantiles(bq(0), bq(5), bq(50), bq(95), bq(100)),
     )

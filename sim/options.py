@@ -41,4 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--faults", help='e.g. "loss=0.3,latency=0.3,2.dropout=20:5,gps=2,2.no_turn"')
     p.add_argument("--seed", type=int, default=0, help="seed of the faults")
     p.add_argument("--list", action="store_true", help="print the scenario names")
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing key (32 raw bytes): sign everything, act only on signed frames",
+    )
     p.add_argument("--json", action="store_true", help="print what really happened as JSON")

@@ -11,6 +11,11 @@ else arrives meanwhile (commands, mode changes, requests) at that simulator time
 keeps its clock from these ticks and from telemetry time, never the wall, and seeded faults
 then repeat exactly. The simulator does not move before the first answer.
 
+Signing (``--signing-key``): as ArduPilot once a key is set, every frame the vehicles send is
+signed and only correctly signed frames are acted on (unsigned, MAVLink 1, wrong-key and
+replayed ones are dropped and counted in ``counts["rejected"]``); the lockstep TIMESYNC, the
+simulator's own clock protocol, is accepted unsigned too.
+
 Truth (the minimum separation, from the dynamics, not from telemetry) is printed at the end:
 over every pair of vehicles, and per pair (``pair_min_separation_m``, keyed "1-2", "1-3"…).
 """
@@ -29,6 +34,7 @@ from pathlib import Path
 
 from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 from link.modes import modes_of
+from link.signing import Guard, SigningError, read_key, sign_outgoing
 
 from .compliance import Compliance
 from .errors import SimError
@@ -99,7 +105,8 @@ def _vehicle_faults(v: SimVehicle, sp: FaultSpec, downlink: FaultyDownlink) -> N
 class SimServer:
     """The vehicles of ``scenario`` on one endpoint (all) or one each, with
     seeded ``faults`` (``sim.faults`` syntax); ``fast`` runs in lockstep with the advisor,
-    ``epoch_s`` is the unix time at simulator time 0 (default: fixed in lockstep, else now)."""
+    ``epoch_s`` is the unix time at simulator time 0 (default: fixed in lockstep, else now);
+    ``signing_key`` (32 bytes, or None): sign every frame, act only on signed ones."""
 
     def __init__(
         self,
@@ -110,6 +117,7 @@ class SimServer:
         faults: str | None = None,
         seed: int = 0,
         epoch_s: float | None = None,
+        signing_key: bytes | None = None,
     ):
         n = len(scenario.starts)
         if len(outs) not in (1, n):
@@ -140,6 +148,15 @@ class SimServer:
         self.t = 0.0
         self.stopped = False  # set from a signal handler to end the run early
         self.counts = {"received": 0, "bad_data": 0, "ticks": 0}
+        self.guard = None
+        if signing_key is not None:
+            exempt = frozenset(
+                {mavlink.MAVLINK_MSG_ID_TIMESYNC, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
+            )
+            self.guard = Guard(signing_key, require=True, exempt=exempt)
+            for v in self.vehicles:
+                sign_outgoing(v.identity.mav, signing_key, link_id=v.sysid)
+            self.counts["rejected"] = self.guard.rejected
 
     def listening(self) -> list[str]:
         """The UDP endpoints this simulator listens on (``udpin:HOST:PORT``), with the port the
@@ -169,7 +186,7 @@ class SimServer:
         if timeout > 0 and socks:
             select.select(socks, [], [], timeout)
         for conn in self.conns:
-            msgs, bad = receive(conn)
+            msgs, bad = receive(conn, self.guard)
             self.counts["bad_data"] += bad
             for msg in msgs:
                 self.counts["received"] += 1
@@ -292,8 +309,16 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
     if not (math.isfinite(duration) and duration > 0):
         raise SimError(f"--duration must be > 0, got {duration!r}")
     try:
-        server = SimServer(scenario, args.out, fast=args.fast, faults=args.faults, seed=args.seed)
-    except (EndpointError, FaultSpecError) as e:
+        key = None if args.signing_key is None else read_key(args.signing_key)
+        server = SimServer(
+            scenario,
+            args.out,
+            fast=args.fast,
+            faults=args.faults,
+            seed=args.seed,
+            signing_key=key,
+        )
+    except (EndpointError, FaultSpecError, SigningError) as e:
         raise SimError(str(e)) from None
 
     def stop(signum, frame):  # SIGTERM / SIGINT: end the run and still report the truth

@@ -30,6 +30,9 @@ limit or with a time constant; its path turns at most at min(max_yaw_rate, max_a
     look_ahead_s = 30.0
     command_pilot_modes = false     # true: command a vehicle even in MANUAL, FBWA, ALT_HOLD…
 
+    [link]                          # optional
+    signing_key = "link.key"        # MAVLink 2 signing: 32 raw bytes, beside this file
+
 Every field is validated; an error names the file, the table and the key.
 """
 
@@ -169,7 +172,7 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     ``Config``; ``source`` (a file name) starts every error message. Raises ``ConfigError``
     naming the table and the key."""
     rd = _Reader(source)
-    rd.unknown(data, "top level", {"airframes", "vehicles", "alerting"})
+    rd.unknown(data, "top level", {"airframes", "vehicles", "alerting", "link"})
     frames = data.get("airframes")
     if not isinstance(frames, dict) or not frames:
         raise rd.fail("[airframes]", "at least one airframe table is required")
@@ -215,7 +218,26 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     if not isinstance(pilot, bool):
         raise rd.fail("[alerting]", f"command_pilot_modes must be true or false, got {pilot!r}")
     settings = AlertSettings(**values, recovery=recovery, command_pilot_modes=pilot)
-    return Config(airframes, vehicles, settings, source, frozenset(uncontrolled))
+    key_file = _signing_key_file(rd, data.get("link"), source)
+    return Config(airframes, vehicles, settings, source, frozenset(uncontrolled), key_file)
+
+
+def _signing_key_file(rd: _Reader, table: Any, source: str) -> str | None:
+    """The optional ``[link]`` table: ``signing_key = "FILE"``, the MAVLink 2 signing key's
+    file (32 raw bytes, read by the link), relative to the airframe file's folder. Returns
+    the path, or None without one."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise rd.fail("[link]", f"must be a table, got {table!r}")
+    rd.unknown(table, "[link]", {"signing_key"})
+    key = table.get("signing_key")
+    if key is None:
+        return None
+    if not isinstance(key, str) or not key:
+        raise rd.fail("[link]", f"signing_key must be a file name, got {key!r}")
+    base = Path(source).parent if source and not source.startswith("<") else Path()
+    return str(base / key)
 
 
 def _vehicle_entry(rd: _Reader, key: str, entry: Any) -> tuple[str, bool]:

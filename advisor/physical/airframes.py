@@ -126,6 +126,7 @@ class Config:
     alerting: AlertSettings
     source: str = "<memory>"
     uncontrolled: frozenset[int] = frozenset()  # watched, never commanded (controlled = false)
+    signing_key_file: str | None = None  # [link] signing_key: the MAVLink 2 signing key's file
 
     def airframe_of(self, sysid: int) -> Airframe:
         """The airframe of system id ``sysid``; ``ConfigError`` when [vehicles] has none."""

@@ -46,6 +46,25 @@ def _rerun_args(p: argparse.ArgumentParser, connect_flag: str = "--connect") -> 
     )
 
 
+def _signing_args(p: argparse.ArgumentParser) -> None:
+    """MAVLink 2 signing: ``--signing-key FILE`` (32 raw bytes) and ``--require-signing``."""
+    g = p.add_argument_group("MAVLink 2 signing")
+    g.add_argument(
+        "--signing-key", metavar="FILE", help="32-byte key: sign every frame sent, check received"
+    )
+    g.add_argument(
+        "--require-signing",
+        action="store_true",
+        help="reject unsigned, MAVLink 1, wrong-key and replayed frames",
+    )
+
+
+def _signing(args: argparse.Namespace):
+    from ..trust import Signing
+
+    return Signing(args.signing_key, args.require_signing)
+
+
 def _viewer(args: argparse.Namespace) -> Viewer:
     from ..runs import Viewer
 
@@ -72,6 +91,7 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
         help="the ArduPilot checkout built for SITL (default: $PAIRADVISOR_SITL_DIR)",
     )
     d.add_argument("--json", action="store_true")
+    _signing_args(d)
     _rerun_args(d)
     d.set_defaults(func=cmd_demo)
 
@@ -103,6 +123,7 @@ def add_run(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
     r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
     r.add_argument("--json", action="store_true")
+    _signing_args(r)
     _rerun_args(r, connect_flag="--rerun-connect")
     r.set_defaults(func=cmd_run)
 
@@ -114,6 +135,7 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--json", action="store_true")
+    _signing_args(e)
     _rerun_args(e)
     e.set_defaults(func=cmd_eval)
 
@@ -173,6 +195,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
         faults=args.faults,
         seed=args.seed,
         viewer=_viewer(args),
+        signing=_signing(args),
     )
     if args.json:
         dump_json(r.to_dict(), out)
@@ -249,6 +272,7 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
             viewer=_viewer(args),
             listen=sys.stderr,
             gcs=args.gcs,
+            signing=_signing(args),
         )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None
@@ -264,12 +288,17 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     encounters. Returns the exit status."""
     from advisor import AdvisorError
 
-    from .. import runs
+    from .. import evaluation
 
     if args.n < 1:
         raise AdvisorError("--n must be at least 1")
-    r = runs.evaluate(
-        args.n, faults=args.faults, seed=args.seed, progress=sys.stderr, viewer=_viewer(args)
+    r = evaluation.evaluate(
+        args.n,
+        faults=args.faults,
+        seed=args.seed,
+        progress=sys.stderr,
+        viewer=_viewer(args),
+        signing=_signing(args),
     )
     if args.json:
         dump_json(r.to_dict(), out)
