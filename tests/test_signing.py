@@ -8,8 +8,10 @@ simulator with a key ignores unsigned commands. The reference is pymavlink's imp
 
 from __future__ import annotations
 
+import hashlib
 import json
 import socket
+import subprocess
 import time
 
 import pytest
@@ -21,7 +23,16 @@ from link.signing import Guard, SigningError, now_stamp, read_key, sign_outgoing
 from pairadvisor.loop import AdvisoryLoop
 from sim.scenarios import get
 
-from rig import ANY_PORT, cli, cli_process, link_port, listening_port, start_sim
+from rig import (
+    ANY_PORT,
+    EXE,
+    cli,
+    cli_process,
+    link_port,
+    listening_port,
+    needs_mavproxy,
+    start_sim,
+)
 
 KEY = bytes(range(32))
 OTHER = bytes(range(1, 33))
@@ -263,3 +274,54 @@ def test_a_simulator_with_a_key_ignores_unsigned_commands():
     assert truth["counts"]["rejected"]["unsigned"] > summary.commands_sent // 2
     guided = {s: guided_mode(sc.config().airframe_of(s).kind) for s in sc.config().vehicles}
     assert all(v["mode"] != guided[int(k)] for k, v in truth["vehicles"].items()), truth
+
+
+@needs_mavproxy
+def test_signed_through_mavproxy_with_the_same_key(tmp_path):
+    """sim (key K) → MAVProxy (``signing key PASSPHRASE``, K = SHA-256 of it, checking what its
+    master sends) → ``run --signing-key K --require-signing``: the encounter is resolved and no
+    frame of the vehicles is rejected on the way (MAVProxy's own unsigned HEARTBEATs on its
+    output may be: they are not the vehicles')."""
+    passphrase = "pairadvisor-test"
+    key = tmp_path / "k.key"
+    key.write_bytes(hashlib.sha256(passphrase.encode()).digest())
+    airframes = tmp_path / "a.toml"
+    airframes.write_text(get("crossing_90").airframe_toml(), encoding="utf-8")
+    run = cli_process(
+        *("run", "--airframes", str(airframes), "--fast", "--json", "--connect", ANY_PORT),
+        *("--signing-key", str(key), "--require-signing"),
+        cwd=tmp_path,
+    )
+    sim = start_sim("crossing_90", ANY_PORT, "--signing-key", str(key))
+    mp = None
+    try:
+        run_port, sim_port = listening_port(run), listening_port(sim)
+        mp = subprocess.Popen(
+            [
+                str(EXE.parent / "mavproxy.py"),
+                f"--master=udpout:127.0.0.1:{sim_port}",
+                f"--out=udpout:127.0.0.1:{run_port}",
+                *("--daemon", f"--state-basedir={tmp_path}", "--streamrate=-1"),
+                "--default-modules=signing",
+                f"--cmd=signing key {passphrase}",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            cwd=tmp_path,
+        )
+        out, err = run.communicate(timeout=240)
+        sim_out, _ = sim.communicate(timeout=60)
+    finally:
+        for p in (run, sim, mp):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                p.wait(timeout=10)
+    assert run.returncode == 0, err
+    d = json.loads(out)
+    d = d.get("details", d) | d
+    truth = json.loads(sim_out.strip().splitlines()[-1])
+    assert d["strategy"] is not None and d["commands_sent"] > 0
+    assert truth["min_separation_m"] >= get("crossing_90").config().alerting.required_miss_m
+    rejected = d["link"]["rejected"]
+    assert rejected["bad_signature"] == rejected["replay"] == rejected["mavlink1"] == 0, rejected
+    assert truth["counts"]["rejected"]["bad_signature"] == 0, truth["counts"]
