@@ -10,14 +10,21 @@ frame with its system id from any other connection or address is a spoof: ignore
 from wherever they come (a vehicle that sends no HEARTBEAT is still advised), and the vehicle's
 commands go to where its frames last came from. A HEARTBEAT that changes the vehicle's type or
 autopilot is ignored and counted (``heartbeat_changed``): an aircraft does not become another
-in flight.
+in flight. A vehicle silent from its bound source for ``REBIND_S`` may be bound anew by an
+autopilot HEARTBEAT of the same type from elsewhere (a restarted router speaks from a new
+port; said in the events): a spoofer can take over only a vehicle that has gone quiet, whose
+states are stale by then.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from .mavlink import mavlink
+
+#: A vehicle silent this long from its bound source may be bound to a new one, s.
+REBIND_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -58,18 +65,27 @@ class Identities:
         self.counts = counts
         self.events = events
         self._said: set = set()
+        self.last_heard: dict[int, float] = {}  # sysid → when last admitted, s
         counts.setdefault("spoofed", 0)
         counts.setdefault("heartbeat_changed", 0)
 
-    def admit(self, sysid: int, conn, addr, msg) -> bool:
+    def admit(self, sysid: int, conn, addr, msg, now: float | None = None) -> bool:
         """True when the frame ``msg`` claiming ``sysid`` is the vehicle's own.
 
         :param sysid: the frame's system id (one of the vehicles).
         :param conn: the connection it arrived on.
         :param addr: the address it came from (None on TCP).
         :param msg: the decoded message.
+        :param now: the time of receipt, s (None: the host's monotonic clock now).
         """
+        now = time.monotonic() if now is None else now
         b = self.bound.get(sysid)
+        if (
+            b is not None
+            and (conn is not b.conn or addr != b.addr)
+            and self._rebind(sysid, b, conn, addr, msg, now)
+        ):
+            b = self.bound[sysid]
         if b is not None and (conn is not b.conn or addr != b.addr):
             self.counts["spoofed"] += 1
             key = ("spoof", sysid, id(conn), addr)
@@ -80,6 +96,7 @@ class Identities:
                     f"but it speaks from {where(b.conn, b.addr)}: ignored (spoofed)"
                 )
             return False
+        self.last_heard[sysid] = now
         if msg.get_type() != "HEARTBEAT" or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
             return True
         if b is None:
@@ -95,4 +112,18 @@ class Identities:
                     f"{msg.autopilot}, it said type {b.mav_type} autopilot {b.autopilot}: ignored"
                 )
             return False
+        return True
+
+    def _rebind(self, sysid: int, b: Binding, conn, addr, msg, now: float) -> bool:
+        """Bind ``sysid`` to a new source when its bound one has been silent ``REBIND_S`` and
+        ``msg`` is an autopilot HEARTBEAT of the same type and autopilot (said once)."""
+        if now - self.last_heard.get(sysid, now) < REBIND_S or msg.get_type() != "HEARTBEAT":
+            return False
+        if (msg.type, msg.autopilot) != (b.mav_type, b.autopilot):
+            return False
+        self.bound[sysid] = Binding(conn, addr, b.mav_type, b.autopilot)
+        self.events.append(
+            f"vehicle {sysid}: silent from {where(b.conn, b.addr)} for "
+            f"{now - self.last_heard[sysid]:.1f} s, now speaks from {where(conn, addr)}"
+        )
         return True

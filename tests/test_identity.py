@@ -154,6 +154,32 @@ def test_a_stranger_who_writes_once_to_the_port_then_receives_nothing():
         stranger.close()
 
 
+def test_a_vehicle_silent_from_its_source_may_be_bound_anew_by_its_heartbeat():
+    """A restarted router speaks from a new port: after ``REBIND_S`` of silence from the bound
+    source, an autopilot HEARTBEAT of the same type from the new one rebinds (said); before
+    that, and for anything but such a HEARTBEAT, the new source is a spoof."""
+    from link.identity import REBIND_S, Identities
+
+    def decoded(msg):
+        return mavlink.MAVLink(None).parse_buffer(Identity(1, 1).pack(msg))[0]
+
+    plane = decoded(mavlink.MAVLink_heartbeat_message(1, 3, 0x81, 10, 4, 3))
+    quad = decoded(mavlink.MAVLink_heartbeat_message(2, 3, 0x81, 0, 4, 3))
+    position = decoded(mavlink.MAVLink_global_position_int_message(1, 0, 0, 0, 0, 0, 0, 0, 0))
+    counts, events = {}, []
+    ids = Identities(counts, events)
+    conn, a, b = "udpin:127.0.0.1:14550", ("127.0.0.1", 1000), ("127.0.0.1", 2000)
+    assert ids.admit(1, conn, a, plane, 0.0)
+    assert not ids.admit(1, conn, b, plane, 1.0)  # the bound source spoke 1 s ago
+    late = REBIND_S + 0.5
+    assert not ids.admit(1, conn, b, position, late)  # not a HEARTBEAT
+    assert not ids.admit(1, conn, b, quad, late)  # another type of vehicle
+    assert ids.admit(1, conn, b, plane, late)
+    assert not ids.admit(1, conn, a, position, late + 0.1)
+    assert counts["spoofed"] == 4
+    assert any("now speaks from 127.0.0.1:2000" in e for e in events), events
+
+
 # --- the spoofing experiment, end to end -------------------------------------------------
 
 
