@@ -325,3 +325,29 @@ def test_signed_through_mavproxy_with_the_same_key(tmp_path):
     rejected = d["link"]["rejected"]
     assert rejected["bad_signature"] == rejected["replay"] == rejected["mavlink1"] == 0, rejected
     assert truth["counts"]["rejected"]["bad_signature"] == 0, truth["counts"]
+
+
+def test_the_key_of_the_airframe_file_is_used_unless_one_is_given(tmp_path):
+    """``[link] signing_key`` (relative to the airframe file) when no ``--signing-key``; the
+    command line's wins; required without either is refused in one line."""
+    from advisor.errors import AdvisorError
+    from advisor.formats.airframe_file import load_config
+    from pairadvisor.trust import Signing, Trust
+
+    (tmp_path / "k.bin").write_bytes(KEY)
+    (tmp_path / "other.bin").write_bytes(OTHER)
+    text = get("crossing_90").airframe_toml()
+    (tmp_path / "a.toml").write_text(text + '\n[link]\nsigning_key = "k.bin"\n', "utf-8")
+    config = load_config(tmp_path / "a.toml")
+    assert Trust.of(config, None).key == KEY
+    assert Trust.of(config, Signing(str(tmp_path / "other.bin"))).key == OTHER
+    link = PairLink(["udpin:127.0.0.1:0"], sorted(config.vehicles), clock=time.time)
+    try:
+        Trust.of(config, Signing(require=True)).apply(link)
+        assert link.guard is not None and link.guard.require and link.me.mav.signing.sign_outgoing
+        assert {v.kind for v in link.vehicles.values()} == {"fixed_wing"}
+    finally:
+        link.close()
+    (tmp_path / "b.toml").write_text(text, "utf-8")
+    with pytest.raises(AdvisorError, match="--require-signing needs a key"):
+        Trust.of(load_config(tmp_path / "b.toml"), Signing(require=True))
