@@ -44,7 +44,7 @@ def _drain(sock: socket.socket, wait_s: float = 0.3) -> list:
 
 
 def _far_position(sysid: int = 2, boot_ms: int = 1000) -> bytes:
-    """GLOBAL_POSITION_INT for ``sysid`` 1° north of the scenarios' home (111 km away)."""
+    """GLOBAL_POSITION_INT for ``sysid`` at 48.4° N 8.5° E (9,300 km from crossing_90's home)."""
     return Identity(sysid, 1).pack(
         mavlink.MAVLink_global_position_int_message(
             boot_ms, 483977000, 85456000, 550000, 50000, 1800, 0, 0, 9000
@@ -68,7 +68,7 @@ def _poll_until(link: PairLink, done, timeout_s: float = 5.0) -> None:
 def test_the_same_system_id_from_another_address_is_a_spoof():
     """Vehicle 2 speaks from one socket; a stranger sends its far-away position from another:
     ignored, counted, said once; the state is still the vehicle's own (before: the state
-    jumped 111 km)."""
+    jumped 9,300 km)."""
     link = PairLink(["udpin:127.0.0.1:0"], [1, 2], clock=time.time)
     vehicle, stranger = _udp(), _udp()
     try:
