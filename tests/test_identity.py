@@ -197,17 +197,16 @@ def _spoofer(port: int, stop: threading.Event, sent: list[int]) -> None:
         s.close()
 
 
-def fly_spoofed(signed: bool, scenario: str = "crossing_90") -> tuple[dict, dict, int]:
+def fly_spoofed(signed: bool, folder, scenario: str = "crossing_90") -> tuple[dict, dict, int]:
     """``scenario`` in lockstep with the spoofer running (both sides signing with ``KEY``,
-    the advisor requiring it, when ``signed``); returns (the loop's summary, the
-    simulator's truth, the spoofed frames sent)."""
+    kept in ``folder``, the advisor requiring it, when ``signed``); returns (the loop's
+    summary, the simulator's truth, the spoofed frames sent)."""
     sc = get(scenario)
     loop = AdvisoryLoop(sc.config(), ["udpin:127.0.0.1:0"], fast=True)
     extra: tuple[str, ...] = ()
     if signed:
-        key_file = f"/tmp/pairadvisor-identity-{time.monotonic_ns()}.key"
-        with open(key_file, "wb") as f:
-            f.write(KEY)
+        key_file = str(folder / "k.key")
+        (folder / "k.key").write_bytes(KEY)
         Trust.of(sc.config(), Signing(key_file, require=True)).apply(loop.link)
         extra = ("--signing-key", key_file)
     port = link_port(loop)
@@ -229,12 +228,12 @@ def fly_spoofed(signed: bool, scenario: str = "crossing_90") -> tuple[dict, dict
 
 
 @pytest.mark.parametrize("signed", [True, False], ids=["signing_required", "unsigned"])
-def test_a_third_sender_claiming_vehicle_2_changes_nothing(signed):
+def test_a_third_sender_claiming_vehicle_2_changes_nothing(signed, tmp_path):
     """With signing required the spoofer's frames are rejected (unsigned) before decoding;
     without, they are detected as coming from elsewhere than vehicle 2's HEARTBEAT (spoofed,
     one event). Either way the encounter is resolved beyond the required miss (before: no
     engagement, the pair passed 8.5 m apart)."""
-    d, truth, sent = fly_spoofed(signed)
+    d, truth, sent = fly_spoofed(signed, tmp_path)
     link = d["link"]
     assert sent > 100
     if signed:

@@ -248,7 +248,7 @@ def test_a_wrong_key_is_rejected_and_no_advisory_is_built_on_it(tmp_path):
     assert d["link"]["received"] == 0 and d["commands_sent"] == 0 and not d["states"], d
 
 
-def test_a_simulator_with_a_key_ignores_unsigned_commands():
+def test_a_simulator_with_a_key_ignores_unsigned_commands(tmp_path):
     """The advisor without a key (lockstep crossing_90): it hears the signed telemetry and
     commands, but the simulator acts on no unsigned command, as ArduPilot with a key: its
     vehicles never enter GUIDED and the rejected frames are counted there."""
@@ -257,10 +257,9 @@ def test_a_simulator_with_a_key_ignores_unsigned_commands():
     sim = start_sim(sc.name, f"udpout:127.0.0.1:{link_port(loop)}", "--signing-key", "/dev/null")
     out, err = sim.communicate(timeout=30)
     assert sim.returncode == 2 and "0 bytes" in err  # a key file of the wrong size: refused
-    key_file = f"/tmp/pairadvisor-test-{time.monotonic_ns()}.key"
-    with open(key_file, "wb") as f:
-        f.write(KEY)
-    sim = start_sim(sc.name, f"udpout:127.0.0.1:{link_port(loop)}", "--signing-key", key_file)
+    key_file = tmp_path / "k.key"
+    key_file.write_bytes(KEY)
+    sim = start_sim(sc.name, f"udpout:127.0.0.1:{link_port(loop)}", "--signing-key", str(key_file))
     try:
         summary = loop.run(idle_timeout_s=30.0, stop=lambda: sim.poll() is not None)
         out, err = sim.communicate(timeout=60)
