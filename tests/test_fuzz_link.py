@@ -153,12 +153,15 @@ class Datagrams:
 
     def __init__(self):
         self.queue: deque[bytes] = deque()
-        self.port = SimpleNamespace(type=socket.SOCK_DGRAM)
+        self.port = SimpleNamespace(type=socket.SOCK_DGRAM, recvfrom=self.recvfrom)
         self.mav = mavlink.MAVLink(None)
         self.mav.robust_parsing = True  # as open_endpoint sets it
 
     def recv(self, n: int = 65535) -> bytes:
         return self.queue.popleft() if self.queue else b""
+
+    def recvfrom(self, n: int = 65535) -> tuple[bytes, tuple[str, int]]:
+        return self.recv(n), ("127.0.0.1", 14550)
 
 
 class Path:
