@@ -36,12 +36,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
 
 
+def version() -> str:
+    """The installed package's version (its metadata), or the source tree's when pairadvisor
+    runs uninstalled."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("pairadvisor")
+    except PackageNotFoundError:
+        from .. import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pairadvisor`` parser with every subcommand; each sets ``func(args, out) -> int``."""
     p = _Parser(
         prog="pairadvisor",
         description="Cooperative two-vehicle collision avoidance from the optimal-turn synthesis.",
     )
+    p.add_argument("-V", "--version", action="version", version=f"pairadvisor {version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     flight.add_demo(sub)
     flight.add_sim(sub)
