@@ -28,7 +28,8 @@ from .results import EncounterResult, EvalResult, RatioQuantiles
 if TYPE_CHECKING:
     from sim.scenarios import Scenario
 
-LOGS = Path("logs")
+#: Where recordings go by default: ``$PAIRADVISOR_LOGS`` (the tests set it), else ``logs/``.
+LOGS = Path(os.environ.get("PAIRADVISOR_LOGS") or "logs")
 
 
 class RunError(AdvisorError):

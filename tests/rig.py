@@ -6,6 +6,7 @@ no test picks a "free" port by binding and closing it), and the sim → MAVProxy
 
 from __future__ import annotations
 
+import os
 import queue
 import re
 import shutil
@@ -32,9 +33,14 @@ _LISTENING = re.compile(r"listening on udpin:[^:\s]+:(\d+)")
 
 
 def cli(
-    *args: str, stdin: str | None = None, timeout: float = 120.0, cwd: Path | None = None
+    *args: str,
+    stdin: str | None = None,
+    timeout: float = 120.0,
+    cwd: Path | None = None,
+    env: dict[str, str] | None = None,
 ) -> subprocess.CompletedProcess[str]:
-    """Run the installed ``pairadvisor`` executable with ``args`` (text in and out)."""
+    """Run the installed ``pairadvisor`` executable with ``args`` (text in and out): ``stdin``
+    fed in, killed after ``timeout`` s, in ``cwd``, with ``env`` (default: this process's)."""
     return subprocess.run(
         [str(EXE), *args],
         input=stdin,
@@ -42,7 +48,14 @@ def cli(
         text=True,
         timeout=timeout,
         cwd=cwd,
+        env=env,
     )
+
+
+def env_without_logs_setting() -> dict[str, str]:
+    """This process's environment without ``PAIRADVISOR_LOGS`` (which conftest sets for the
+    session): a ``pairadvisor`` started with it records under ``logs/`` of its own cwd."""
+    return {k: v for k, v in os.environ.items() if k != "PAIRADVISOR_LOGS"}
 
 
 def cli_process(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:

@@ -23,6 +23,7 @@ from rig import (
     ANY_PORT,
     ROOT,
     cli,
+    env_without_logs_setting,
     link_port,
     listening_port,
     needs_mavproxy,
@@ -239,7 +240,15 @@ def test_eval_runs_random_encounters():
 def test_demo_cli(tmp_path):
     p = cli("demo", "--list")
     assert p.stdout.split() == [*NAMES, *MANY_NAMES]
-    p = cli("demo", "--scenario", "tie_break", "--fast", "--json", cwd=tmp_path)
+    p = cli(
+        "demo",
+        "--scenario",
+        "tie_break",
+        "--fast",
+        "--json",
+        cwd=tmp_path,
+        env=env_without_logs_setting(),
+    )
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     for k in (
