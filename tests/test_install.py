@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -179,18 +180,37 @@ def test_wheel_in_a_fresh_venv_runs_the_demo_outside_the_repository(tmp_path):
     repository."""
     wheels, env_dir, work = tmp_path / "wheels", tmp_path / "venv", tmp_path / "work"
     work.mkdir()
+    # nothing of the repository on the path (PYTHONPATH would make pip see it as installed)
+    env = {k: v for k, v in env_without_logs_setting().items() if k != "PYTHONPATH"}
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check"]
-    subprocess.run([*pip, "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)], check=True)
+    # built from a copy: setuptools leaves build/ and *.egg-info in the tree it builds
+    src = tmp_path / "src"
+    junk = (
+        ".git",
+        ".venv",
+        "logs",
+        "build",
+        "*.egg-info",
+        "__pycache__",
+        ".*_cache",
+        ".hypothesis",
+    )
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*junk))
+    subprocess.run([*pip, "wheel", "--no-deps", "-q", "-w", str(wheels), str(src)], check=True)
     (wheel,) = wheels.glob("pairadvisor-*.whl")
-    subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True, env=env)
     py = env_dir / "bin" / "python"
-    subprocess.run([str(py), "-m", "pip", "install", "-q", str(wheel)], check=True)
+    subprocess.run([str(py), "-m", "pip", "install", "-q", str(wheel)], check=True, env=env)
     listed = subprocess.run(
-        [str(py), "-m", "pip", "list", "--format=json"], capture_output=True, text=True, check=True
+        [str(py), "-m", "pip", "list", "--format=json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
     )
     installed = {d["name"].lower() for d in json.loads(listed.stdout)}
+    assert "pairadvisor" in installed
     assert not {"mavproxy", "mavsdk", "pytest", "ruff"} & installed
-    env = {k: v for k, v in env_without_logs_setting().items() if k != "PYTHONPATH"}
     exe = env_dir / "bin" / EXE.name
 
     def run(*args: str) -> subprocess.CompletedProcess[str]:
