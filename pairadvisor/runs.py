@@ -26,7 +26,8 @@ from .trust import Signing, Trust
 if TYPE_CHECKING:
     from sim.scenarios import Scenario
 
-LOGS = Path("logs")
+#: Where recordings go by default: ``$PAIRADVISOR_LOGS`` (the tests set it), else ``logs/``.
+LOGS = Path(os.environ.get("PAIRADVISOR_LOGS") or "logs")
 
 
 class RunError(AdvisorError):
