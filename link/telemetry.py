@@ -16,6 +16,16 @@ after a reboot or the host's clock going back) SYSTEM_TIME is used if sent, not 
 lockstep run's first tick comes with the telemetry received before it.
 ``LinkVehicle.clock_source`` says which is used and ``clock_offset_error_s`` by how much
 SYSTEM_TIME disagrees.
+
+Physics: a message is dropped, counted in ``LinkVehicle.implausible`` and said once per onset in
+``events``, when its time_boot_ms runs more than ``CLOCK_JUMP_S`` ahead of the vehicle's last
+one plus the receipt time since (a boot clock only runs forward at the host's rate; a forged
+0xFFFFFFFF made every true state after it look a day old, so stale), or when its position is
+further from the last one than the vehicle could have flown (``position_jump_m``: the larger of
+the two reported ground speeds, times ``SPEED_SLACK``, plus ``GLITCH_M``). A jump that lasts —
+``ACCEPT_AFTER_S`` of boot time of messages consistent with each other (an EKF reset, a GPS
+glitch corrected) — is accepted then, with an event: the vehicle is never locked out for good
+(it would go stale, which the advisor treats as a loss of the link, never as clear).
 """
 
 from __future__ import annotations
@@ -39,6 +49,16 @@ CLOCK_LEAD_TOL_S = 0.15
 CLOCK_JUDGE_S = 0.1
 #: A boot time this much below the last one is a reboot: the receipt offset restarts, s.
 REBOOT_BACKSTEP_S = 1.0
+#: A boot time this much ahead of the last one plus the receipt time since is impossible, s.
+CLOCK_JUMP_S = 5.0
+#: A position may move at most this many times the faster reported ground speed...
+SPEED_SLACK = 2.0
+#: ...plus this much (m): GPS noise and a glitch or two of a real receiver.
+GLITCH_M = 50.0
+#: A reported ground speed counts for at most this (m/s): a forged one cannot excuse a jump.
+MAX_GROUND_SPEED_MPS = 400.0
+#: Implausible messages consistent among themselves for this long (s, boot time) are accepted.
+ACCEPT_AFTER_S = 1.0
 
 
 @dataclass
@@ -80,6 +100,9 @@ class LinkVehicle:
     gpi_receipts: deque = field(default_factory=lambda: deque(maxlen=200))
     no_fix: int = 0
     gps_fixed: bool = False
+    implausible: dict[str, int] = field(default_factory=dict)  # dropped, by reason
+    jumped: tuple | None = None  # the first of a run of implausible messages: (kind, boot s, ...)
+    jump_onset: bool = False  # an implausible run is under way (said once)
 
     @property
     def recv_offset(self) -> float | None:
@@ -172,15 +195,73 @@ def _near_null_island(msg) -> bool:
     return abs(msg.lat) < NULL_ISLAND_DEG * 1e7 and abs(msg.lon) < NULL_ISLAND_DEG * 1e7
 
 
+def position_jump_m(a: tuple, b: tuple) -> tuple[float, float]:
+    """How far (m) the position of ``b`` is from that of ``a`` and how far it could be at most.
+
+    :param a: a ``LinkVehicle.gpi`` tuple (boot s, lat deg, lon deg, alt m, vn, ve, vd m/s, hdg).
+    :param b: a later one.
+    :returns: (horizontal distance m, the most a vehicle at the larger of the two reported
+        ground speeds, at most ``MAX_GROUND_SPEED_MPS``, could fly in the boot time between
+        them, m: ``SPEED_SLACK`` times that, plus ``GLITCH_M``).
+    """
+    lat = math.radians(0.5 * (a[1] + b[1]))
+    dn = math.radians(b[1] - a[1]) * 6_371_000.0
+    de = math.radians(b[2] - a[2]) * 6_371_000.0 * math.cos(lat)
+    speed = min(max(math.hypot(a[4], a[5]), math.hypot(b[4], b[5])), MAX_GROUND_SPEED_MPS)
+    return math.hypot(dn, de), SPEED_SLACK * speed * abs(b[0] - a[0]) + GLITCH_M
+
+
+def _implausible(v: LinkVehicle, reason: str, words: str, candidate: tuple) -> bool:
+    """Note one implausible message (``reason`` counted, ``words`` said at the onset); True to
+    drop it, False once a run of them consistent with ``candidate`` (its kind and boot time
+    first) has lasted ``ACCEPT_AFTER_S``: then it is taken, and said."""
+    first = v.jumped
+    if first is None or first[0] != candidate[0] or candidate[1] < first[1]:
+        v.jumped = first = candidate
+    if candidate[1] - first[1] >= ACCEPT_AFTER_S:
+        v.jumped, v.jump_onset = None, False
+        v.events.append(f"vehicle {v.sysid}: {words} for {ACCEPT_AFTER_S:.0f} s: accepted")
+        return False
+    v.implausible[reason] = v.implausible.get(reason, 0) + 1
+    if not v.jump_onset:
+        v.jump_onset = True
+        v.events.append(f"vehicle {v.sysid}: {words}: ignored")
+    return True
+
+
+def _run_ends(v: LinkVehicle, kind: str) -> None:
+    """A plausible message of ``kind`` ("clock", "position"): a run of implausible ones ends."""
+    if v.jumped is not None and v.jumped[0] == kind:
+        v.jumped, v.jump_onset = None, False
+
+
+def _clock_jumped(v: LinkVehicle, boot_s: float, now: float) -> bool:
+    """True (and noted) when ``boot_s`` (s) cannot follow the vehicle's last boot time."""
+    if not math.isfinite(v.last_boot_s):
+        return False
+    ahead = (boot_s - v.last_boot_s) - (now - v.last_receipt_s)
+    if ahead <= CLOCK_JUMP_S:
+        _run_ends(v, "clock")
+        return False
+    # a run of jumped stamps is "consistent" when it keeps its own offset: track it in receipt s
+    words = f"time_boot_ms jumped {ahead:.0f} s ahead of its clock"
+    return _implausible(v, "clock_jump", words, ("clock", now))
+
+
 def decode(v: LinkVehicle, msg, now: float) -> None:
     """Update ``v`` from one of its messages.
 
     :param v: the vehicle the message came from.
     :param msg: a decoded pymavlink message (HEARTBEAT, EXTENDED_SYS_STATE, SYSTEM_TIME,
         GPS_RAW_INT, GLOBAL_POSITION_INT and ATTITUDE are used, anything else is ignored).
+        One that physics forbids is dropped (module docstring).
     :param now: the advisor's clock at receipt, s.
     """
     kind = msg.get_type()
+    if kind in ("SYSTEM_TIME", "GLOBAL_POSITION_INT", "ATTITUDE") and _clock_jumped(
+        v, msg.time_boot_ms * 1e-3, now
+    ):
+        return
     if kind == "HEARTBEAT":
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
             return  # a GCS or companion sharing the id: not the vehicle
@@ -207,7 +288,7 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
         if (msg.lat == 0 and msg.lon == 0) or (not v.gps_fixed and _near_null_island(msg)):
             v.no_fix += 1
             return
-        v.gpi = (
+        gpi = (
             t_boot,
             msg.lat * 1e-7,
             msg.lon * 1e-7,
@@ -217,6 +298,20 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
             msg.vz * 0.01,
             msg.hdg,
         )
+        if v.gpi is not None and t_boot >= v.gpi[0]:
+            moved, most = position_jump_m(v.gpi, gpi)
+            if moved > most:
+                ref = v.jumped if v.jumped is not None and v.jumped[0] == "position" else None
+                if ref is not None:
+                    off, most_off = position_jump_m(ref[2], gpi)
+                    if off > most_off:
+                        v.jumped = None  # not even consistent with the run: a new one
+                words = f"position jumped {moved:.0f} m in {t_boot - v.gpi[0]:.2f} s"
+                if _implausible(v, "position_jump", words, ("position", t_boot, gpi)):
+                    return
+            else:
+                _run_ends(v, "position")
+        v.gpi = gpi
         v.gpi_receipts.append(now)
     elif kind == "ATTITUDE":
         v.att = (msg.time_boot_ms * 1e-3, float(msg.roll), float(msg.yawspeed))

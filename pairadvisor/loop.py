@@ -318,8 +318,9 @@ class AdvisoryLoop(Announcing, ModeControl):
         return self.summary
 
     def _finish(self) -> None:
-        """The link's counters, each vehicle's messages, mode, clock and withheld commands,
-        and the link's events into the summary; the link closed."""
+        """The link's counters, each vehicle's messages, mode, clock, withheld commands and
+        messages dropped as implausible (``link.telemetry``, by reason), and the link's events
+        into the summary; the link closed."""
         self.summary.link = dict(self.link.counts)
         self.summary.link["vehicles"] = {
             str(k): {
@@ -328,6 +329,7 @@ class AdvisoryLoop(Announcing, ModeControl):
                 "clock": v.clock_source,
                 "clock_offset_error_s": v.clock_offset_error_s,
                 "withheld_commands": self.withheld.get(k, 0),
+                "implausible": dict(v.implausible),
             }
             for k, v in self.link.vehicles.items()
         }

@@ -7,10 +7,19 @@ logs show them (≈1e5 s off), exact (lockstep), rebooting and leaping.
 
 from __future__ import annotations
 
+import math
 import random
 
+import pytest
+
 from link.mavlink import mavlink
-from link.telemetry import CLOCK_LAG_TOL_S, LinkVehicle, decode, vehicle_state
+from link.telemetry import (
+    ACCEPT_AFTER_S,
+    CLOCK_LAG_TOL_S,
+    LinkVehicle,
+    decode,
+    vehicle_state,
+)
 from sim.faults import parse_faults
 
 HOST0 = 1_765_000_000.0  # the host's unix time when the feed starts
@@ -109,8 +118,10 @@ def test_a_reboot_re_anchors_the_mapping():
 
 
 def test_a_leap_of_the_boot_clock_never_makes_stale_data_fresh():
-    """time_boot_ms leaps 100 s forward (no SYSTEM_TIME): the receipt offset follows at once,
-    so the leap neither ages nor rejuvenates the state."""
+    """time_boot_ms leaps 100 s forward (no SYSTEM_TIME) and stays there. A boot clock cannot
+    do that (one forged stamp used to drag the receipt offset a day back and make every true
+    state after it stale): the leaped messages are dropped, counted, and taken once they have
+    lasted ``ACCEPT_AFTER_S``; the state is never rejuvenated, and ages by at most that."""
     v = LinkVehicle(1)
     for k in range(100):
         t = k / 20
@@ -119,8 +130,52 @@ def test_a_leap_of_the_boot_clock_never_makes_stale_data_fresh():
             round(boot * 1000), LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0
         )
         decode(v, _wire(msg), HOST0 + t + 0.01)
-        assert abs(_age(v, HOST0 + t + 0.01) - 0.0) < 1e-6
+        age = _age(v, HOST0 + t + 0.01)
+        assert -1e-6 < age < ACCEPT_AFTER_S + 0.06
+        if k >= 50 + ACCEPT_AFTER_S * 20 + 1:
+            assert abs(age) < 1e-6  # taken: the receipt offset follows the new clock
     assert v.clock_source == "receipt"
+    assert v.implausible["clock_jump"] == round(ACCEPT_AFTER_S * 20)
+    assert any("jumped" in e and "ignored" in e for e in v.events)
+    assert any("accepted" in e for e in v.events)
+
+
+def test_one_forged_boot_time_changes_nothing():
+    """The issue's forgery: a GLOBAL_POSITION_INT with time_boot_ms 0xFFFFFFFF and the true
+    position every 2 s, among true messages: dropped and counted, every true state stays
+    fresh (before: the receipt offset followed the forged stamp and every state after it
+    was a day old, stale, no engagement)."""
+    v = LinkVehicle(1)
+    for k in range(200):
+        t = k / 20
+        boot_ms = 0xFFFFFFFF if k % 40 == 20 else round((BOOT0 + t) * 1000)
+        msg = mavlink.MAVLink_global_position_int_message(boot_ms, LAT_E7, LON_E7, 0, 0, 0, 0, 0, 0)
+        decode(v, _wire(msg), HOST0 + t + 0.01)
+        age = _age(v, HOST0 + t + 0.01)
+        # the true state of the message before stands at the forged one's instant
+        assert age < 1e-6 if k % 40 != 20 else abs(age - 0.05) < 1e-6
+    assert v.implausible["clock_jump"] == 5
+
+
+def test_a_position_jump_beyond_the_speed_is_dropped_and_a_lasting_one_taken():
+    """A vehicle at 20 m/s reported 5 km away for one message: dropped; the next true one is
+    taken. Moved 5 km for good (an EKF reset): taken after ``ACCEPT_AFTER_S``."""
+    v = LinkVehicle(1)
+    dlat = round(5000.0 / 111_195.0 * 1e7)  # 5 km north, in degE7
+    for k in range(120):
+        t = k / 20
+        far = k == 30 or k >= 60
+        msg = mavlink.MAVLink_global_position_int_message(
+            round((BOOT0 + t) * 1000), LAT_E7 + (dlat if far else 0), LON_E7, 0, 0, 2000, 0, 0, 0
+        )
+        decode(v, _wire(msg), HOST0 + t + 0.01)
+        lat = vehicle_state(v).lat_rad
+        moved = abs(lat - math.radians(LAT_E7 * 1e-7)) * 6_371_000.0
+        if k < 60 + ACCEPT_AFTER_S * 20:
+            assert moved < 1.0, k
+        else:
+            assert moved == pytest.approx(5000.0, rel=1e-3), k
+    assert v.implausible["position_jump"] == 1 + round(ACCEPT_AFTER_S * 20)
 
 
 def test_ages_are_never_negative_under_jitter():
