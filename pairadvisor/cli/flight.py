@@ -100,11 +100,29 @@ def add_run(sub: argparse._SubParsersAction) -> None:
         help="also send the announcements (STATUSTEXT, COLLISION) to a ground station, "
         "e.g. udpout:127.0.0.1:14551 (never commands)",
     )
-    r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
+    r.add_argument(
+        "--duration",
+        type=_duration,
+        help="seconds to run, finite and > 0 (default: until interrupted)",
+    )
     r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
     r.add_argument("--json", action="store_true")
     _rerun_args(r, connect_flag="--rerun-connect")
     r.set_defaults(func=cmd_run)
+
+
+def _duration(text: str) -> float:
+    """``run --duration S``: seconds from ``text``, finite and above zero (``nan`` never ended
+    a run and ``-1`` ended it at once, exit 0)."""
+    import math
+
+    try:
+        s = float(text)
+    except ValueError:
+        s = math.nan
+    if not (math.isfinite(s) and s > 0.0):
+        raise argparse.ArgumentTypeError(f"expected seconds, finite and > 0, got {text!r}")
+    return s
 
 
 def add_eval(sub: argparse._SubParsersAction) -> None:
