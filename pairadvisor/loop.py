@@ -21,6 +21,7 @@ lockstep run marks itself once at its first tick (``link.announce.lockstep_marke
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -114,7 +115,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         """One advisory cycle at ``now`` (the advisor's clock, s): every pair whose vehicles
         are known; returns the most urgent pair's advisory (None until two are known)."""
         t0 = time.perf_counter()
-        states = {s: st for s in self.sysids if (st := self.link.state(s)) is not None}
+        states = {s: st for s in self.sysids if (st := self._state(s)) is not None}
         self._heartbeat(now, active=len(states) >= 2)
         if len(states) < 2:
             self._record_cycle(t0)
@@ -123,6 +124,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         adv = fleet.primary
         for sysid in sorted({k for a in fleet.pairs.values() for k in a.stale}):
             self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1
+        self.summary.note_stale(adv, now, states)
         for p in fleet.order:
             self._pair_cycle(p, fleet.pairs[p], now, {k: states[k] for k in p})
         self._send_commands(fleet, now, states)
@@ -147,6 +149,19 @@ class AdvisoryLoop(Announcing, ModeControl):
             self._last_state = adv.state
         self._record_cycle(t0)
         return adv
+
+    def _state(self, sysid: int):
+        """Vehicle ``sysid``'s latest state on the advisor's clock. In lockstep the advisor's
+        clock is the simulator's tick, and the simulator's SYSTEM_TIME is that same clock: when
+        the link has set SYSTEM_TIME aside as lagging its receipts (it cannot tell a slow clock
+        from a slow link), the lag is the link's latency, so the state keeps its true age (a
+        uniformly 1.2 s late downlink looked fresh, its positions 1.2 s behind)."""
+        st = self.link.state(sysid)
+        v = self.link.vehicles[sysid]
+        err = v.clock_offset_error_s
+        if st is None or not self.fast or v.clock_source != "receipt" or not err or err > 0:
+            return st
+        return dataclasses.replace(st, time_s=st.time_s + err)
 
     def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
         """One pair's advisory carried out: refusals counted, mode changes, announcements."""

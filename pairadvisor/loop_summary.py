@@ -14,7 +14,8 @@ from .refusals import Refusals
 class LoopSummary:
     """What the run looked like from the advisor's side. ``stale_cycles``: by system id, the
     cycles in which that vehicle's state was too old (or too far ahead) to act on;
-    ``refusals``: every cycle that gave no advice, by reason (``pairadvisor.refusals``)."""
+    ``refusals``: every cycle that gave no advice, by reason (``pairadvisor.refusals``);
+    ``stale``: those stale cycles in words (``note_stale``), empty when there were none."""
 
     strategy: str | None = None
     tie_break: bool | None = None
@@ -37,6 +38,22 @@ class LoopSummary:
     min_believed_range_m: float = math.inf
     noncompliant: list[dict] = field(default_factory=list)  # each verdict, as it came
     pairs: dict[str, dict] = field(default_factory=dict)  # each pair's first engagement, "1-2"
+    stale: dict = field(default_factory=dict)  # the stale cycles in words (``note_stale``)
+
+    def note_stale(self, adv, now: float, states) -> None:
+        """Count the cycle of the advisory ``adv`` at ``now`` (s) if it was on stale data:
+        ``stale`` = cycles, those in conflict (traffic or resolution), the oldest age seen (s,
+        from the ``states`` by system id) and the first and last reason in full."""
+        if adv is None or not adv.stale:
+            return
+        s = self.stale
+        age = max(now - states[k].time_s for k in adv.stale if k in states)
+        if not s:
+            s.update(cycles=0, in_conflict=0, max_age_s=0.0, first_reason=adv.reason)
+        s["cycles"] += 1
+        s["in_conflict"] += adv.state.value in ("traffic", "resolution")
+        s["max_age_s"] = round(max(s["max_age_s"], age), 3)
+        s["reason"] = adv.reason
 
     def to_dict(self) -> dict:
         """The summary as JSON-ready values (cycle times as p50 and p99, ms; ``errors`` the
@@ -66,4 +83,5 @@ class LoopSummary:
             "refusals": self.refusals.to_dict(),
             "noncompliant": self.noncompliant,
             "pairs": self.pairs,
+            "stale": self.stale,
         }

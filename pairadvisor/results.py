@@ -46,6 +46,7 @@ _DEMO_ALL = (
     "engagements",
     "stale_commands",
     "stale_cycles",
+    "stale",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -76,6 +77,7 @@ _RUN = (
     "switches",
     "stale_commands",
     "stale_cycles",
+    "stale",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -115,7 +117,8 @@ class EncounterResult:
     with roll-in, ``ideal_miss_m`` of the paper's model, m), ``maneuver_time_s`` and
     ``engage_time_s``/``release_time_s`` (s; of the simulator's epoch in a demo), counts of
     ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, ``stale_cycles``
-    (by system id: the cycles its state was too old to act on), the cycle time
+    (by system id: the cycles its state was too old to act on), ``stale`` (those cycles in
+    words: ``cycles``, ``in_conflict``, ``max_age_s``, ``first_reason``, ``reason``), the cycle time
     percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
     ``states`` in order, the ``link`` counters, ``errors`` (the first message of each reason
     that was an advisory error), ``refusals`` (every cycle that gave no advice, by reason:
@@ -166,6 +169,7 @@ class EncounterResult:
     required_miss_m: float | None = None
     sim: dict[str, Any] | None = None
     stale_cycles: dict[str, int] = field(default_factory=dict)
+    stale: dict[str, Any] = field(default_factory=dict)
     refusals: dict[str, dict[str, Any]] = field(default_factory=dict)
     vehicles: list[int] = field(default_factory=list)
     pair_min_separation_m: dict[str, float] = field(default_factory=dict)

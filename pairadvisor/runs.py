@@ -258,6 +258,7 @@ def _loop_fields(d: dict) -> dict:
         "engagements",
         "stale_commands",
         "stale_cycles",
+        "stale",
         "commands_sent",
         "cycle_ms_p50",
         "cycle_ms_p99",

@@ -57,7 +57,7 @@ def test_a_conflict_seen_on_stale_data_is_traffic_not_clear():
             assert not a.commands
         if a.time_s > t_in + 0.05:
             assert a.state in (S.TRAFFIC, S.RESOLUTION), (a.time_s, a.reason)
-            assert f"stale data of vehicle 2 (age {a.time_s:.1f} s)" in a.reason
+            assert f"stale data: vehicle 2 telemetry {a.time_s:.1f} s old" in a.reason
         if a.time_s >= engaged.time_s and a.state is S.RESOLUTION:
             assert set(a.commands) <= {1}
         assert a.state is not S.CLEAR or a.time_s < t_in + 0.05

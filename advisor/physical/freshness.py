@@ -41,15 +41,15 @@ def stale_reason(
     ``states``: every vehicle's latest ``VehicleState``, each age being ``now_s`` minus its
     ``time_s`` (s; negative for one stamped ahead). ``stale``: the system ids found stale
     (``stale_sysids``). ``now_s``: the advisor's clock (s). ``max_state_age_s``: the age limit
-    (s), quoted in the text. Returns the reason as one line of text, e.g. "stale data of
-    vehicle 2 (age 1.4 s), no command to it (limit 1 s)"."""
+    (s), quoted in the text. Returns the reason as one line of text, e.g. "stale data:
+    vehicle 2 telemetry 1.4 s old, no command to it (limit 1 s)"."""
 
     def age(s: VehicleState) -> str:
         a = now_s - s.time_s
-        return f"age {a:.1f} s" if a >= 0 else f"stamped {-a:.1f} s ahead"
+        return f"{a:.1f} s old" if a >= 0 else f"stamped {-a:.1f} s ahead"
 
-    who = "; ".join(f"vehicle {s.sysid} ({age(s)})" for s in states if s.sysid in stale)
-    return f"stale data of {who}, no command to it (limit {max_state_age_s:g} s)"
+    who = ", ".join(f"vehicle {s.sysid} telemetry {age(s)}" for s in states if s.sysid in stale)
+    return f"stale data: {who}, no command to it (limit {max_state_age_s:g} s)"
 
 
 def stale_conflict(
