@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from collections.abc import Callable
 
@@ -36,7 +37,7 @@ from .announcements import noncompliance_text, straight_text, switch_text
 from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
 from .loop_modes import ModeControl
 from .loop_summary import LoopSummary
-from .recorder import LinkStats
+from .recorder import LinkStats, RecordingError
 from .refusals import CONFLICT
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
@@ -101,6 +102,8 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.advisories: list[Advisory] = []
+        self.recording_error: str | None = None  # why the recorder was dropped mid-run
+        self.on_recording_error: Callable[[str], None] | None = None  # e.g. delete its file
         self._start_wall = time.monotonic()
 
     def clock(self) -> float:
@@ -130,18 +133,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         self._send_commands(fleet, now, states)
         self.last_fleet = fleet
         if self.recorder is not None:
-            stats = LinkStats(
-                {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
-                self.link.counts["malformed"],
-                self.link.counts["foreign"],
-            )
-            al = self.config.alerting
-            present = [states[k] for k in (adv.pair or fleet.order[0])]
-            self.recorder.cycle(
-                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
-            )
-            if len(fleet.order) > 1:
-                self.recorder.fleet(fleet)
+            self._record(now, adv, fleet, states)
         if self.keep_advisories:
             self.advisories.append(adv)
         if adv.state is not self._last_state:
@@ -162,6 +154,32 @@ class AdvisoryLoop(Announcing, ModeControl):
         if st is None or not self.fast or v.clock_source != "receipt" or not err or err > 0:
             return st
         return dataclasses.replace(st, time_s=st.time_s + err)
+
+    def _record(self, now: float, adv: Advisory, fleet: FleetAdvisory, states) -> None:
+        """The cycle into the recording. A recording that cannot be written (``RecordingError``:
+        the disk full) is dropped, said once (an event, a line on stderr) and the advisory goes
+        on: advising never depends on logging."""
+        stats = LinkStats(
+            {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
+            self.link.counts["malformed"],
+            self.link.counts["foreign"],
+        )
+        al = self.config.alerting
+        present = [states[k] for k in (adv.pair or fleet.order[0])]
+        try:
+            self.recorder.cycle(
+                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
+            )
+            if len(fleet.order) > 1:
+                self.recorder.fleet(fleet)
+        except RecordingError as e:
+            self.recorder = None
+            self.recording_error = f"recording dropped: {e}"
+            self.link.events.append(self.recording_error)
+            sys.stderr.write(f"logs: {e}: running without a recording\n")
+            sys.stderr.flush()
+            if self.on_recording_error is not None:
+                self.on_recording_error(self.recording_error)
 
     def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
         """One pair's advisory carried out: refusals counted, mode changes, announcements."""

@@ -23,6 +23,7 @@ from advisor.physical.airframes import Config
 from .loop import AdvisoryLoop
 from .loop_summary import LoopSummary
 from .recorder import Recorder
+from .recorder.files import attach_run_files, open_run_files
 from .results import EncounterResult, EvalResult, RatioQuantiles
 
 if TYPE_CHECKING:
@@ -127,13 +128,14 @@ def simulate(
     except KeyError as e:
         raise RunError(str(e.args[0])) from None
     config = scenario.config()
-    rrd = tlog_path = None
-    recorder = tlog = None
-    if record:
-        rrd, tlog_path = recording_paths(scenario.name, logs, viewer)
-        recorder = (viewer or Viewer()).recorder(rrd, f"{scenario.name}: {scenario.description}")
-        tlog = tlog_path.open("wb")
+    files = open_run_files(
+        record,
+        lambda: recording_paths(scenario.name, logs, viewer),
+        lambda p: (viewer or Viewer()).recorder(p, f"{scenario.name}: {scenario.description}"),
+    )
+    recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
+    attach_run_files(loop, files)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])
     if progress is not None:
         loop.on_event = _event_printer(progress)
@@ -154,15 +156,14 @@ def simulate(
         cwd=SIM_CWD,
     )
     sim_duration = scenario.duration_s if duration is None else duration
+    ok = False
     try:
         summary, out = _run_beside(loop, proc, fast, sim_duration)
+        truth = json.loads(out.strip().splitlines()[-1])
+        ok = True
     finally:
-        if recorder is not None:
-            recorder.close()
-        if tlog is not None:
-            tlog.close()
-    truth = json.loads(out.strip().splitlines()[-1])
-    return _encounter(scenario, config, summary.to_dict(), truth, (rrd, tlog_path))
+        paths = (None, None) if files is None else files.finish(ok)
+    return _encounter(scenario, config, summary.to_dict(), truth, paths)
 
 
 def _event_printer(progress: TextIO) -> Callable[[float, Any], None]:
@@ -306,14 +307,16 @@ def run_advisor(
     stderr), with the port the OS chose for ``udpin:HOST:0``, and the TCP ones not up yet.
     ``gcs``: a ground station's endpoint that the announcements (STATUSTEXT, COLLISION) also
     go to, or None."""
-    rrd = tlog_path = None
-    recorder = tlog = None
-    if record:
-        rrd, tlog_path = recording_paths("run", logs, viewer)
-        recorder = (viewer or Viewer()).recorder(rrd, "pairadvisor run")
-        tlog = tlog_path.open("wb")
+    files = open_run_files(
+        record,
+        lambda: recording_paths("run", logs, viewer),
+        lambda p: (viewer or Viewer()).recorder(p, "pairadvisor run"),
+    )
+    recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
+    ok = False
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog, gcs=gcs)
+        attach_run_files(loop, files)
         if listen is not None:
             for where in loop.link.listening():
                 listen.write(f"pairadvisor: listening on {where}\n")
@@ -321,11 +324,9 @@ def run_advisor(
                 listen.write(f"pairadvisor: connecting to {where} (retrying every 1 s)\n")
             listen.flush()
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
+        ok = True
     finally:
-        if recorder is not None:
-            recorder.close()
-        if tlog is not None:
-            tlog.close()
+        rrd, tlog_path = (None, None) if files is None else files.finish(ok)
     d = s.to_dict()
     return EncounterResult(
         **_loop_fields(d),

@@ -24,8 +24,13 @@ rerun's 2D views point y down, so every 2D entity is logged as (x, -y): north (t
 from __future__ import annotations
 
 import math
+import os
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
+
+# rerun's own lines on a failed file write are left out: the loop says it once
+os.environ.setdefault("RUST_LOG", "warn,re_log_encoding::rrd=off,re_sdk::recording_stream=off")
 
 import numpy as np
 import rerun as rr
@@ -35,6 +40,7 @@ from advisor.physical.advisory import Advisory, AlertState
 from advisor.physical.fleet import FleetAdvisory
 from advisor.physical.paths import strategy_paths, switch_position
 
+from .failure import FREE_MIN_BYTES, RecordingError, cannot_write, free_bytes
 from .plane import (
     DIAGRAM_GRID,
     DIAGRAM_GRID_UNEQUAL,
@@ -55,6 +61,9 @@ STATE_CODE = {
 VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
 OTHER_COLOR = (180, 180, 180)  # a vehicle outside the most urgent pair
 TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
+CLOSE_TIMEOUT_S = 30.0  # the final flush waits at most this long (a viewer may be slow)
+ABANDON_TIMEOUT_S = 2.0  # a failed recording's disconnect is waited for this long
+FLUSH_EVERY_S = 1.0  # the file is flushed this often (advisor clock): a failed write shows
 DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
 DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
 DIAGRAM_DNU = 0.02  # ...or the speed ratio by this fraction
@@ -132,6 +141,8 @@ class Recorder:
         self._diagram_key: tuple[float, float, float] | None = None
         self._diagram_time = -math.inf
         self._paths_key = None
+        self._flushed_at: float | None = None  # the advisor's clock at the last flush, s
+        self.failed = False  # a write failed: rerun's writer is gone
 
     # --- per cycle ---------------------------------------------------------------------
 
@@ -173,6 +184,26 @@ class Recorder:
         if adv.error:
             rec.log("events", rr.TextLog(f"error: {adv.error}", level="ERROR"))
         self._stale = bool(adv.stale)
+        self._flush_due(now)
+
+    def _flush_due(self, now: float) -> None:
+        """Flush the file every ``FLUSH_EVERY_S`` of the advisor's clock ``now`` (s), so that a
+        write that fails is known. Raises ``RecordingError`` when it has failed."""
+        if self.path is None:
+            return
+        if self._flushed_at is not None and now - self._flushed_at < FLUSH_EVERY_S:
+            return
+        self._flushed_at = now
+        free = free_bytes(self.path)
+        if free is not None and free < FREE_MIN_BYTES:  # stop before rerun's writer fails
+            raise RecordingError(
+                f"cannot write {self.path} (no space left on device: {free / 1e6:.2f} MB free)"
+            )
+        try:
+            self.rec.flush(timeout_sec=5.0)
+        except RuntimeError as e:
+            self.failed = True
+            raise RecordingError(cannot_write(self.path, e)) from None
 
     def _world(self, adv: Advisory, cycle: int, required: float, latency: float) -> None:
         rec = self.rec
@@ -329,9 +360,28 @@ class Recorder:
                 )
 
     def close(self) -> None:
-        """Flush everything to the file (and viewer) and end the recording."""
-        self.rec.flush()
-        self.rec.disconnect()
+        """Flush everything to the file (and viewer) and end the recording. Raises
+        ``RecordingError`` when the file could not be written to the end (it is ended all
+        the same)."""
+        try:
+            self.rec.flush(timeout_sec=CLOSE_TIMEOUT_S)
+        except RuntimeError as e:
+            self.failed = True
+            raise RecordingError(cannot_write(self.path, e)) from None
+        finally:
+            self.abandon()
+
+    def abandon(self) -> None:
+        """End the recording. After a failed write rerun's disconnect may wait for ever: it is
+        given ``ABANDON_TIMEOUT_S`` in a thread, then rerun's exit handler is unregistered."""
+        if not self.failed:
+            self.rec.disconnect()
+            return
+        t = threading.Thread(target=self.rec.disconnect, daemon=True)
+        t.start()
+        t.join(ABANDON_TIMEOUT_S)
+        if t.is_alive():
+            rr.unregister_shutdown()
 
 
 #: The recorder's names, the paper's plane (``plane``) included.
@@ -341,6 +391,7 @@ __all__ = [
     "STRATEGY_COLORS",
     "LinkStats",
     "Recorder",
+    "RecordingError",
     "blueprint",
     "diagram_blueprint",
     "diagram_title",
