@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -35,7 +36,7 @@ from link.pair import PairLink
 
 from .announcements import noncompliance_text, straight_text, switch_text
 from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
-from .loop_modes import ModeControl
+from .loop_modes import ModeControl, caught_signals, stop_signals
 from .loop_summary import LoopSummary
 from .recorder import LinkStats, RecordingError
 from .refusals import CONFLICT
@@ -43,7 +44,7 @@ from .refusals import CONFLICT
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
 FIRST_TICK_S = 30.0
 
-__all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop"]
+__all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop", "stop_signals"]
 
 
 class AdvisoryLoop(Announcing, ModeControl):
@@ -104,6 +105,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.advisories: list[Advisory] = []
         self.recording_error: str | None = None  # why the recorder was dropped mid-run
         self.on_recording_error: Callable[[str], None] | None = None  # e.g. delete its file
+        self.on_stop_signal: Callable[[], None] | None = None  # ends a run's own simulator
         self._start_wall = time.monotonic()
 
     def clock(self) -> float:
@@ -314,6 +316,9 @@ class AdvisoryLoop(Announcing, ModeControl):
         released_at = None
         try:
             while True:
+                if caught_signals():
+                    self._wind_down(stop)
+                    break
                 if stop is not None and stop():
                     break
                 if self.fast:
@@ -350,8 +355,13 @@ class AdvisoryLoop(Announcing, ModeControl):
         return self.summary
 
     def _finish(self) -> None:
-        """The link's counters, each vehicle's messages, mode, clock and withheld commands,
-        and the link's events into the summary; the link closed."""
+        """The vehicles held in GUIDED given back (``_give_back``); why the run stopped (a
+        signal's name), the link's counters, each vehicle's messages, mode, clock and withheld
+        commands, and the link's events into the summary; the link closed."""
+        given = {str(k): m for k, m in self._give_back().items()}
+        self.summary.given_back = self.summary.given_back or given
+        if caught_signals():
+            self.summary.stopped_by = signal.Signals(caught_signals()[0]).name
         self.summary.link = dict(self.link.counts)
         self.summary.link["vehicles"] = {
             str(k): {

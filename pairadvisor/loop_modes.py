@@ -9,6 +9,11 @@ change, the mode its HEARTBEAT shows, the loop's own refusal) goes to the adviso
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import time
+from collections.abc import Callable, Iterator
+
 from advisor.physical.advisory import Advisory
 from advisor.physical.airframes import Recovery
 from advisor.physical.compliance import Conduct
@@ -16,6 +21,39 @@ from link.announce import Severity
 from link.modes import auto_mode, guided_mode, mode_name, pilot_owned
 
 from .announcements import engage_text, release_text
+
+#: On a stop, how long (wall s) the mode changes that give the vehicles back are awaited.
+GIVE_BACK_WAIT_S = 3.0
+#: After a stop signal, how long (wall s) a run's own simulator is given to end.
+WIND_DOWN_S = 10.0
+
+
+#: The stop signals caught (``stop_signals``), in order; every loop stops at the next cycle.
+_CAUGHT: list[int] = []
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[list[int]]:
+    """SIGTERM and SIGINT, while in this context, ask every ``loop.AdvisoryLoop.run`` to stop at
+    its next turn (the vehicles given back, the summary made) instead of killing the process.
+    Yields the list of the signals caught; the handlers before are restored at the end."""
+    _CAUGHT.clear()
+
+    def caught(signum, frame) -> None:
+        _CAUGHT.append(signum)
+
+    before = {s: signal.signal(s, caught) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield _CAUGHT
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
+        _CAUGHT.clear()
+
+
+def caught_signals() -> list[int]:
+    """The stop signals caught so far in ``stop_signals`` (empty: none)."""
+    return _CAUGHT
 
 
 class ModeControl:
@@ -63,6 +101,59 @@ class ModeControl:
                 self.link.set_mode(sysid, auto_mode(self.config.airframe_of(sysid).kind))
             del self.switched[sysid]
         self.link.announce(release_text(rec))
+
+    def _give_back(self) -> dict[int, int | None]:
+        """The run stops (a signal, ``--duration``, the simulator's end) with vehicles held in
+        GUIDED: each gets the configured recovery action as at a release (its previous mode, or
+        AUTO of its kind; ``stay`` leaves it in GUIDED, as configured), said in a STATUSTEXT,
+        and the mode changes are awaited up to ``GIVE_BACK_WAIT_S`` (in lockstep the ticks that
+        come meanwhile are answered). Returns the mode asked of each (None: stays), by id."""
+        held, self.switched = sorted(self.switched), {}
+        if not held:
+            return {}
+        rec = self.config.alerting.recovery
+        asked: dict[int, int | None] = {}
+        for sysid in held:
+            mode = None
+            if rec is Recovery.PREVIOUS_MODE and sysid in self.previous_modes:
+                mode = self.previous_modes[sysid]
+            elif rec is not Recovery.STAY:  # resume mission, or a previous mode never seen
+                mode = auto_mode(self.config.airframe_of(sysid).kind)
+            asked[sysid] = mode
+            if mode is not None:
+                self.link.set_mode(sysid, mode)
+        self.link.announce("PA stopping: vehicles given back", Severity.WARNING)
+        deadline = time.monotonic() + GIVE_BACK_WAIT_S
+        while time.monotonic() < deadline:
+            pending = [
+                k
+                for k, m in asked.items()
+                if m is not None
+                and (r := self.link.modes.get(k)) is not None
+                and not (r.done or r.failed)
+            ]
+            if not pending:
+                break
+            for t in self.link.poll(0.05):
+                if self.fast:
+                    self._now = max(self._now, t.ts1 * 1e-9)
+                self.link.answer_tick(t, self.clock())
+        return asked
+
+    def _wind_down(self, stop: Callable[[], bool] | None) -> None:
+        """A stop signal in a run beside its own simulator (``on_stop_signal`` set, ``stop``
+        its end): the vehicles given back first, then the simulator asked to end and, in
+        lockstep, its last ticks answered until it has (at most ``WIND_DOWN_S``), so that it
+        still reports its truth."""
+        if self.on_stop_signal is None:
+            return
+        self.summary.given_back = {str(k): m for k, m in self._give_back().items()}
+        self.on_stop_signal()
+        deadline = time.monotonic() + WIND_DOWN_S
+        while not (stop is not None and stop()) and time.monotonic() < deadline:
+            for t in self.link.poll(0.05):
+                self._now = max(self._now, t.ts1 * 1e-9) if self.fast else self._now
+                self.link.answer_tick(t, self.clock())
 
     def _refusal(self, sysid: int) -> str | None:
         """Why vehicle ``sysid`` must not be commanded now, or None: disarmed, landed, or in a

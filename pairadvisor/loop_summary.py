@@ -39,6 +39,8 @@ class LoopSummary:
     noncompliant: list[dict] = field(default_factory=list)  # each verdict, as it came
     pairs: dict[str, dict] = field(default_factory=dict)  # each pair's first engagement, "1-2"
     stale: dict = field(default_factory=dict)  # the stale cycles in words (``note_stale``)
+    stopped_by: str | None = None  # the signal that stopped the run ("SIGTERM"), if one did
+    given_back: dict[str, int | None] = field(default_factory=dict)  # held at the end: mode asked
 
     def note_stale(self, adv, now: float, states) -> None:
         """Count the cycle of the advisory ``adv`` at ``now`` (s) if it was on stale data:
@@ -84,4 +86,6 @@ class LoopSummary:
             "noncompliant": self.noncompliant,
             "pairs": self.pairs,
             "stale": self.stale,
+            "stopped_by": self.stopped_by,
+            "given_back": self.given_back,
         }

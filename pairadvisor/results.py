@@ -47,6 +47,8 @@ _DEMO_ALL = (
     "stale_commands",
     "stale_cycles",
     "stale",
+    "stopped_by",
+    "given_back",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -78,6 +80,8 @@ _RUN = (
     "stale_commands",
     "stale_cycles",
     "stale",
+    "stopped_by",
+    "given_back",
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
@@ -118,8 +122,10 @@ class EncounterResult:
     ``engage_time_s``/``release_time_s`` (s; of the simulator's epoch in a demo), counts of
     ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, ``stale_cycles``
     (by system id: the cycles its state was too old to act on), ``stale`` (those cycles in
-    words: ``cycles``, ``in_conflict``, ``max_age_s``, ``first_reason``, ``reason``), the cycle time
-    percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
+    words: ``cycles``, ``in_conflict``, ``max_age_s``, ``first_reason``, ``reason``),
+    ``stopped_by`` (the signal that stopped the run, or None), ``given_back`` (the vehicles
+    held in GUIDED when the run stopped: the mode asked of each, None for ``stay``), the cycle
+    time percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
     ``states`` in order, the ``link`` counters, ``errors`` (the first message of each reason
     that was an advisory error), ``refusals`` (every cycle that gave no advice, by reason:
     ``count``, ``first_s`` and ``last_s``, the last full ``message`` and how many of them were
@@ -170,6 +176,8 @@ class EncounterResult:
     sim: dict[str, Any] | None = None
     stale_cycles: dict[str, int] = field(default_factory=dict)
     stale: dict[str, Any] = field(default_factory=dict)
+    stopped_by: str | None = None
+    given_back: dict[str, int | None] = field(default_factory=dict)
     refusals: dict[str, dict[str, Any]] = field(default_factory=dict)
     vehicles: list[int] = field(default_factory=list)
     pair_min_separation_m: dict[str, float] = field(default_factory=dict)

@@ -11,7 +11,6 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -22,8 +21,7 @@ from advisor.physical.airframes import Config
 
 from .loop import AdvisoryLoop
 from .loop_summary import LoopSummary
-from .recorder import Recorder
-from .recorder.files import attach_run_files, open_run_files
+from .recorder.files import Viewer, attach_run_files, open_run_files
 from .results import EncounterResult, EvalResult, RatioQuantiles
 
 if TYPE_CHECKING:
@@ -38,21 +36,6 @@ class RunError(AdvisorError):
 
 def _stamp() -> str:
     return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-
-
-@dataclass(frozen=True)
-class Viewer:
-    """rerun's usual choices: ``save`` a file elsewhere than ``logs/``, ``spawn`` a viewer,
-    ``connect`` to a running one (a URL, or "" for the default). A file is always written."""
-
-    save: str | None = None
-    spawn: bool = False
-    connect: str | None = None
-
-    def recorder(self, path: Path, name: str) -> Recorder:
-        """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
-        chosen."""
-        return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
 
 
 def recording_paths(
@@ -188,6 +171,8 @@ def _run_beside(
         def sim_ended() -> bool:
             return proc.poll() is not None
 
+        loop.on_stop_signal = proc.terminate  # SIGTERM, SIGINT: it ends and tells its truth
+
         if fast:
             summary = loop.run(idle_timeout_s=30.0, stop=sim_ended)
         else:
@@ -260,6 +245,8 @@ def _loop_fields(d: dict) -> dict:
         "stale_commands",
         "stale_cycles",
         "stale",
+        "stopped_by",
+        "given_back",
         "commands_sent",
         "cycle_ms_p50",
         "cycle_ms_p99",

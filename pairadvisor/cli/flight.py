@@ -183,15 +183,17 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     if args.sitl:
         return _demo_sitl(args, out)
     from .. import runs
+    from ..loop import stop_signals
 
-    r = runs.simulate(
-        args.scenario,
-        progress=None if args.json else sys.stderr,
-        fast=args.fast,
-        faults=args.faults,
-        seed=args.seed,
-        viewer=_viewer(args),
-    )
+    with stop_signals():  # SIGTERM, SIGINT: the vehicles given back, the summary printed
+        r = runs.simulate(
+            args.scenario,
+            progress=None if args.json else sys.stderr,
+            fast=args.fast,
+            faults=args.faults,
+            seed=args.seed,
+            viewer=_viewer(args),
+        )
     if args.json:
         dump_json(r.to_dict(), out)
     else:
@@ -258,16 +260,19 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         raise AdvisorError(
             "give --connect once (every vehicle, e.g. through a router) or once per vehicle"
         )
+    from ..loop import stop_signals
+
     try:
-        r = runs.run_advisor(
-            config,
-            args.connect,
-            duration=args.duration,
-            fast=args.fast,
-            viewer=_viewer(args),
-            listen=sys.stderr,
-            gcs=args.gcs,
-        )
+        with stop_signals():  # SIGTERM, SIGINT: the vehicles given back, the summary printed
+            r = runs.run_advisor(
+                config,
+                args.connect,
+                duration=args.duration,
+                fast=args.fast,
+                viewer=_viewer(args),
+                listen=sys.stderr,
+                gcs=args.gcs,
+            )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None
     if args.json:

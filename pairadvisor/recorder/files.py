@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, TextIO
 
@@ -30,6 +31,21 @@ def warning_line(where: Path, error: BaseException | str) -> str:
     reason (an exception or its text)."""
     why = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
     return f"logs: cannot write {where} ({why}): running without a recording\n"
+
+
+@dataclass(frozen=True)
+class Viewer:
+    """rerun's usual choices: ``save`` a file elsewhere than ``logs/``, ``spawn`` a viewer,
+    ``connect`` to a running one (a URL, or "" for the default). A file is always written."""
+
+    save: str | None = None
+    spawn: bool = False
+    connect: str | None = None
+
+    def recorder(self, path: Path, name: str) -> Recorder:
+        """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
+        chosen."""
+        return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
 
 
 class GuardedFile:
@@ -205,6 +221,7 @@ __all__ = [
     "GuardedFile",
     "RecordingError",
     "RunFiles",
+    "Viewer",
     "attach_run_files",
     "open_run_files",
     "part_path",
