@@ -69,7 +69,7 @@ EXPECTED = [
     "/world/vehicle1",
     "/world/vehicle2",
     "/world/vehicle1/heading",
-    "/world/vehicle1/track",
+    "/world/vehicle1/track/0",
     "/world/vehicle1/required_miss",
     "/world/predicted/RR",
     "/world/predicted/LL",
@@ -292,3 +292,46 @@ def test_the_real_viewer_renders_a_recording(live, tmp_path):
     red = np.mean((flat[:, 0] > 150) & (flat[:, 1] < 90) & (flat[:, 2] < 90))
     blue = np.mean((flat[:, 2] > 120) & (flat[:, 0] < 90))
     assert red > 0.01 and blue > 0.01, (red, blue)
+
+
+def _lockstep_recording(tmp, duration_s: float):
+    """head_on in lockstep for ``duration_s`` simulated seconds, recorded: (bytes, rows, cycles)."""
+    scenario = get("head_on")
+    rrd = tmp / f"run_{duration_s:g}.rrd"
+    rec = Recorder(rrd)
+    loop = AdvisoryLoop(scenario.config(), ["udpin:127.0.0.1:0"], fast=True, recorder=rec)
+    sim = start_sim("head_on", f"udpout:127.0.0.1:{link_port(loop)}", duration=duration_s)
+    try:
+        s = loop.run(idle_timeout_s=30.0, stop=lambda: sim.poll() is not None)
+    finally:
+        rec.close()
+        sim.wait(timeout=30)
+    return rrd.stat().st_size, read_rrd(rrd), s.cycles
+
+
+def _track_points(rows, sysid: int) -> int:
+    """Every point logged on vehicle ``sysid``'s track, over all its segments and re-logs."""
+    n = 0
+    for path, entries in rows.items():
+        if path.startswith(f"/world/vehicle{sysid}/track"):
+            for r in entries:
+                strips = _col(r, "LineStrips2D:strips")
+                n += sum(len(s) for s in strips or [])
+    return n
+
+
+def test_recordings_grow_linearly(tmp_path):
+    """Each track point is logged once (plus one shared point per segment), so the bytes per
+    minute of a long run stay those of a short one. Before, the whole track was re-logged every
+    10 cycles: 2,400 cycles logged ~290,000 points per vehicle (103 MB after 20 min, 467 MB
+    after 40 of lockstep flight: quadratic)."""
+    short_b, short_rows, short_n = _lockstep_recording(tmp_path, 60.0)
+    long_b, long_rows, long_n = _lockstep_recording(tmp_path, 240.0)
+    assert long_n >= 4 * short_n - 10
+    for sysid in (1, 2):
+        for rows, n in ((short_rows, short_n), (long_rows, long_n)):
+            assert _track_points(rows, sysid) <= n + n // 10 + 2, (sysid, n)
+    # after the encounter (in the first minute) the pair fly on clear: the later minutes cost
+    # no more than the first one did, encounter included
+    per_min_late = (long_b - short_b) / 3.0
+    assert per_min_late <= short_b * 1.1, (short_b, long_b)

@@ -6,7 +6,8 @@ rerun's 2D views point y down, so every 2D entity is logged as (x, -y): north (t
 
 - ``world/`` (a 2D map, east right, north up, metres in the run's tangent plane):
   ``vehicle{id}`` position and label, ``vehicle{id}/heading`` (3 s of flight), ``vehicle{id}/
-  track``, ``vehicle{id}/required_miss`` (the required-miss circle), ``predicted/{S}`` both
+  track/{k}`` (the track, one segment of ``TRACK_EVERY`` cycles each: a recording grows
+  linearly), ``vehicle{id}/required_miss`` (the required-miss circle), ``predicted/{S}`` both
   vehicles' predicted paths under each strategy S with roll-in (the chosen one drawn wide);
 - ``relative/`` (the paper's plane for the current θ, ω and speed ratio ν, units of R1):
   ``regions`` (each start coloured by its optimal strategy, a paler shade where the slower
@@ -46,6 +47,7 @@ from .plane import (
     DIAGRAM_GRID_UNEQUAL,
     STRATEGY_COLORS,
     annotation_context,
+    blueprint,
     diagram_blueprint,
     diagram_title,
     log_diagram,
@@ -60,40 +62,13 @@ STATE_CODE = {
 }
 VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
 OTHER_COLOR = (180, 180, 180)  # a vehicle outside the most urgent pair
-TRACK_EVERY = 10  # cycles between re-logging the whole track line (it grows each cycle)
+TRACK_EVERY = 10  # cycles between track segments (each logs only its own points, once)
 CLOSE_TIMEOUT_S = 30.0  # the final flush waits at most this long (a viewer may be slow)
 ABANDON_TIMEOUT_S = 2.0  # a failed recording's disconnect is waited for this long
 FLUSH_EVERY_S = 1.0  # the file is flushed this often (advisor clock): a failed write shows
 DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
 DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
 DIAGRAM_DNU = 0.02  # ...or the speed ratio by this fraction
-
-
-def blueprint() -> rrb.Blueprint:
-    """Map and relative plane side by side, time series below, events at the bottom."""
-    return rrb.Blueprint(
-        rrb.Vertical(
-            rrb.Horizontal(
-                rrb.Spatial2DView(origin="world", name="map (east, north, m)"),
-                rrb.Spatial2DView(origin="relative", name="the paper's plane (R1)"),
-            ),
-            rrb.Horizontal(
-                rrb.TimeSeriesView(origin="advisory/miss", name="miss per strategy (m)"),
-                rrb.TimeSeriesView(
-                    origin="advisory/time", name="time to CPA, to the last moment (s)"
-                ),
-                rrb.TimeSeriesView(origin="advisory/state", name="alerting state"),
-            ),
-            rrb.Horizontal(
-                rrb.TimeSeriesView(origin="advisory/range", name="range (m)"),
-                rrb.TimeSeriesView(origin="commands", name="commanded vs flown (deg, deg/s)"),
-                rrb.TimeSeriesView(origin="link", name="link"),
-            ),
-            rrb.TextLogView(origin="events", name="events"),
-            row_shares=[3, 2, 2, 1],
-        ),
-        collapse_panels=False,
-    )
 
 
 @dataclass
@@ -136,7 +111,8 @@ class Recorder:
         if recording_name:
             self.rec.send_recording_name(recording_name)
         self.rec.log("relative", annotation_context(), static=True)
-        self.tracks: dict[int, list[list[float]]] = {}
+        self.tracks: dict[int, list[list[float]]] = {}  # by id: the points since the last log
+        self._segments: dict[int, int] = {}  # by id: the last track segment logged
         self._stale = False
         self._diagram_key: tuple[float, float, float] | None = None
         self._diagram_time = -math.inf
@@ -211,7 +187,7 @@ class Recorder:
         for i, tr in enumerate(sorted(adv.tracks, key=lambda t: t.sysid)):
             color = VEHICLE_COLORS[i % 2]
             p = [tr.east_m, -tr.north_m]  # rerun's 2D y points down: north up
-            path = self.tracks.setdefault(tr.sysid, [])
+            path = self.tracks.setdefault(tr.sysid, [])  # the points not logged yet
             path.append(p)
             base = f"world/vehicle{tr.sysid}"
             rec.log(base, rr.Points2D([p], labels=[str(tr.sysid)], colors=[color], radii=[2.5]))
@@ -222,8 +198,11 @@ class Recorder:
             rec.log(f"{base}/heading", rr.Arrows2D(origins=[p], vectors=[vec], colors=[color]))
             circle = np.c_[p[0] + required * np.sin(ring), p[1] - required * np.cos(ring)]
             rec.log(f"{base}/required_miss", rr.LineStrips2D([circle], colors=[(120, 120, 120)]))
-            if len(path) > 1 and cycle % TRACK_EVERY == 0:
-                rec.log(f"{base}/track", rr.LineStrips2D([np.array(path)], colors=[color]))
+            if len(path) > 1 and cycle % TRACK_EVERY == 0:  # only the new points, each once
+                k = self._segments[tr.sysid] = self._segments.get(tr.sysid, -1) + 1
+                strip = rr.LineStrips2D([np.array(path)], colors=[color])
+                rec.log(f"{base}/track/{k}", strip)
+                del path[:-1]  # the last point starts the next segment: one line on the map
         # predicted paths: recomputed when the advisory changes (strategy, state) or each second
         key = (adv.state, adv.strategy, int(adv.time_s))
         if adv.outcomes and adv.tracks and key != self._paths_key:
