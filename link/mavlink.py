@@ -87,6 +87,13 @@ def open_endpoint(text: str, source_system: int = 255, source_component: int = 0
         from .tcp import TcpClient  # it builds on this module
 
         return TcpClient(ep.host, ep.port, source_system, source_component)
+    if ep.kind == "tcpin":  # pymavlink's has no socket before its first peer
+        from .tcp import TcpServer
+
+        try:
+            return TcpServer(ep.host, ep.port, source_system, source_component)
+        except OSError as e:
+            raise EndpointError(f"endpoint {text}: {e.strerror or e}") from None
     try:
         conn = mavutil.mavlink_connection(
             str(ep),

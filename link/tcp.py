@@ -1,12 +1,18 @@
-"""A TCP client endpoint (``tcp:HOST:PORT``) that never blocks and never gives up.
+"""TCP endpoints that never block and never give up: a client (``tcp:HOST:PORT``) and a
+server (``tcpin:HOST:PORT``).
 
 An autopilot that is not up yet, or one that restarts, is normal (MAVProxy keeps retrying):
-the connection is attempted without blocking, again every ``RETRY_S`` while nothing
-listens, and again after the peer closes or resets it. Meanwhile reads return nothing and
-writes are dropped (counted), so the loop keeps cycling and reading its other endpoint.
-pymavlink's own ``autoreconnect`` sleeps inside ``recv`` and prints on stdout; this does
-neither. Packets are framed by a pymavlink parser kept across reads (a byte stream), reset
-on each new connection.
+the client's connection is attempted without blocking, again after a backoff while nothing
+listens (``RETRY_S``, doubling up to ``MAX_RETRY_S``, back to ``RETRY_S`` once connected),
+and again after the peer closes or resets it. Meanwhile reads return nothing and writes are
+dropped (counted), so the loop keeps cycling and reading its other endpoint. pymavlink's own
+``autoreconnect`` sleeps inside ``recv`` and prints on stdout; this does neither. Packets are
+framed by a pymavlink parser kept across reads (a byte stream), reset on each new connection.
+
+The server listens without blocking and takes any number of peers (as MAVProxy's ``tcpin``):
+each has its own parser, what is written goes to every peer, a peer that closes or fails is
+dropped and the others go on. (pymavlink's ``tcpin`` had no socket before its first peer: the
+loop's ``select`` failed on it, AttributeError in ``run``, TypeError in ``sim``.)
 """
 
 from __future__ import annotations
@@ -18,7 +24,8 @@ import time
 
 from .mavlink import mavlink
 
-RETRY_S = 1.0
+RETRY_S = 0.5  # the first retry of a client whose server is not there, s...
+MAX_RETRY_S = 2.0  # ...doubling up to this
 MAX_PENDING_BYTES = 65536  # unsent bytes kept while the peer is slow; beyond: dropped
 
 
@@ -46,6 +53,7 @@ class TcpClient:
         self.port: socket.socket | None = None  # the socket once connected (select() on it)
         self._connecting: socket.socket | None = None
         self._next_try = 0.0
+        self._retry_s = RETRY_S
         self._pending = b""
         self.counts = {"connects": 0, "disconnects": 0, "dropped_writes": 0}
         self.mav = self._parser()
@@ -69,7 +77,8 @@ class TcpClient:
         if self._connecting is None:
             if now < self._next_try:
                 return
-            self._next_try = now + RETRY_S
+            self._next_try = now + self._retry_s
+            self._retry_s = min(2.0 * self._retry_s, MAX_RETRY_S)
             s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             s.setblocking(False)
             err = s.connect_ex(self.address)
@@ -94,6 +103,7 @@ class TcpClient:
         self._connecting, self.port = None, s
         self.mav = self._parser()
         self._pending = b""
+        self._retry_s = RETRY_S
         self.counts["connects"] += 1
 
     def _drop(self) -> None:
@@ -101,7 +111,7 @@ class TcpClient:
             self.port.close()
         self.port = None
         self._pending = b""
-        self._next_try = self.clock() + RETRY_S
+        self._next_try = self.clock() + self._retry_s
         self.counts["disconnects"] += 1
 
     def write(self, data: bytes) -> None:
@@ -165,3 +175,131 @@ class TcpClient:
 
     def __str__(self) -> str:
         return f"tcp:{self.address[0]}:{self.address[1]}"
+
+
+class _Peer:
+    """One connected peer of a ``TcpServer``: its socket, its parser and its unsent bytes."""
+
+    def __init__(self, sock: socket.socket, mav):
+        self.sock, self.mav, self.pending = sock, mav, b""
+
+
+class TcpServer:
+    """A non-blocking MAVLink 2 TCP server for any number of peers (module docstring).
+
+    :param host: the address to listen on.
+    :param port: the TCP port (0: the OS chooses; ``listening_on`` says which).
+    :param source_system: the system id of pymavlink's own encoder (``mav``), 1..255.
+    :param source_component: its component id, 0..255.
+    :raises OSError: when the port cannot be listened on.
+    """
+
+    def __init__(self, host: str, port: int, source_system: int = 255, source_component: int = 0):
+        self.source = (source_system, source_component)
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+            s.listen(8)
+        except OSError:
+            s.close()
+            raise
+        s.setblocking(False)
+        self.port = s  # the listening socket (select() on it: a new peer wakes the loop)
+        self.peers: list[_Peer] = []
+        self.counts = {"connects": 0, "disconnects": 0, "dropped_writes": 0}
+        self.mav = self._parser()
+
+    def _parser(self):
+        mav = mavlink.MAVLink(None, srcSystem=self.source[0], srcComponent=self.source[1])
+        mav.robust_parsing = True
+        return mav
+
+    @property
+    def listening_on(self) -> str:
+        """``tcpin:HOST:PORT`` with the port listened on."""
+        host, port = self.port.getsockname()[:2]
+        return f"tcpin:{host}:{port}"
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                sock, _ = self.port.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            sock.setblocking(False)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.peers.append(_Peer(sock, self._parser()))
+            self.counts["connects"] += 1
+
+    def _drop(self, peer: _Peer) -> None:
+        with contextlib.suppress(OSError):
+            peer.sock.close()
+        self.peers.remove(peer)
+        self.counts["disconnects"] += 1
+
+    def write(self, data: bytes) -> None:
+        """Send ``data`` (whole packets) to every peer; dropped (counted) when there is none
+        or a peer is too slow.
+
+        :param data: the bytes.
+        """
+        self._accept()
+        if not self.peers:
+            self.counts["dropped_writes"] += 1
+        for peer in list(self.peers):
+            if len(peer.pending) + len(data) > MAX_PENDING_BYTES:
+                self.counts["dropped_writes"] += 1
+                buf = peer.pending
+            else:
+                buf = peer.pending + data
+            try:
+                n = peer.sock.send(buf) if buf else 0
+            except BlockingIOError:
+                n = 0
+            except OSError:
+                self._drop(peer)
+                continue
+            peer.pending = buf[n:]
+
+    def receive(self) -> tuple[list, int]:
+        """Every whole packet waiting from every peer: ``(messages, malformed)``."""
+        self._accept()
+        msgs: list = []
+        bad = 0
+        for peer in list(self.peers):
+            while True:
+                try:
+                    data = peer.sock.recv(65536)
+                except BlockingIOError:
+                    break
+                except OSError:
+                    self._drop(peer)
+                    break
+                if not data:  # the peer closed it
+                    self._drop(peer)
+                    break
+                try:
+                    got = peer.mav.parse_buffer(data) or []
+                except mavlink.MAVError:
+                    got, bad = [], bad + 1
+                for m in got:
+                    if m.get_type() == "BAD_DATA":
+                        bad += 1
+                    else:
+                        msgs.append(m)
+        if any(p.pending for p in self.peers):
+            self.write(b"")
+        return msgs, bad
+
+    def close(self) -> None:
+        """Close every peer and the listening socket."""
+        for peer in list(self.peers):
+            self._drop(peer)
+        with contextlib.suppress(OSError):
+            self.port.close()
+
+    def __str__(self) -> str:
+        return self.listening_on

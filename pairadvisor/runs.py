@@ -305,10 +305,11 @@ def run_advisor(
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog, gcs=gcs)
         attach_run_files(loop, files)
         if listen is not None:
-            for where in loop.link.listening():
+            tcpin = [c.listening_on for c in loop.link.conns if hasattr(c, "listening_on")]
+            for where in [*loop.link.listening(), *tcpin]:
                 listen.write(f"pairadvisor: listening on {where}\n")
             for where in loop.link.waiting():
-                listen.write(f"pairadvisor: connecting to {where} (retrying every 1 s)\n")
+                listen.write(f"pairadvisor: connecting to {where} (retrying, every 0.5-2 s)\n")
             listen.flush()
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
         ok = True

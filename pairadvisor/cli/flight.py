@@ -9,6 +9,7 @@ the link, the simulator and rerun are imported when a command runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -185,7 +186,8 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     from .. import runs
     from ..loop import stop_signals
 
-    with stop_signals():  # SIGTERM, SIGINT: the vehicles given back, the summary printed
+    # SIGTERM, SIGINT: the vehicles given back, the summary printed; stdout is the summary's
+    with stop_signals(), contextlib.redirect_stdout(sys.stderr):
         r = runs.simulate(
             args.scenario,
             progress=None if args.json else sys.stderr,
@@ -263,7 +265,8 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from ..loop import stop_signals
 
     try:
-        with stop_signals():  # SIGTERM, SIGINT: the vehicles given back, the summary printed
+        # SIGTERM, SIGINT: the vehicles given back, the summary printed; stdout is the summary's
+        with stop_signals(), contextlib.redirect_stdout(sys.stderr):
             r = runs.run_advisor(
                 config,
                 args.connect,
