@@ -2,6 +2,9 @@
 the advisor's memory stays flat (RSS growth under 10 % after the first ten minutes).
 
 Run with ``python -m pytest tests/test_soak.py -m slow -q -s`` (it prints its figures).
+First run (2026-12-21): 36,000 cycles, 11.3 MB per 5 minutes throughout (150.7 MB for the
+hour: linear), but RSS 375 MB at 10 min and 479 MB at 55 min (+28 %, ~2.3 MB/min): the
+memory criterion fails, the leak is not found yet.
 Before (the recorder re-logged the whole track every 10 cycles): 103 MB after 20 min and
 467 MB after 40 min of lockstep flight, quadratic."""
 
@@ -44,10 +47,10 @@ def test_one_hour_lockstep_soak(tmp_path):
         return sim.poll() is not None
 
     try:
-        s = loop.run(idle_timeout_s=60.0, stop=sample)
+        s = loop.run(idle_timeout_s=10.0, stop=sample)
     finally:
         rec.close()
-        sim.wait(timeout=60)
+        sim.communicate(timeout=60)  # its truth (~300 kB) must be read for it to end
     for t, b, r in samples:
         print(f"t = {t / 60:5.1f} min  recording {b / 1e6:7.1f} MB  RSS {r / 1e6:6.1f} MB")
     print(f"final recording {rrd.stat().st_size / 1e6:.1f} MB, {s.cycles} cycles")
