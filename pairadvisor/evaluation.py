@@ -9,8 +9,9 @@ from typing import TextIO
 
 import numpy as np
 
+from .recorder.files import Viewer
 from .results import EncounterResult, EvalResult, RatioQuantiles
-from .runs import Viewer, simulate
+from .runs import simulate
 from .trust import Signing
 
 

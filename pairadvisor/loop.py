@@ -21,7 +21,10 @@ lockstep run marks itself once at its first tick (``link.announce.lockstep_marke
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import signal
+import sys
 import time
 from collections.abc import Callable
 
@@ -33,15 +36,15 @@ from link.pair import PairLink
 
 from .announcements import noncompliance_text, straight_text, switch_text
 from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
-from .loop_modes import ModeControl
+from .loop_modes import ModeControl, caught_signals, stop_signals
 from .loop_summary import LoopSummary
-from .recorder import LinkStats
+from .recorder import LinkStats, RecordingError
 from .refusals import CONFLICT
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
 FIRST_TICK_S = 30.0
 
-__all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop"]
+__all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop", "stop_signals"]
 
 
 class AdvisoryLoop(Announcing, ModeControl):
@@ -101,6 +104,9 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.advisories: list[Advisory] = []
+        self.recording_error: str | None = None  # why the recorder was dropped mid-run
+        self.on_recording_error: Callable[[str], None] | None = None  # e.g. delete its file
+        self.on_stop_signal: Callable[[], None] | None = None  # ends a run's own simulator
         self._start_wall = time.monotonic()
 
     def clock(self) -> float:
@@ -115,7 +121,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         """One advisory cycle at ``now`` (the advisor's clock, s): every pair whose vehicles
         are known; returns the most urgent pair's advisory (None until two are known)."""
         t0 = time.perf_counter()
-        states = {s: st for s in self.sysids if (st := self.link.state(s)) is not None}
+        states = {s: st for s in self.sysids if (st := self._state(s)) is not None}
         self._heartbeat(now, active=len(states) >= 2)
         if len(states) < 2:
             self._record_cycle(t0)
@@ -124,23 +130,13 @@ class AdvisoryLoop(Announcing, ModeControl):
         adv = fleet.primary
         for sysid in sorted({k for a in fleet.pairs.values() for k in a.stale}):
             self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1
+        self.summary.note_stale(adv, now, states)
         for p in fleet.order:
             self._pair_cycle(p, fleet.pairs[p], now, {k: states[k] for k in p})
         self._send_commands(fleet, now, states)
         self.last_fleet = fleet
         if self.recorder is not None:
-            stats = LinkStats(
-                {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
-                self.link.counts["malformed"],
-                self.link.counts["foreign"],
-            )
-            al = self.config.alerting
-            present = [states[k] for k in (adv.pair or fleet.order[0])]
-            self.recorder.cycle(
-                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
-            )
-            if len(fleet.order) > 1:
-                self.recorder.fleet(fleet)
+            self._record(now, adv, fleet, states)
         if self.keep_advisories:
             self.advisories.append(adv)
         if adv.state is not self._last_state:
@@ -148,6 +144,45 @@ class AdvisoryLoop(Announcing, ModeControl):
             self._last_state = adv.state
         self._record_cycle(t0)
         return adv
+
+    def _state(self, sysid: int):
+        """Vehicle ``sysid``'s latest state on the advisor's clock. In lockstep the advisor's
+        clock is the simulator's tick, and the simulator's SYSTEM_TIME is that same clock: when
+        the link has set SYSTEM_TIME aside as lagging its receipts (it cannot tell a slow clock
+        from a slow link), the lag is the link's latency, so the state keeps its true age (a
+        uniformly 1.2 s late downlink looked fresh, its positions 1.2 s behind)."""
+        st = self.link.state(sysid)
+        v = self.link.vehicles[sysid]
+        err = v.clock_offset_error_s
+        if st is None or not self.fast or v.clock_source != "receipt" or not err or err > 0:
+            return st
+        return dataclasses.replace(st, time_s=st.time_s + err)
+
+    def _record(self, now: float, adv: Advisory, fleet: FleetAdvisory, states) -> None:
+        """The cycle into the recording. A recording that cannot be written (``RecordingError``:
+        the disk full) is dropped, said once (an event, a line on stderr) and the advisory goes
+        on: advising never depends on logging."""
+        stats = LinkStats(
+            {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
+            self.link.counts["malformed"],
+            self.link.counts["foreign"],
+        )
+        al = self.config.alerting
+        present = [states[k] for k in (adv.pair or fleet.order[0])]
+        try:
+            self.recorder.cycle(
+                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
+            )
+            if len(fleet.order) > 1:
+                self.recorder.fleet(fleet)
+        except RecordingError as e:
+            self.recorder = None
+            self.recording_error = f"recording dropped: {e}"
+            self.link.events.append(self.recording_error)
+            sys.stderr.write(f"logs: {e}: running without a recording\n")
+            sys.stderr.flush()
+            if self.on_recording_error is not None:
+                self.on_recording_error(self.recording_error)
 
     def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
         """One pair's advisory carried out: refusals counted, mode changes, announcements."""
@@ -282,6 +317,9 @@ class AdvisoryLoop(Announcing, ModeControl):
         released_at = None
         try:
             while True:
+                if caught_signals():
+                    self._wind_down(stop)
+                    break
                 if stop is not None and stop():
                     break
                 if self.fast:
@@ -318,9 +356,14 @@ class AdvisoryLoop(Announcing, ModeControl):
         return self.summary
 
     def _finish(self) -> None:
-        """The link's counters, each vehicle's messages, mode, clock, withheld commands and
-        messages dropped as implausible (``link.telemetry``, by reason), and the link's events
-        into the summary; the link closed."""
+        """The vehicles held in GUIDED given back (``_give_back``); why the run stopped (a
+        signal's name), the link's counters, each vehicle's messages, mode, clock, withheld
+        commands and messages dropped as implausible (``link.telemetry``, by reason), and the
+        link's events into the summary; the link closed."""
+        given = {str(k): m for k, m in self._give_back().items()}
+        self.summary.given_back = self.summary.given_back or given
+        if caught_signals():
+            self.summary.stopped_by = signal.Signals(caught_signals()[0]).name
         self.summary.link = dict(self.link.counts)
         self.summary.link["vehicles"] = {
             str(k): {

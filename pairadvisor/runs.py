@@ -10,7 +10,6 @@ import os
 import subprocess
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -19,7 +18,7 @@ from advisor.physical.airframes import Config
 
 from .loop import AdvisoryLoop
 from .loop_summary import LoopSummary
-from .recorder import Recorder
+from .recorder.files import Viewer, attach_run_files, open_run_files
 from .results import EncounterResult
 from .trust import Signing, Trust
 
@@ -36,21 +35,6 @@ class RunError(AdvisorError):
 
 def _stamp() -> str:
     return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-
-
-@dataclass(frozen=True)
-class Viewer:
-    """rerun's usual choices: ``save`` a file elsewhere than ``logs/``, ``spawn`` a viewer,
-    ``connect`` to a running one (a URL, or "" for the default). A file is always written."""
-
-    save: str | None = None
-    spawn: bool = False
-    connect: str | None = None
-
-    def recorder(self, path: Path, name: str) -> Recorder:
-        """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
-        chosen."""
-        return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
 
 
 def recording_paths(
@@ -133,14 +117,15 @@ def simulate(
         raise RunError(str(e.args[0])) from None
     config = scenario.config()
     trust = Trust.of(config, signing)
-    rrd = tlog_path = None
-    recorder = tlog = None
-    if record:
-        rrd, tlog_path = recording_paths(scenario.name, logs, viewer)
-        recorder = (viewer or Viewer()).recorder(rrd, f"{scenario.name}: {scenario.description}")
-        tlog = tlog_path.open("wb")
+    files = open_run_files(
+        record,
+        lambda: recording_paths(scenario.name, logs, viewer),
+        lambda p: (viewer or Viewer()).recorder(p, f"{scenario.name}: {scenario.description}"),
+    )
+    recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
     trust.apply(loop.link)
+    attach_run_files(loop, files)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])
     if progress is not None:
         loop.on_event = _event_printer(progress)
@@ -162,15 +147,14 @@ def simulate(
         cwd=SIM_CWD,
     )
     sim_duration = scenario.duration_s if duration is None else duration
+    ok = False
     try:
         summary, out = _run_beside(loop, proc, fast, sim_duration)
+        truth = json.loads(out.strip().splitlines()[-1])
+        ok = True
     finally:
-        if recorder is not None:
-            recorder.close()
-        if tlog is not None:
-            tlog.close()
-    truth = json.loads(out.strip().splitlines()[-1])
-    return _encounter(scenario, config, summary.to_dict(), truth, (rrd, tlog_path))
+        paths = (None, None) if files is None else files.finish(ok)
+    return _encounter(scenario, config, summary.to_dict(), truth, paths)
 
 
 def _event_printer(progress: TextIO) -> Callable[[float, Any], None]:
@@ -194,6 +178,8 @@ def _run_beside(
 
         def sim_ended() -> bool:
             return proc.poll() is not None
+
+        loop.on_stop_signal = proc.terminate  # SIGTERM, SIGINT: it ends and tells its truth
 
         if fast:
             summary = loop.run(idle_timeout_s=30.0, stop=sim_ended)
@@ -266,6 +252,9 @@ def _loop_fields(d: dict) -> dict:
         "engagements",
         "stale_commands",
         "stale_cycles",
+        "stale",
+        "stopped_by",
+        "given_back",
         "commands_sent",
         "cycle_ms_p50",
         "cycle_ms_p99",
@@ -315,27 +304,28 @@ def run_advisor(
     ``gcs``: a ground station's endpoint that the announcements (STATUSTEXT, COLLISION) also
     go to, or None. ``signing``: the link's key (``pairadvisor.trust``)."""
     trust = Trust.of(config, signing)
-    rrd = tlog_path = None
-    recorder = tlog = None
-    if record:
-        rrd, tlog_path = recording_paths("run", logs, viewer)
-        recorder = (viewer or Viewer()).recorder(rrd, "pairadvisor run")
-        tlog = tlog_path.open("wb")
+    files = open_run_files(
+        record,
+        lambda: recording_paths("run", logs, viewer),
+        lambda p: (viewer or Viewer()).recorder(p, "pairadvisor run"),
+    )
+    recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
+    ok = False
     try:
         loop = AdvisoryLoop(config, endpoints, fast=fast, recorder=recorder, tlog=tlog, gcs=gcs)
         trust.apply(loop.link)
+        attach_run_files(loop, files)
         if listen is not None:
-            for where in loop.link.listening():
+            tcpin = [c.listening_on for c in loop.link.conns if hasattr(c, "listening_on")]
+            for where in [*loop.link.listening(), *tcpin]:
                 listen.write(f"pairadvisor: listening on {where}\n")
             for where in loop.link.waiting():
-                listen.write(f"pairadvisor: connecting to {where} (retrying every 1 s)\n")
+                listen.write(f"pairadvisor: connecting to {where} (retrying, every 0.5-2 s)\n")
             listen.flush()
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
+        ok = True
     finally:
-        if recorder is not None:
-            recorder.close()
-        if tlog is not None:
-            tlog.close()
+        rrd, tlog_path = (None, None) if files is None else files.finish(ok)
     d = s.to_dict()
     return EncounterResult(
         **_loop_fields(d),

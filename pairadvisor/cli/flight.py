@@ -9,6 +9,7 @@ the link, the simulator and rerun are imported when a command runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -139,12 +140,30 @@ def add_run(sub: argparse._SubParsersAction) -> None:
         help="also send the announcements (STATUSTEXT, COLLISION) to a ground station, "
         "e.g. udpout:127.0.0.1:14551 (never commands)",
     )
-    r.add_argument("--duration", type=float, help="seconds to run (default: until interrupted)")
+    r.add_argument(
+        "--duration",
+        type=_duration,
+        help="seconds to run, finite and > 0 (default: until interrupted)",
+    )
     r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
     r.add_argument("--json", action="store_true")
     _signing_args(r)
     _rerun_args(r, connect_flag="--rerun-connect")
     r.set_defaults(func=cmd_run)
+
+
+def _duration(text: str) -> float:
+    """``run --duration S``: seconds from ``text``, finite and above zero (``nan`` never ended
+    a run and ``-1`` ended it at once, exit 0)."""
+    import math
+
+    try:
+        s = float(text)
+    except ValueError:
+        s = math.nan
+    if not (math.isfinite(s) and s > 0.0):
+        raise argparse.ArgumentTypeError(f"expected seconds, finite and > 0, got {text!r}")
+    return s
 
 
 def add_eval(sub: argparse._SubParsersAction) -> None:
@@ -206,16 +225,19 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     if args.sitl:
         return _demo_sitl(args, out)
     from .. import runs
+    from ..loop import stop_signals
 
-    r = runs.simulate(
-        args.scenario,
-        progress=None if args.json else sys.stderr,
-        fast=args.fast,
-        faults=args.faults,
-        seed=args.seed,
-        viewer=_viewer(args),
-        signing=_signing(args),
-    )
+    # SIGTERM, SIGINT: the vehicles given back, the summary printed; stdout is the summary's
+    with stop_signals(), contextlib.redirect_stdout(sys.stderr):
+        r = runs.simulate(
+            args.scenario,
+            progress=None if args.json else sys.stderr,
+            fast=args.fast,
+            faults=args.faults,
+            seed=args.seed,
+            viewer=_viewer(args),
+            signing=_signing(args),
+        )
     if args.json:
         dump_json(r.to_dict(), out)
     else:
@@ -282,17 +304,21 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         raise AdvisorError(
             "give --connect once (every vehicle, e.g. through a router) or once per vehicle"
         )
+    from ..loop import stop_signals
+
     try:
-        r = runs.run_advisor(
-            config,
-            args.connect,
-            duration=args.duration,
-            fast=args.fast,
-            viewer=_viewer(args),
-            listen=sys.stderr,
-            gcs=args.gcs,
-            signing=_signing(args),
-        )
+        # SIGTERM, SIGINT: the vehicles given back, the summary printed; stdout is the summary's
+        with stop_signals(), contextlib.redirect_stdout(sys.stderr):
+            r = runs.run_advisor(
+                config,
+                args.connect,
+                duration=args.duration,
+                fast=args.fast,
+                viewer=_viewer(args),
+                listen=sys.stderr,
+                gcs=args.gcs,
+                signing=_signing(args),
+            )
     except EndpointError as e:
         raise AdvisorError(str(e)) from None
     if args.json:
