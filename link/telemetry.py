@@ -282,41 +282,47 @@ def decode(v: LinkVehicle, msg, now: float) -> None:
     elif kind == "GPS_RAW_INT" and msg.fix_type >= mavlink.GPS_FIX_TYPE_3D_FIX:
         v.gps_fixed = True
     elif kind == "GLOBAL_POSITION_INT":
-        t_boot = msg.time_boot_ms * 1e-3
-        v.note_receipt(t_boot, now)
-        v.choose_clock()
-        if (msg.lat == 0 and msg.lon == 0) or (not v.gps_fixed and _near_null_island(msg)):
-            v.no_fix += 1
-            return
-        gpi = (
-            t_boot,
-            msg.lat * 1e-7,
-            msg.lon * 1e-7,
-            msg.alt * 1e-3,
-            msg.vx * 0.01,
-            msg.vy * 0.01,
-            msg.vz * 0.01,
-            msg.hdg,
-        )
-        if v.gpi is not None and t_boot >= v.gpi[0]:
-            moved, most = position_jump_m(v.gpi, gpi)
-            if moved > most:
-                ref = v.jumped if v.jumped is not None and v.jumped[0] == "position" else None
-                if ref is not None:
-                    off, most_off = position_jump_m(ref[2], gpi)
-                    if off > most_off:
-                        v.jumped = None  # not even consistent with the run: a new one
-                words = f"position jumped {moved:.0f} m in {t_boot - v.gpi[0]:.2f} s"
-                if _implausible(v, "position_jump", words, ("position", t_boot, gpi)):
-                    return
-            else:
-                _run_ends(v, "position")
-        v.gpi = gpi
-        v.gpi_receipts.append(now)
+        _position(v, msg, now)
     elif kind == "ATTITUDE":
         v.att = (msg.time_boot_ms * 1e-3, float(msg.roll), float(msg.yawspeed))
         v.note_receipt(v.att[0], now)
         v.choose_clock()
+
+
+def _position(v: LinkVehicle, msg, now: float) -> None:
+    """A GLOBAL_POSITION_INT into ``v`` (``decode``): its receipt noted; the position taken
+    unless it is no fix yet (``NULL_ISLAND_DEG``) or further than physics allows."""
+    t_boot = msg.time_boot_ms * 1e-3
+    v.note_receipt(t_boot, now)
+    v.choose_clock()
+    if (msg.lat == 0 and msg.lon == 0) or (not v.gps_fixed and _near_null_island(msg)):
+        v.no_fix += 1
+        return
+    gpi = (
+        t_boot,
+        msg.lat * 1e-7,
+        msg.lon * 1e-7,
+        msg.alt * 1e-3,
+        msg.vx * 0.01,
+        msg.vy * 0.01,
+        msg.vz * 0.01,
+        msg.hdg,
+    )
+    if v.gpi is not None and t_boot >= v.gpi[0]:
+        moved, most = position_jump_m(v.gpi, gpi)
+        if moved > most:
+            ref = v.jumped if v.jumped is not None and v.jumped[0] == "position" else None
+            if ref is not None:
+                off, most_off = position_jump_m(ref[2], gpi)
+                if off > most_off:
+                    v.jumped = None  # not even consistent with the run: a new one
+            words = f"position jumped {moved:.0f} m in {t_boot - v.gpi[0]:.2f} s"
+            if _implausible(v, "position_jump", words, ("position", t_boot, gpi)):
+                return
+        else:
+            _run_ends(v, "position")
+    v.gpi = gpi
+    v.gpi_receipts.append(now)
 
 
 def vehicle_state(v: LinkVehicle) -> VehicleState | None:

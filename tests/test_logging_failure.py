@@ -16,13 +16,21 @@ import subprocess
 
 import pytest
 
-from rig import ROOT, cli
+from rig import ROOT, cli, env_without_logs_setting
 
 AIRFRAMES = str(ROOT / "examples" / "airframes.toml")
 
 
 def _demo(cwd, *extra: str):
-    return cli("demo", "--scenario", "head_on", "--fast", "--json", *extra, cwd=cwd, timeout=120)
+    """``demo`` in ``cwd`` recording under its default ``logs`` there (not the session's
+    temporary folder that conftest names in ``PAIRADVISOR_LOGS``)."""
+    return cli(
+        "demo",
+        *("--scenario", "head_on", "--fast", "--json", *extra),
+        cwd=cwd,
+        timeout=120,
+        env=env_without_logs_setting(),
+    )
 
 
 def _files(d):
@@ -53,7 +61,10 @@ def test_logs_under_a_regular_file_warns_once_and_advises(tmp_path):
     assert d["strategy"] == "LL" and d["achieved_miss_m"] > 50.0  # advised as ever
 
 
-def test_run_save_under_a_regular_file_warns_once(tmp_path):
+def test_run_save_under_a_regular_file_is_one_line_before_anything_runs(tmp_path):
+    """An explicit ``--save`` that cannot be written is the user's bad input, not a logging
+    failure: one line, exit 2, nothing started (the default log folder failing is a warning
+    and a run without a recording, above)."""
     (tmp_path / "f").write_text("")
     r = cli(
         "run",
@@ -62,11 +73,10 @@ def test_run_save_under_a_regular_file_warns_once(tmp_path):
         cwd=tmp_path,
         timeout=30,
     )
-    assert r.returncode == 0, r.stderr
-    warn = [line for line in r.stderr.splitlines() if line.startswith("logs:")]
-    assert warn == ["logs: cannot write f (File exists): running without a recording"]
-    assert "Traceback" not in r.stderr
-    assert json.loads(r.stdout)["recording"] is None
+    assert r.returncode == 2, r.stderr
+    (line,) = r.stderr.splitlines()
+    assert "--save" in line and "Traceback" not in r.stderr
+    assert r.stdout == "" and _files(tmp_path) == ["f"]
 
 
 def test_read_only_logs_warns_once(tmp_path):

@@ -130,9 +130,12 @@ def test_positions_before_the_first_fix_are_not_positions():
     assert v.no_fix == 1 and vehicle_state(v) is None
     decode(v, gpi(1100), 1.1)  # a real position before the fix: taken
     assert vehicle_state(v) is not None and v.no_fix == 1
-    decode(v, gps(mavlink.GPS_FIX_TYPE_3D_FIX), 1.2)
-    decode(v, gpi(1200, 2840, -635), 1.2)
-    assert v.no_fix == 1 and v.gpi[1] == pytest.approx(0.000284)
+    # (near (0, 0) after the fix, on another vehicle: from Canberra that is a 15,000 km jump
+    # in 0.1 s, which link.telemetry drops as impossible)
+    u = LinkVehicle(3)
+    decode(u, gps(mavlink.GPS_FIX_TYPE_3D_FIX), 1.2)
+    decode(u, gpi(1200, 2840, -635), 1.2)
+    assert u.no_fix == 0 and u.gpi[1] == pytest.approx(0.000284)
     w = LinkVehicle(2)  # never a GPS_RAW_INT (the project's simulator): the same rule
     decode(w, gpi(1000, 0, 0), 1.0)
     decode(w, gpi(1100, 50000, 50000), 1.1)

@@ -45,15 +45,21 @@ def _clock_events(r) -> list[str]:
 
 def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
     """With SYSTEM_TIME 3 s behind on vehicle 1 and 2 s ahead on vehicle 2, the code that
-    trusted SYSTEM_TIME saw every state stale and stayed clear (the pair passed 12 m apart);
-    timed by receipt, the encounter resolves as without the fault."""
+    trusted SYSTEM_TIME saw every state stale and stayed clear (the pair passed 12 m apart).
+    In lockstep the simulator's SYSTEM_TIME is the advisor's own clock, so a SYSTEM_TIME that
+    lags its receipts is taken for a late downlink (one-way data cannot tell a slow clock from
+    a slow link; ``loop.AdvisoryLoop._state``): vehicle 1's states keep a 3 s age, stale,
+    never commanded, and vehicle 2 resolves the encounter alone. A clock ahead is no latency:
+    vehicle 2 is timed by receipt. (In real time both are timed by receipt: next test.)"""
     r = runs.simulate("head_on", fast=True, faults="1.clock=-3,2.clock=+2", logs=tmp_path)
     assert "resolution" in r.states and r.commands_sent > 0
     assert r.achieved_miss_m >= r.required_miss_m
     assert r.stale_commands == 0
     # the first tick's telemetry arrives before the lockstep clock exists: SYSTEM_TIME is used,
     # not yet judged, for that one cycle (in real time: until the receipts span 0.1 s)
-    assert r.stale_cycles == {"1": 1, "2": 1}
+    assert r.stale_cycles["2"] == 1
+    assert r.stale_cycles["1"] >= 0.99 * r.cycles
+    assert r.pairs["1-2"]["strategy"].startswith("V2 ") and "alone" in r.pairs["1-2"]["strategy"]
     v = r.link["vehicles"]
     assert v["1"]["clock"] == v["2"]["clock"] == "receipt"
     assert -3.2 < v["1"]["clock_offset_error_s"] < -2.8
@@ -63,7 +69,8 @@ def test_vehicle_clocks_3_s_behind_and_2_s_ahead_still_resolve(tmp_path):
         "vehicle 2: its clock is 2.0 s ahead of the host's; using receive time",
     ]
     sent = _sent_to(r.tlog)
-    assert sent[1]["targets"] > 0 and sent[2]["targets"] > 0
+    assert 1 not in sent or sent[1]["targets"] == 0
+    assert sent[2]["targets"] > 0
 
 
 def test_in_real_time_too(tmp_path):
