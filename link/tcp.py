@@ -29,6 +29,22 @@ MAX_RETRY_S = 2.0  # ...doubling up to this
 MAX_PENDING_BYTES = 65536  # unsent bytes kept while the peer is slow; beyond: dropped
 
 
+def _parse(mav, data: bytes, msgs: list) -> int:
+    """Bytes of a TCP stream through the parser ``mav`` (which keeps a partial packet for the
+    next bytes): the messages appended to ``msgs``; returns how many were malformed."""
+    try:
+        got = mav.parse_buffer(data) or []
+    except mavlink.MAVError:
+        return 1
+    bad = 0
+    for m in got:
+        if m.get_type() == "BAD_DATA":
+            bad += 1
+        else:
+            msgs.append(m)
+    return bad
+
+
 class TcpClient:
     """A reconnecting, non-blocking MAVLink 2 TCP client.
 
@@ -152,15 +168,7 @@ class TcpClient:
             if not data:  # the peer closed it
                 self._drop()
                 break
-            try:
-                got = self.mav.parse_buffer(data) or []
-            except mavlink.MAVError:
-                got, bad = [], bad + 1
-            for m in got:
-                if m.get_type() == "BAD_DATA":
-                    bad += 1
-                else:
-                    msgs.append(m)
+            bad += _parse(self.mav, data, msgs)
         if self.port is not None and self._pending:
             self.write(b"")
         return msgs, bad
@@ -281,15 +289,7 @@ class TcpServer:
                 if not data:  # the peer closed it
                     self._drop(peer)
                     break
-                try:
-                    got = peer.mav.parse_buffer(data) or []
-                except mavlink.MAVError:
-                    got, bad = [], bad + 1
-                for m in got:
-                    if m.get_type() == "BAD_DATA":
-                        bad += 1
-                    else:
-                        msgs.append(m)
+                bad += _parse(peer.mav, data, msgs)
         if any(p.pending for p in self.peers):
             self.write(b"")
         return msgs, bad

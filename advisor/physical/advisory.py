@@ -55,7 +55,6 @@ from ..errors import AdvisorError
 from ..synthesis.strategies import Strategy
 from .airframes import Config
 from .answer import Advisory, AlertState
-from .choice import engagement_choice
 from .clearing import traffic_hold
 from .commands import Command
 from .committed import fly_committed
@@ -71,7 +70,7 @@ from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
 from .release import release_check
 from .stale_steps import StaleSteps
 from .straight import plan_commands, plan_due
-from .third_party import screen_states, thirds_at
+from .third_party import screened_choice, thirds_at
 from .tracks import ANCHOR_RANGE_M, Pair, pair_tracks
 
 #: ``Advisory``, ``AlertState`` (``answer``), ``Command``, ``Outcome`` and ``outcomes`` are
@@ -226,20 +225,13 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
     def _engage(self, tracks: Pair, seen: Detection, now_s: float, moment: LastMoment) -> Advisory:
         """Step 6 at engagement: choose, commit and command (``resolution``)."""
         settings = self.settings
-        by_strategy, third_note = screen_states(
+        _, third_note, strategy, tie = screened_choice(
             tracks,
             now_s + settings.latency_s,
             moment.outcomes,
             self.others,
             self.plane,
             self.config,
-        )
-        strategy, tie = engagement_choice(
-            by_strategy,
-            settings.tie_tol_m,
-            settings.switch_margin_m,
-            settings.required_miss_m + settings.engage_margin_m,
-            required_m=settings.required_miss_m,
         )
         if strategy is None:
             self.state = AlertState.TRAFFIC

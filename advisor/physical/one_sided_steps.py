@@ -15,11 +15,10 @@ from __future__ import annotations
 from ..errors import AdvisorError
 from .alone import alone_commands, hold_alone
 from .answer import Advisory
-from .choice import engagement_choice
 from .compliance import Noncompliance
 from .detection import Detection
 from .last_moment import alone_at, commanded_at
-from .third_party import screen_states, thirds_at
+from .third_party import screened_choice, thirds_at
 from .tracks import Pair
 
 #: A partner's verdict must stay lifted this long (s) before the cooperative plan may return.
@@ -131,15 +130,8 @@ class OneSidedSteps:
             pair, by_strategy, _ = commanded_at(*tracks, t_eff)
         except AdvisorError:
             return None  # the one-sided plan goes on
-        choose_from, third_note = screen_states(
+        choose_from, third_note, strategy, tie = screened_choice(
             tracks, t_eff, by_strategy, self.others, self.plane, self.config
-        )
-        strategy, tie = engagement_choice(
-            choose_from,
-            settings.tie_tol_m,
-            settings.switch_margin_m,
-            settings.required_miss_m + settings.engage_margin_m,
-            required_m=settings.required_miss_m,
         )
         if strategy is None:
             return None

@@ -25,6 +25,7 @@ import numpy as np
 from ..errors import AdvisorError
 from ..synthesis.strategies import Strategy
 from .airframes import AlertSettings, Config
+from .choice import engagement_choice
 from .encounter import Track, VehicleState, pair_at, to_track
 from .geodesy import TangentPlane
 from .outcomes import Outcome
@@ -152,6 +153,33 @@ def screen_states(
     thirds = thirds_at(others, plane, config, t_eff)
     out, _, note = screen(*pair_at(*tracks, t_eff), by_strategy, thirds, config.alerting)
     return out, note
+
+
+def screened_choice(
+    tracks: tuple[Track, Track],
+    t_eff: float,
+    by_strategy: Mapping[Strategy, Outcome],
+    others: Sequence[VehicleState],
+    plane: TangentPlane,
+    config: Config,
+) -> tuple[Mapping[Strategy, Outcome], str, Strategy | None, bool]:
+    """The choice at engagement: ``screen_states`` of the pair's ``tracks`` and their
+    outcomes ``by_strategy`` at ``t_eff`` (s) against the ``others`` in the tangent ``plane``
+    (as there), then ``choice.engagement_choice`` with ``config``'s alerting settings (the
+    required miss plus the engagement margin as the aim, the required miss for the
+    partner-does-nothing preference). Returns the outcomes chosen among, the screen's
+    note, the strategy (None when none is admissible) and whether the paper's tie-break
+    decided."""
+    settings = config.alerting
+    choose_from, note = screen_states(tracks, t_eff, by_strategy, others, plane, config)
+    strategy, tie = engagement_choice(
+        choose_from,
+        settings.tie_tol_m,
+        settings.switch_margin_m,
+        settings.required_miss_m + settings.engage_margin_m,
+        required_m=settings.required_miss_m,
+    )
+    return choose_from, note, strategy, tie
 
 
 def thirds_at(
