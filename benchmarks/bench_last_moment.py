@@ -7,6 +7,10 @@ pair of trainers at equal speed, and a trainer / quad pair at ν = 0.59 where th
 switch search runs), 1.5 km apart. Baseline in the same process: one ``outcomes`` call on the
 same pair (the strategies' outcomes if commanded now, with the partner-does-nothing misses),
 so the ratio says how many outcome evaluations one last-moment search costs.
+
+Every repetition is a new pair (the second vehicle's speed differs by a micrometre per second):
+the roll-in profiles are remembered (``roll_in.CACHE_SIZE``), and a loop sees new telemetry
+each cycle, so each call here starts cold, as a cycle's first does.
 """
 
 from __future__ import annotations
@@ -31,11 +35,14 @@ def _pair(kind2: str, speed2: float) -> tuple[Track, Track, object]:
     return one, two, cfg.alerting
 
 
-def _median_ms(fn) -> float:
+def _median_ms(fn, kind2: str, speed2: float) -> float:
+    """Median (ms) of ``fn(one, two, settings)`` over ``REPEAT`` new pairs of a trainer and a
+    ``kind2`` at ``speed2`` (m/s)."""
     times = []
-    for _ in range(REPEAT):
+    for k in range(REPEAT):
+        one, two, settings = _pair(kind2, speed2 + 1e-6 * (k + 1))
         t0 = time.perf_counter()
-        fn()
+        fn(one, two, settings)
         times.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(times)
 
@@ -47,9 +54,8 @@ def main() -> None:
         ("trainer / trainer, nu = 1", "trainer", 17.0),
         ("trainer / quad, nu = 0.59", "quad", 10.0),
     ):
-        one, two, settings = _pair(kind2, speed2)
-        base = _median_ms(lambda: outcomes(one, two))  # noqa: B023
-        search = _median_ms(lambda: last_moment(one, two, 0.0, settings))  # noqa: B023
+        base = _median_ms(lambda a, b, _s: outcomes(a, b), kind2, speed2)
+        search = _median_ms(lambda a, b, s: last_moment(a, b, 0.0, s), kind2, speed2)
         print(f"  {label:<50} {search:>8.2f} {search / base:>7.1f}x")
         print(f"    {'baseline: one outcomes() with the alone misses':<48} {base:>8.2f}")
 

@@ -127,3 +127,26 @@ def test_piecewise_kernel_against_dense_search_of_integrated_paths():
         k = int(np.argmax(np.diff(dist) > 0))  # first local minimum
         assert r * R1 == pytest.approx(dist[k], abs=0.05)
         assert T / w1 == pytest.approx(t[k], abs=0.01)
+
+
+def test_remembered_profiles_are_the_computed_ones_and_shared_arrays_are_read_only():
+    """``profile`` and ``merge`` are remembered (a last-moment search asks for the same roll-ins
+    ~26 times): what comes from the cache is what the function computes, and the merged arrays,
+    shared between callers, cannot be changed by one of them."""
+    from advisor.formats.airframe_file import default_config
+
+    cfg = default_config({1: "trainer", 2: "quad"})
+    a1, a2 = cfg.airframe_of(1), cfg.airframe_of(2)
+    for airframe, speed, rate in ((a1, 17.0, 0.05), (a2, 10.0, -0.2)):
+        for sense in (-1, 0, 1):
+            fresh = profile.__wrapped__(airframe, speed, rate, sense, 0.3)
+            assert profile(airframe, speed, rate, sense, 0.3) == fresh
+            assert profile(airframe, speed, rate, sense, 0.3) == fresh  # from the cache
+    p1, p2 = profile(a1, 17.0, 0.0, 1, 0.3), profile(a2, 10.0, 0.0, -1, 0.3)
+    got = merge(p1, p2, 2.0, 0.5)
+    want = merge.__wrapped__(p1, p2, 2.0, 0.5)
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g, w)
+        with pytest.raises(ValueError):
+            g[0] = 0.0
+    assert merge(p1, p2, 2.0, 0.5) is got

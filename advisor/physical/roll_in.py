@@ -19,6 +19,7 @@ result feeds ``closest_approach.first_cpa_piecewise``.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -30,6 +31,10 @@ from .airframes import Airframe, G
 PIECES = 6  # pieces of a linear ramp (mean rates exact)
 LAG_PIECES = 14  # pieces of a first-order response
 LAG_HORIZON = 7.0  # time constants after which it is taken as settled (e^-7 < 0.1 %)
+#: Profiles and merges remembered (pure functions of hashable, frozen inputs): one last-moment
+#: search asks for the same few roll-ins ~26 times (the tracks' turn rates do not change
+#: while it scans its waits), and consecutive cycles ask again.
+CACHE_SIZE = 4096
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,7 @@ def _mean_tan_rate(b_a: float, b_b: float, speed: float) -> float:
     return G / speed * (math.log(math.cos(b_a)) - math.log(math.cos(b_b))) / (b_b - b_a)
 
 
+@functools.lru_cache(maxsize=CACHE_SIZE)
 def profile(
     airframe: Airframe, speed_mps: float, current_rate: float, sense: int, delay_s: float
 ) -> RateProfile:
@@ -137,6 +143,7 @@ def _multirotor_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     return rt
 
 
+@functools.lru_cache(maxsize=CACHE_SIZE)
 def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float):
     """Both vehicles' profiles on common breakpoints, non-dimensional (durations in units of
     ``time_unit_s``, rates in units of ``rate_unit`` rad/s), as arrays for the kernel. The
@@ -146,7 +153,8 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
     ``p1``, ``p2``: the ``RateProfile`` of vehicle 1 (the reference) and vehicle 2 (s,
     rad/s), from the same instant; ``time_unit_s`` is 1/ω1max (s) and ``rate_unit`` ω1max
     (rad/s) of the reference, so the result is in the paper's units for
-    ``closest_approach.first_cpa_piecewise``. The last piece lasts 1e7 (in 1/ω1max)."""
+    ``closest_approach.first_cpa_piecewise``. The last piece lasts 1e7 (in 1/ω1max). The
+    arrays are shared between callers (remembered): read-only."""
     edges = sorted(
         {0.0}
         | {float(e) for e in np.cumsum(p1.durations[:-1])}
@@ -158,7 +166,10 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
         durs.append((b - a) / time_unit_s if math.isfinite(b) else 1e7)
         r1.append(p1.rate_at(mid) / rate_unit)
         r2.append(p2.rate_at(mid) / rate_unit)
-    return np.array(durs), np.array(r1), np.array(r2)
+    out = np.array(durs), np.array(r1), np.array(r2)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def switched_profile(
