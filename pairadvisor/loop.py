@@ -124,7 +124,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         states = {s: st for s in self.sysids if (st := self._state(s)) is not None}
         self._heartbeat(now, active=len(states) >= 2)
         if len(states) < 2:
-            self._record_cycle(t0)
+            self._record_cycle(t0, "waiting")
             return None
         fleet = self.fleet.update(states, now, {s: self._conduct(s) for s in states})
         adv = fleet.primary
@@ -142,7 +142,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         if adv.state is not self._last_state:
             self.summary.states.append(adv.state.value)
             self._last_state = adv.state
-        self._record_cycle(t0)
+        self._record_cycle(t0, adv.state.value)
         return adv
 
     def _state(self, sysid: int):
@@ -196,13 +196,15 @@ class AdvisoryLoop(Announcing, ModeControl):
             self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
         self._last_states[pair] = adv.state
 
-    def _record_cycle(self, t0: float) -> None:
+    def _record_cycle(self, t0: float, state: str) -> None:
         """A cycle's cost: decoding the telemetry received since the last cycle, plus the
-        cycle itself (advisory, commands, recording)."""
+        cycle itself (advisory, commands, recording) from ``t0`` (``time.perf_counter``), kept
+        with the alerting ``state`` it ended in ("waiting" before two vehicles are known)."""
         decode = self.link.busy_s
         self.link.busy_s = 0.0
         self.summary.cycles += 1
         self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
+        self.summary.cycle_states.append(state)
 
     def _act(self, pair, adv: Advisory, now: float, by_id) -> None:
         """Carry out one pair's advisory: mode changes and announcements."""

@@ -32,6 +32,7 @@ class LoopSummary:
     commands_sent: int = 0
     cycles: int = 0
     cycle_ms: list[float] = field(default_factory=list)
+    cycle_states: list[str] = field(default_factory=list)  # each cycle's state, as cycle_ms
     states: list[str] = field(default_factory=list)
     link: dict = field(default_factory=dict)
     refusals: Refusals = field(default_factory=Refusals)
@@ -57,6 +58,22 @@ class LoopSummary:
         s["max_age_s"] = round(max(s["max_age_s"], age), 3)
         s["reason"] = adv.reason
 
+    def cycle_ms_by_state(self) -> dict[str, dict[str, float]]:
+        """The cycle times (ms) of each alerting state the cycles ended in: ``cycles``,
+        ``p50``, ``p99`` and ``max``, by state name ("waiting": fewer than two vehicles known)."""
+        by: dict[str, list[float]] = {}
+        for ms, state in zip(self.cycle_ms, self.cycle_states, strict=True):
+            by.setdefault(state, []).append(ms)
+        return {
+            k: {
+                "cycles": len(v),
+                "p50": float(np.percentile(v, 50)),
+                "p99": float(np.percentile(v, 99)),
+                "max": float(np.max(v)),
+            }
+            for k, v in by.items()
+        }
+
     def to_dict(self) -> dict:
         """The summary as JSON-ready values (cycle times as p50 and p99, ms; ``errors`` the
         first message of each reason that was an advisory error, ``refusals`` every reason's
@@ -79,6 +96,7 @@ class LoopSummary:
             "cycles": self.cycles,
             "cycle_ms_p50": float(np.percentile(ms, 50)),
             "cycle_ms_p99": float(np.percentile(ms, 99)),
+            "cycle_ms_by_state": self.cycle_ms_by_state(),
             "states": self.states,
             "link": self.link,
             "errors": self.refusals.errors(),

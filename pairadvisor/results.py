@@ -52,6 +52,7 @@ _DEMO_ALL = (
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
+    "cycle_ms_by_state",
     "cycles",
     "states",
     "expected_strategy",
@@ -85,6 +86,7 @@ _RUN = (
     "commands_sent",
     "cycle_ms_p50",
     "cycle_ms_p99",
+    "cycle_ms_by_state",
     "cycles",
     "states",
     "link",
@@ -125,7 +127,8 @@ class EncounterResult:
     words: ``cycles``, ``in_conflict``, ``max_age_s``, ``first_reason``, ``reason``),
     ``stopped_by`` (the signal that stopped the run, or None), ``given_back`` (the vehicles
     held in GUIDED when the run stopped: the mode asked of each, None for ``stay``), the cycle
-    time percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles``, the alerting
+    time percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles`` and by the state
+    each cycle ended in (``cycle_ms_by_state``: ``cycles``, ``p50``, ``p99``, ``max``), the alerting
     ``states`` in order, the ``link`` counters, ``errors`` (the first message of each reason
     that was an advisory error), ``refusals`` (every cycle that gave no advice, by reason:
     ``count``, ``first_s`` and ``last_s``, the last full ``message`` and how many of them were
@@ -183,6 +186,7 @@ class EncounterResult:
     pair_min_separation_m: dict[str, float] = field(default_factory=dict)
     pairs: dict[str, dict[str, Any]] = field(default_factory=dict)
     noncompliant: list[dict[str, Any]] = field(default_factory=list)
+    cycle_ms_by_state: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def simulated(self) -> bool:

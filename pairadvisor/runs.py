@@ -258,6 +258,7 @@ def _loop_fields(d: dict) -> dict:
         "commands_sent",
         "cycle_ms_p50",
         "cycle_ms_p99",
+        "cycle_ms_by_state",
         "cycles",
         "states",
         "link",

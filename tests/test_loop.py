@@ -53,6 +53,18 @@ def test_every_scenario_resolves(results, name):
     assert Path(r.tlog).stat().st_size > 1000
 
 
+def test_cycle_times_are_kept_per_state(results):
+    """Issue 14's headroom is judged per alerting state: every cycle's time is kept with the
+    state it ended in, so the states' cycle counts add up to the run's cycles and follow the
+    states the run went through."""
+    r = results["head_on"]
+    by = r.cycle_ms_by_state
+    assert sum(d["cycles"] for d in by.values()) == r.cycles
+    assert set(r.states) <= set(by) <= set(r.states) | {"waiting"}
+    for d in by.values():
+        assert 0.0 < d["p50"] <= d["p99"] <= d["max"]
+
+
 def test_the_tie_break_scenario_follows_the_papers_rule(results):
     r = results["tie_break"]
     assert r.engage_time_s == pytest.approx(0.0, abs=1e-6)
