@@ -26,6 +26,7 @@ class ModeRequest:
     :param done: acknowledged, or the vehicle's HEARTBEAT shows the mode.
     :param failed: given up after ``MODE_RETRIES`` unacknowledged tries.
     :param refused: the COMMAND_ACK result when the autopilot refused it (MAV_RESULT), or None.
+    :param acked_at: the advisor's clock when its accepting COMMAND_ACK arrived, s (None: none).
     """
 
     sysid: int
@@ -35,6 +36,7 @@ class ModeRequest:
     done: bool = False
     failed: bool = False
     refused: int | None = None
+    acked_at: float | None = None
 
 
 class ModeChanges:
@@ -106,6 +108,8 @@ class ModeChanges:
             return
         if result == mavlink.MAV_RESULT_ACCEPTED:
             req.done = True
+            if req.acked_at is None:
+                req.acked_at = self.clock()
         elif result != mavlink.MAV_RESULT_IN_PROGRESS and not req.done:
             req.refused, req.done = result, True
             self.events.append(f"vehicle {sysid}: mode {req.mode} refused ({_result_name(result)})")

@@ -126,7 +126,8 @@ class AdvisoryLoop(Announcing, ModeControl):
         if len(states) < 2:
             self._record_cycle(t0, "waiting")
             return None
-        fleet = self.fleet.update(states, now, {s: self._conduct(s) for s in states})
+        conduct = {s: self._conduct(s, now - st.time_s) for s, st in states.items()}
+        fleet = self.fleet.update(states, now, conduct)
         adv = fleet.primary
         for sysid in sorted({k for a in fleet.pairs.values() for k in a.stale}):
             self.summary.stale_cycles[sysid] = self.summary.stale_cycles.get(sysid, 0) + 1

@@ -178,15 +178,24 @@ class ModeControl:
         self.refused[sysid] = why
         return why
 
-    def _conduct(self, sysid: int) -> Conduct:
+    def _conduct(self, sysid: int, age_s: float = 0.0) -> Conduct:
         """What the link knows of vehicle ``sysid``'s answer, for the advisor: whether its
         HEARTBEAT shows GUIDED, and a refusal (its autopilot's COMMAND_ACK, or the loop's own:
-        disarmed, landed, the pilot's mode), only while it is one this loop switched. A HEARTBEAT
-        older than the mode change says nothing of it (``guided`` None): during a telemetry
-        dropout the last one still shows the mode before, which is not a refusal."""
+        disarmed, landed, the pilot's mode), only while it is one this loop switched.
+
+        A HEARTBEAT sent before the vehicle could have switched says nothing of the switch
+        (``guided`` None): one received before the mode change was sent plus ``age_s`` (s, how
+        old the vehicle's telemetry is now: a late downlink brings HEARTBEATs from before the
+        change after it), or, once the change is acknowledged, before that COMMAND_ACK (an
+        in-order link brings what the vehicle sent after the ACK after it). During a dropout
+        the last one still shows the mode before, which is not a refusal either."""
         v, kind = self.link.vehicles[sysid], self.config.airframe_of(sysid).kind
         guided = None if v.custom_mode is None else v.custom_mode == guided_mode(kind)
-        if v.last_heartbeat < self.switched_at.get(sysid, -math.inf):
+        evidence_from = self.switched_at.get(sysid, -math.inf) + max(age_s, 0.0)
+        req = self.link.modes.get(sysid)
+        if req is not None and req.acked_at is not None and sysid in self.switched:
+            evidence_from = max(evidence_from, req.acked_at)
+        if v.last_heartbeat < evidence_from:
             guided = None
         refused = self.link.mode_refusal(sysid) if sysid in self.switched else None
         if refused is None and self.refused.get(sysid) is not None:

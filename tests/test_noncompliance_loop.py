@@ -22,8 +22,12 @@ REQUIRED_M = 50.0
     ("faults", "who", "kind", "within_s"),
     [
         ("1.refuse_guided", 1, "refused", 0.5),  # COMMAND_ACK DENIED: at the first cycle
-        ("2.no_turn", 2, "not_flown", 1.3),  # accepts GUIDED, flies straight on
-        ("2.wrong_way", 2, "wrong_way", 1.3),  # flies the mirror of its command
+        # the turn checks compare telemetry with the prediction for when it was measured
+        # (late data is not a refusal), so a verdict waits for telemetry measured PERSIST_S
+        # into the check: up to one telemetry period (0.04 s) and one cycle (0.1 s) more
+        # than the 1.2 s these took when the latest state was taken as measured now
+        ("2.no_turn", 2, "not_flown", 1.35),  # accepts GUIDED, flies straight on
+        ("2.wrong_way", 2, "wrong_way", 1.35),  # flies the mirror of its command
     ],
 )
 def test_a_partner_that_does_not_comply_is_named_and_the_other_replans(faults, who, kind, within_s):
@@ -37,6 +41,31 @@ def test_a_partner_that_does_not_comply_is_named_and_the_other_replans(faults, w
     # what it achieves against the best it could still do alone when it found out
     assert r.achieved_miss_m >= 0.97 * v["best_available_m"], (r.achieved_miss_m, v)
     assert "PA" not in v["reason"]
+
+
+def test_a_late_downlink_is_not_a_partner_that_does_not_comply():
+    """0.8 s of downlink latency (fresh enough to act on: the limit is 1 s) delays every
+    HEARTBEAT and roll the advisor sees. Before, the monitor compared the late roll with the
+    prediction for now and the HEARTBEAT sent before the mode change with GUIDED: crossing_90
+    had three false verdicts (not_flown, not_guided), three engagements, 103.6 m achieved
+    instead of 116.4 m."""
+    r = simulate("crossing_90", fast=True, faults="latency=0.8", record=False)
+    assert r.noncompliant == [], r.noncompliant
+    assert r.engagements == 1 and r.strategy == "RL"
+
+
+@pytest.mark.parametrize(
+    ("fault", "kind"), [("2.no_turn", "not_flown"), ("2.wrong_way", "wrong_way")]
+)
+def test_a_partner_that_does_not_comply_behind_a_late_downlink_is_still_named(fault, kind):
+    """The same 0.8 s of latency with a partner that really does not turn: it is named (later:
+    its telemetry is 0.8 s old) and the pair still passes beyond the required miss. Before:
+    a false verdict at once, then none when it mattered: 25.1 m (no_turn), 34.4 m (wrong_way),
+    both under the 50 m required."""
+    r = simulate("crossing_90", fast=True, faults=f"{fault},latency=0.8", record=False)
+    assert r.noncompliant and r.noncompliant[0]["sysid"] == 2, r.noncompliant
+    assert r.noncompliant[0]["kind"] == kind
+    assert r.achieved_miss_m >= REQUIRED_M
 
 
 def test_no_fault_no_verdict():

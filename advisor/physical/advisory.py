@@ -130,6 +130,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self.uncontrolled = self.config.uncontrolled | uncontrolled
         self.conduct = conduct or {}
         self.others = others
+        self.measured_at = {st.sysid: st.time_s for st in states}  # for the monitor
         try:
             tracks = self._tracks(states, now_s)
         except AdvisorError as e:
@@ -286,7 +287,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         if range_rate_mps(ref, other) > 0.0 and seen.time_to_cpa_s <= 0.0:
             return self._maneuver_done(tracks, seen, now_s, release.hold_note)
         by_id = {t.sysid: t for t in tracks}
-        verdict = self.monitor.check(by_id, self.conduct, (), now_s)
+        verdict = self.monitor.check(by_id, self.conduct, (), now_s, self.measured_at)
         if verdict is not None and self.alone is None:
             return self._go_alone(tracks, seen, now_s, verdict)
         if self.alone is not None and (back := self._cooperate_again(tracks, seen, now_s)):

@@ -24,7 +24,9 @@ vehicle that flew against its command has shown what it does. A vehicle whose ve
 is told to fly straight (one of the motions the one-sided plan allows for); ``complied_since``
 says from when, for the advisor's decision to return to a cooperative plan.
 
-The rate is checked only once the predicted rate has reached ``CHECK_FRACTION`` of the
+A measured rate is compared with the prediction at the time it was measured (its state's
+time), not at now: late telemetry shows the turn as it was. The rate is checked only
+once the predicted rate has reached ``CHECK_FRACTION`` of the
 commanded turn (the roll-in is then under way and the telemetry's roll says which way), and
 never where the command is straight flight (a turn of zero cannot be told from a refusal of
 it). Pure: no I/O, no clock of its own (times in s of the advisor's clock).
@@ -130,14 +132,16 @@ class ComplianceMonitor:
         conduct: Mapping[int, Conduct],
         stale: tuple[int, ...],
         now_s: float,
+        measured_s: Mapping[int, float] | None = None,
     ) -> Noncompliance | None:
         """The first watched vehicle newly found not complying at ``now_s`` (s), or None.
 
         ``tracks``: the vehicles now, by system id (their ``turn_rate`` measured, rad/s);
         ``conduct``: what the link knows of each; ``stale``: the system ids whose states are
-        stale now. Verdicts are lifted as the module docstring says (its partner keeps the
-        one-sided plan; the vehicle back is told to fly straight, one of the motions that
-        plan allows for)."""
+        stale now; ``measured_s``: when each vehicle's turn rate was measured (s, its state's
+        time; default now), which the prediction it is compared with is taken at. Verdicts
+        are lifted as the module docstring says (its partner keeps the one-sided plan; the
+        vehicle back is told to fly straight, one of the motions that plan allows for)."""
         if not self.enabled:
             return None
         for sysid, v in list(self.verdicts.items()):
@@ -154,7 +158,10 @@ class ComplianceMonitor:
         for sysid, w in sorted(self.watches.items()):
             if sysid in self.verdicts:
                 continue
-            kind, why = self._judge(sysid, w, tracks.get(sysid), conduct.get(sysid), stale, now_s)
+            at = (measured_s or {}).get(sysid, now_s)
+            kind, why = self._judge(
+                sysid, w, tracks.get(sysid), conduct.get(sysid), stale, now_s, at
+            )
             if kind is not None:
                 v = Noncompliance(sysid, kind, f"vehicle {sysid} {why}", now_s, now_s - w.sent_s)
                 self.verdicts[sysid] = v
@@ -168,7 +175,9 @@ class ComplianceMonitor:
             return None
         return self.lifted.get(sysid)
 
-    def _judge(self, sysid, w: _Watch, track, conduct, stale, now_s) -> tuple[str | None, str]:
+    def _judge(
+        self, sysid, w: _Watch, track, conduct, stale, now_s, measured_s
+    ) -> tuple[str | None, str]:
         since = now_s - w.sent_s
         refused = conduct is not None and conduct.refused is not None
         if refused and conduct.guided is not True:  # its HEARTBEAT showing GUIDED outranks it
@@ -180,7 +189,10 @@ class ComplianceMonitor:
             return "not_guided", f"not in GUIDED {since:.1f} s after the mode change"
         if w.sense == 0:
             return None, ""
-        expected = w.predicted.rate_at(since)
+        # the measurement against the prediction for when it was measured: telemetry that
+        # arrives late shows the turn as it was then (0.8 s of downlink latency read a turn
+        # under way as "not flown")
+        expected = w.predicted.rate_at(min(since, measured_s - w.sent_s))
         if abs(expected) < CHECK_FRACTION * w.limit:
             w.off_since = None
             return None, ""

@@ -33,7 +33,7 @@ class StaleSteps:
         settings, cmds, lead, extra = self.settings, {}, "", ()
         if self.state is AlertState.RESOLUTION:
             by_id = {t.sysid: t for t in tracks}
-            verdict = self.monitor.check(by_id, self.conduct, stale, now_s)
+            verdict = self.monitor.check(by_id, self.conduct, stale, now_s, self.measured_at)
             if verdict is not None and self.alone is None:
                 planned = self._go_alone(tracks, None, now_s, verdict)
             elif self.alone is not None or self.strategy is None:
