@@ -89,8 +89,9 @@ def test_read_only_logs_warns_once(tmp_path):
 
 
 def test_disk_full_mid_run_drops_the_recording_and_advises_on(tmp_path):
-    # a full run of head_on writes ~5 MB of recording and ~0.5 MB of tlog: 3 MB fills mid-run
-    with _tmpfs(tmp_path / "logs", "size=3m") as logs:
+    # a full run of head_on writes ~1.6 MB of recording and ~0.5 MB of tlog (5 MB of recording
+    # before the recordings were made compact): 1.5 MB falls under the 1 MiB floor mid-run
+    with _tmpfs(tmp_path / "logs", "size=1500k") as logs:
         r = _demo(tmp_path)
         left = _files(logs)
     assert r.returncode == 0, r.stderr

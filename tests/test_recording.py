@@ -30,7 +30,12 @@ def read_rrd(path) -> dict[str, list[dict]]:
     rows: dict[str, list[dict]] = defaultdict(list)
     for ch in rc.RrdReader(path).stream().to_chunks():
         rb = ch.to_record_batch()
-        cols = [c.cast(pa.int64()) if pa.types.is_timestamp(c.type) else c for c in rb.columns]
+        cols = [
+            c.cast(pa.int64())
+            if pa.types.is_timestamp(c.type) or pa.types.is_duration(c.type)
+            else c
+            for c in rb.columns
+        ]
         batch = {name: col.to_pylist() for name, col in zip(rb.schema.names, cols, strict=True)}
         n = len(next(iter(batch.values()))) if batch else 0
         for i in range(n):
@@ -66,15 +71,19 @@ def live(tmp_path_factory):
 
 
 EXPECTED = [
+    "/summary",
     "/world/vehicle1",
     "/world/vehicle2",
-    "/world/vehicle1/heading",
-    "/world/vehicle1/track/0",
+    "/world/vehicle1/dot",
     "/world/vehicle1/required_miss",
+    "/world/tracks/vehicle1/0",
     "/world/predicted/RR",
     "/world/predicted/LL",
     "/world/predicted/RL",
     "/world/predicted/LR",
+    "/world/predicted/names",
+    "/geo/vehicles",
+    "/geo/tracks/vehicle1/1",
     "/relative/regions",
     "/relative/pair",
     "/relative/zero_range_rate",
@@ -82,53 +91,70 @@ EXPECTED = [
     "/relative/curves/rl-ll",
     "/relative/curves/rl-rr",
     "/relative/triple",
-    "/advisory/miss/RR",
-    "/advisory/miss/LL",
-    "/advisory/miss/RL",
-    "/advisory/miss/LR",
-    "/advisory/miss/chosen",
-    "/advisory/ideal/RR",
+    "/advisory/miss/strategies",
+    "/advisory/miss/advised",
     "/advisory/range",
-    "/advisory/time/to_cpa",
+    "/advisory/time",
     "/advisory/state",
-    "/commands/vehicle1/commanded",
-    "/commands/vehicle1/flown",
-    "/commands/vehicle2/commanded",
-    "/link/vehicle1/rate_hz",
-    "/link/vehicle1/state_age_s",
-    "/link/malformed",
+    "/advisory/state_name",
+    "/advisory/words",
+    "/commands",
+    "/link/vehicles",
+    "/link/counts",
     "/events",
 ]
+
+
+def _scalars(rows, path: str) -> list[list[float]]:
+    """The Scalars of every temporal row of ``path`` (the static style rows left out)."""
+    out = []
+    for r in rows[path]:
+        try:
+            v = _col(r, "Scalars:scalars")
+        except KeyError:
+            continue
+        if v is not None:
+            out.append(v)
+    return out
+
+
+def _same(a: float | None, b: float) -> bool:
+    """A recorded series value ``b`` is the advisor's ``a`` (None is a gap: NaN)."""
+    return math.isnan(b) if a is None else a == b
 
 
 def test_recording_holds_the_entities(live):
     _, rows = live
     missing = [e for e in EXPECTED if e not in rows]
     assert not missing, missing
-    assert {"cycle", "telemetry"} <= set(rows["/advisory/range"][0])
+    assert {"cycle", "telemetry", "flight_time"} <= set(rows["/advisory/range"][0])
 
 
 def test_recorded_values_are_the_advisors(live):
     advisories, rows = live
-    chosen = [_col(r, "Scalars:scalars")[0] for r in rows["/advisory/miss/chosen"]]
+    advised = _scalars(rows, "/advisory/miss/advised")
+    chosen = [v[0] for v in advised if not math.isnan(v[0])]
     want = [a.predicted_miss_m for a in advisories if a.predicted_miss_m is not None]
     assert chosen == want and chosen  # bit for bit, cycle for cycle
-    for s in ("RR", "LL", "RL", "LR"):
-        got = [_col(r, "Scalars:scalars")[0] for r in rows[f"/advisory/miss/{s}"]]
-        exp = [
-            a.outcomes[s].predicted_miss_m
-            for a in advisories
-            if a.outcomes and a.outcomes[s].predicted_miss_m is not None
-        ]
-        assert got == exp
-    states = [_col(r, "Scalars:scalars")[0] for r in rows["/advisory/state"]]
+    strategies = _scalars(rows, "/advisory/miss/strategies")
+    with_outcomes = [a for a in advisories if a.outcomes]
+    assert len(strategies) == len(with_outcomes)
+    for k, s in enumerate(("RR", "LL", "RL", "LR")):  # the series' order, named in the style
+        for a, v in zip(with_outcomes, strategies, strict=True):
+            assert _same(a.outcomes[s].predicted_miss_m, v[k]), s
+            assert _same(a.outcomes[s].ideal_miss_m, v[4 + k]), s
+    states = [v[0] for v in _scalars(rows, "/advisory/state")]
     code = {"clear": 0, "traffic": 1, "resolution": 2, "clear_of_conflict": 3}
     assert states == [code[a.state.value] for a in advisories]
+    named = [_col(r, "StateChange:state")[0] for r in rows["/advisory/state_name"]]
+    changes = [a.state.value.replace("_", " ") for i, a in enumerate(advisories)
+               if i == 0 or a.state is not advisories[i - 1].state]  # fmt: skip
+    assert named == changes
     # positions: (east, -north) of the tracks the advisor used, at the same telemetry time
-    pos = rows["/world/vehicle1"]
+    pos = [r for r in rows["/world/vehicle1"] if r.get("cycle") is not None]
     for a, r in zip(advisories, pos, strict=True):
         tr = next(t for t in a.tracks if t.sysid == 1)
-        x, y = _col(r, "Points2D:positions")[0]
+        x, y, _ = _col(r, "Transform3D:translation")[0]
         assert x == pytest.approx(tr.east_m, abs=1e-3) and -y == pytest.approx(tr.north_m, abs=1e-3)
         assert _col(r, "telemetry") == pytest.approx(a.time_s * 1e9, abs=2)  # ns
     pair = rows["/relative/pair"]
@@ -137,7 +163,7 @@ def test_recorded_values_are_the_advisors(live):
         x, y = _col(r, "Points2D:positions")[0]
         assert x == pytest.approx(a.nondimensional.x, abs=1e-5)
         assert -y == pytest.approx(a.nondimensional.y, abs=1e-5)
-    cmd = [_col(r, "Scalars:scalars")[0] for r in rows["/commands/vehicle1/commanded"]]
+    cmd = [v[0] for v in _scalars(rows, "/commands") if not math.isnan(v[0])]
     exp = [math.degrees(a.commands[1].value) for a in advisories if 1 in a.commands]
     assert cmd == pytest.approx(exp)
     texts = " ".join(" ".join(_col(r, "TextLog:text")) for r in rows["/events"])
@@ -310,10 +336,11 @@ def _lockstep_recording(tmp, duration_s: float):
 
 
 def _track_points(rows, sysid: int) -> int:
-    """Every point logged on vehicle ``sysid``'s track, over all its segments and re-logs."""
+    """Every point logged on vehicle ``sysid``'s track, over all its segments and re-logs (the
+    approach, drawn once more at the engagement, left out)."""
     n = 0
     for path, entries in rows.items():
-        if path.startswith(f"/world/vehicle{sysid}/track"):
+        if path.startswith(f"/world/tracks/vehicle{sysid}/") and not path.endswith("approach"):
             for r in entries:
                 strips = _col(r, "LineStrips2D:strips")
                 n += sum(len(s) for s in strips or [])

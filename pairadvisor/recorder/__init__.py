@@ -1,24 +1,32 @@
 """rerun recordings: fed with what the loop saw and the advisor decided; it decides nothing.
 
-Timelines: ``telemetry`` (the advisor's clock, unix time) and ``cycle`` (advisory cycle number).
-rerun's 2D views point y down, so every 2D entity is logged as (x, -y): north (the map) and
-"ahead of vehicle 1" (the paper's plane) are up on the screen. Readers undo the sign.
+Timelines: ``telemetry`` (the advisor's clock, unix time), ``flight_time`` (seconds since the
+first cycle, or since ``Recorder.start_s`` when the run knows its start: the console's "t ="),
+``cycle`` (advisory cycle number) and ``engagement`` (seconds since the first engagement, from
+there on: the layout opens on it, so the viewer opens at the engagement; rerun 0.41's
+blueprint cannot place the time cursor). rerun's 2D views point y down, so every 2D entity is
+logged as (x, -y): north (the map) and "ahead of vehicle 1" (the paper's plane) are up on the
+screen. Readers undo the sign.
 
-- ``world/`` (a 2D map, east right, north up, metres in the run's tangent plane):
-  ``vehicle{id}`` position and label, ``vehicle{id}/heading`` (3 s of flight), ``vehicle{id}/
-  track/{k}`` (the track, one segment of ``TRACK_EVERY`` cycles each: a recording grows
-  linearly), ``vehicle{id}/required_miss`` (the required-miss circle), ``predicted/{S}`` both
-  vehicles' predicted paths under each strategy S with roll-in (the chosen one drawn wide);
-- ``relative/`` (the paper's plane for the current θ, ω and speed ratio ν, units of R1):
-  ``regions`` (each start coloured by its optimal strategy, a paler shade where the slower
-  vehicle switches to straight flight), ``legend``, ``title`` (θ0, ω, ν), ``zero_range_rate``,
-  ``curves/{rr-ll,rl-ll,rl-rr}`` and ``triple`` (ν = 1 only: equal-speed theory), ``pair``
-  (the pair's relative position);
-- ``advisory/``: ``miss/{S}`` predicted miss each strategy would give and ``miss/chosen``,
-  ``ideal/{S}`` (instant turns), ``range``, ``time/to_cpa``, ``time/last_moment`` (s),
-  ``state`` (0 clear, 1 traffic, 2 resolution, 3 clear of conflict);
-- ``commands/vehicle{id}/{commanded,flown}``: bank (deg) or yaw rate (deg/s);
-- ``link/vehicle{id}/{rate_hz,state_age_s}``, ``link/{malformed,foreign}``;
+Compact: ~12 log calls a cycle (several series per entity, named once, static), chunks batched
+by rerun over ``BATCH_TICK_S`` (a file flush every ``FLUSH_WALL_S`` of wall time), the diagram
+computed off the cycle (``diagram_worker``).
+
+- ``summary``: the headline (markdown, one line per encounter: ``headline``);
+- ``world/`` (the map, ``world``): ``vehicle{id}`` (its Transform3D and heading arrow; static
+  ``dot`` and ``required_miss`` circle under it), ``tracks/vehicle{id}/{k}`` (segments of
+  ``TRACK_EVERY`` cycles), ``predicted/{S}`` (both vehicles' paths under each strategy S, the
+  chosen one wide), ``predicted/{S}/straight_from``, ``predicted/names`` (the legend);
+- ``geo/``: ``vehicles`` (GeoPoints, WGS-84) and ``tracks/vehicle{id}/{k}`` (GeoLineStrings);
+- ``relative/`` (the paper's plane, ``plane``): ``regions``, ``legend``, ``title``,
+  ``zero_range_rate``, ``curves/…``, ``triple``, ``pair``;
+- ``advisory/``: ``miss/strategies`` (series RR, LL, RL, LR and their ideal, instant-turn
+  values), ``miss/advised`` (chosen, partner straight, one-sided), ``range``, ``time`` (to CPA,
+  to the last moment, s), ``state`` (0 clear, 1 traffic, 2 resolution, 3 clear of conflict),
+  ``state_name`` (a StateChange on each change), ``words`` (the advisory in words, on change);
+- ``commands`` (series V{id} commanded, V{id} flown: bank deg or yaw rate deg/s);
+- ``link/vehicles`` (V{id} rate (Hz), V{id} state age (s)), ``link/counts`` (malformed,
+  foreign; on change);
 - ``events``: engage, switch, tie-break, release, stale data, with the reason.
 """
 
@@ -27,45 +35,45 @@ from __future__ import annotations
 import math
 import os
 import threading
+import time
 from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
 
 # rerun's own lines on a failed file write are left out: the loop says it once
 os.environ.setdefault("RUST_LOG", "warn,re_log_encoding::rrd=off,re_sdk::recording_stream=off")
 
-import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
 from advisor.physical.advisory import Advisory, AlertState
 from advisor.physical.fleet import FleetAdvisory
-from advisor.physical.paths import strategy_paths, switch_position
 
+from . import layout, series
+from .diagram_worker import DiagramWorker
 from .failure import FREE_MIN_BYTES, RecordingError, cannot_write, free_bytes
+from .headline import STATE_WORDS, Headline
+from .layout import Story, blueprint
 from .plane import (
     DIAGRAM_GRID,
     DIAGRAM_GRID_UNEQUAL,
     STRATEGY_COLORS,
     annotation_context,
-    blueprint,
     diagram_blueprint,
     diagram_title,
     log_diagram,
     region_class_ids,
 )
+from .series import STATE_CODE, value
+from .world import TRACK_EVERY, World
 
-STATE_CODE = {
-    AlertState.CLEAR: 0,
-    AlertState.TRAFFIC: 1,
-    AlertState.RESOLUTION: 2,
-    AlertState.CLEAR_OF_CONFLICT: 3,
-}
-VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
-OTHER_COLOR = (180, 180, 180)  # a vehicle outside the most urgent pair
-TRACK_EVERY = 10  # cycles between track segments (each logs only its own points, once)
 CLOSE_TIMEOUT_S = 30.0  # the final flush waits at most this long (a viewer may be slow)
 ABANDON_TIMEOUT_S = 2.0  # a failed recording's disconnect is waited for this long
-FLUSH_EVERY_S = 1.0  # the file is flushed this often (advisor clock): a failed write shows
+FREE_EVERY_S = 1.0  # the free space is checked this often (advisor clock)...
+FLUSH_WALL_S = 5.0  # ...and the file flushed this often (wall clock): a failed write shows
+BATCH_TICK_S = 10.0  # rerun's batcher gathers rows this long into one chunk (file only)...
+BATCH_TICK_LIVE_S = 1.0  # ...and this long when a viewer watches live
+BATCH_BYTES = 4 << 20  # or this many bytes
 DIAGRAM_EVERY_S = 1.0  # the relative plane is recomputed at most this often...
 DIAGRAM_DTHETA = math.radians(2.0)  # ...and only when θ or ω moved this much
 DIAGRAM_DNU = 0.02  # ...or the speed ratio by this fraction
@@ -82,7 +90,9 @@ class LinkStats:
 
 class Recorder:
     """One rerun recording. ``path`` is always written; ``spawn`` / ``connect_url`` also stream
-    to a viewer (rerun's usual choices)."""
+    to a viewer (rerun's usual choices). ``layout`` replaces the flight's default blueprint
+    (which then stays as given); ``recording_name`` names the recording; ``application_id``
+    is rerun's."""
 
     def __init__(
         self,
@@ -94,7 +104,12 @@ class Recorder:
         recording_name: str = "",
         layout: rrb.Blueprint | None = None,
     ):
-        self.rec = rr.RecordingStream(application_id)
+        live = spawn or connect_url is not None
+        tick = BATCH_TICK_LIVE_S if live else BATCH_TICK_S
+        batcher = rr.ChunkBatcherConfig(
+            flush_tick=timedelta(seconds=tick), flush_num_bytes=BATCH_BYTES
+        )
+        self.rec = rr.RecordingStream(application_id, batcher_config=batcher)
         self.rec.set_log_time_enabled(False)  # deterministic, and smaller
         sinks: list = []
         self.path = None if path is None else Path(path)
@@ -106,19 +121,37 @@ class Recorder:
             sinks.append(rr.GrpcSink())
         if connect_url is not None:
             sinks.append(rr.GrpcSink(connect_url or None))
+        self._fixed_layout = layout is not None
         if sinks:
             self.rec.set_sinks(*sinks, default_blueprint=layout or blueprint())
         if recording_name:
             self.rec.send_recording_name(recording_name)
         self.rec.log("relative", annotation_context(), static=True)
-        self.tracks: dict[int, list[list[float]]] = {}  # by id: the points since the last log
-        self._segments: dict[int, int] = {}  # by id: the last track segment logged
+        series.styles(self.rec)
+        self.world = World(self.rec)
+        self.headline = Headline(self.rec)
+        self.diagrams = DiagramWorker(self.rec)
+        self.story = Story()
+        self.start_s: float | None = None  # the run's start (advisor clock, s): flight_time 0
         self._stale = False
+        self._state: AlertState | None = None
+        self._counts: tuple[int, int] | None = None
+        self._sysids: tuple[int, ...] = ()
         self._diagram_key: tuple[float, float, float] | None = None
         self._diagram_time = -math.inf
-        self._paths_key = None
-        self._flushed_at: float | None = None  # the advisor's clock at the last flush, s
+        self._free_at: float | None = None  # the advisor's clock at the last free-space check
+        self._flushed_wall = time.monotonic()
         self.failed = False  # a write failed: rerun's writer is gone
+
+    def _vehicle_styles(self, sysids: tuple[int, ...]) -> None:
+        """The per-vehicle series' names for the vehicles ``sysids`` (static, once per pair)."""
+        if sysids == self._sysids:
+            return
+        self._sysids = sysids
+        cmd = [f"V{s} {k}" for s in sysids for k in ("commanded", "flown")]
+        self.rec.log("commands", rr.SeriesLines(names=cmd), static=True)
+        link = [f"V{s} rate (Hz)" for s in sysids] + [f"V{s} state age (s)" for s in sysids]
+        self.rec.log("link/vehicles", rr.SeriesLines(names=link), static=True)
 
     # --- per cycle ---------------------------------------------------------------------
 
@@ -137,20 +170,71 @@ class Recorder:
         ``required_miss_m`` circle, the paths predicted from ``latency_s`` on, and the ``link``
         statistics."""
         rec = self.rec
+        if self.start_s is None:
+            self.start_s = now
+        flight = now - self.start_s
         rec.set_time("telemetry", timestamp=now)
         rec.set_time("cycle", sequence=cycle)
-        self._world(adv, cycle, required_miss_m, latency_s)
+        rec.set_time("flight_time", duration=flight)
+        self._times = {
+            "telemetry": ("timestamp", now),
+            "cycle": ("sequence", cycle),
+            "flight_time": ("duration", flight),
+        }
+        self._story(adv, flight)
+        if self.story.engaged_s is not None:
+            since = flight - self.story.engaged_s
+            rec.set_time("engagement", duration=since)
+            self._times["engagement"] = ("duration", since)
+        self.world.vehicles(adv, cycle, required_miss_m)
+        self.world.geo(states)
+        self.world.predicted(adv, latency_s)
         self._relative(adv, now)
-        self._advisory(adv)
+        series.advisory(self.rec, adv)
         self._commands(adv, states)
         if link is not None:
-            for st in states:
-                rec.log(
-                    f"link/vehicle{st.sysid}/rate_hz", rr.Scalars(link.rate_hz.get(st.sysid, 0.0))
-                )
-                rec.log(f"link/vehicle{st.sysid}/state_age_s", rr.Scalars(now - st.time_s))
-            rec.log("link/malformed", rr.Scalars(link.malformed))
-            rec.log("link/foreign", rr.Scalars(link.foreign))
+            self._link(now, states, link)
+        self._events(adv)
+        self.headline.cycle(adv, flight)
+        self._flush_due(now)
+
+    def _story(self, adv: Advisory, flight: float) -> None:
+        """Where the story is: at an engagement the map's extent starts from the pair, the
+        layout is sent again (zoomed, the engagement selected) and at the release once more."""
+        if "engage" in adv.events and self.story.engaged_s is None:
+            self.story.engaged_s = flight
+            pts = [[t.east_m, -t.north_m] for t in adv.tracks]
+            if pts:
+                xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+                self.world.extent = [min(xs), max(xs), min(ys), max(ys)]
+                self.world.growing = True
+            if adv.nondimensional is not None:
+                nd = adv.nondimensional
+                self.story.title = diagram_title(nd.theta, nd.omega, nd.speed_ratio)
+            self._diagram_key, self._diagram_time = None, -math.inf  # a diagram at the engagement
+            self.rec.set_time("engagement", duration=0.0)
+            self.world.approach()
+        elif "release" in adv.events and self.story.released_s is None:
+            self.story.released_s = flight
+            self.world.growing = False
+            self._send_layout()
+
+    def _send_layout(self) -> None:
+        """The default layout, told the story so far (unless a layout was given)."""
+        if self._fixed_layout:
+            return
+        self.story.extent = self.world.extent
+        layout.send(self.rec, self.story)
+
+    def _events(self, adv: Advisory) -> None:
+        """The advisory's events (and stale data, errors) as text, with the reason; the
+        alerting state named when it changes."""
+        rec = self.rec
+        if adv.state is not self._state:
+            self._state = adv.state
+            rec.log("advisory/state_name", rr.StateChange(state=STATE_WORDS[adv.state]))
+            if "engage" in adv.events:
+                self._send_layout()
         for e in adv.events:
             warn = ("engage", "switch", "tie-break", "stale", "non_compliant", "third_party")
             level = "WARN" if e in warn else "INFO"
@@ -160,97 +244,49 @@ class Recorder:
         if adv.error:
             rec.log("events", rr.TextLog(f"error: {adv.error}", level="ERROR"))
         self._stale = bool(adv.stale)
-        self._flush_due(now)
+
+    def _link(self, now: float, states, link: LinkStats) -> None:
+        """The ``link`` statistics at ``now``: rates and state ages of the ``states``' vehicles
+        (one call), the counters when they change."""
+        ids = tuple(st.sysid for st in states)
+        self._vehicle_styles(ids)
+        vals = [link.rate_hz.get(s, 0.0) for s in ids] + [now - st.time_s for st in states]
+        self.rec.log("link/vehicles", rr.Scalars(vals))
+        counts = (link.malformed, link.foreign)
+        if counts != self._counts:
+            self._counts = counts
+            self.rec.log("link/counts", rr.Scalars(list(counts)))
 
     def _flush_due(self, now: float) -> None:
-        """Flush the file every ``FLUSH_EVERY_S`` of the advisor's clock ``now`` (s), so that a
-        write that fails is known. Raises ``RecordingError`` when it has failed."""
+        """Check the free space every ``FREE_EVERY_S`` of the advisor's clock ``now`` (s) and
+        flush the file every ``FLUSH_WALL_S`` of wall time, so that a write that fails is
+        known. Raises ``RecordingError`` when it has failed."""
         if self.path is None:
             return
-        if self._flushed_at is not None and now - self._flushed_at < FLUSH_EVERY_S:
+        if self._free_at is not None and now - self._free_at < FREE_EVERY_S:
             return
-        self._flushed_at = now
+        self._free_at = now
         free = free_bytes(self.path)
         if free is not None and free < FREE_MIN_BYTES:  # stop before rerun's writer fails
             raise RecordingError(
                 f"cannot write {self.path} (no space left on device: {free / 1e6:.2f} MB free)"
             )
+        if time.monotonic() - self._flushed_wall < FLUSH_WALL_S:
+            return
+        self._flushed_wall = time.monotonic()
         try:
             self.rec.flush(timeout_sec=5.0)
         except RuntimeError as e:
             self.failed = True
             raise RecordingError(cannot_write(self.path, e)) from None
 
-    def _world(self, adv: Advisory, cycle: int, required: float, latency: float) -> None:
-        rec = self.rec
-        ring = np.linspace(0.0, 2.0 * math.pi, 49)
-        for i, tr in enumerate(sorted(adv.tracks, key=lambda t: t.sysid)):
-            color = VEHICLE_COLORS[i % 2]
-            p = [tr.east_m, -tr.north_m]  # rerun's 2D y points down: north up
-            path = self.tracks.setdefault(tr.sysid, [])  # the points not logged yet
-            path.append(p)
-            base = f"world/vehicle{tr.sysid}"
-            rec.log(base, rr.Points2D([p], labels=[str(tr.sysid)], colors=[color], radii=[2.5]))
-            vec = [
-                3.0 * tr.speed_mps * math.sin(tr.course),
-                -3.0 * tr.speed_mps * math.cos(tr.course),
-            ]
-            rec.log(f"{base}/heading", rr.Arrows2D(origins=[p], vectors=[vec], colors=[color]))
-            circle = np.c_[p[0] + required * np.sin(ring), p[1] - required * np.cos(ring)]
-            rec.log(f"{base}/required_miss", rr.LineStrips2D([circle], colors=[(120, 120, 120)]))
-            if len(path) > 1 and cycle % TRACK_EVERY == 0:  # only the new points, each once
-                k = self._segments[tr.sysid] = self._segments.get(tr.sysid, -1) + 1
-                strip = rr.LineStrips2D([np.array(path)], colors=[color])
-                rec.log(f"{base}/track/{k}", strip)
-                del path[:-1]  # the last point starts the next segment: one line on the map
-        # predicted paths: recomputed when the advisory changes (strategy, state) or each second
-        key = (adv.state, adv.strategy, int(adv.time_s))
-        if adv.outcomes and adv.tracks and key != self._paths_key:
-            self._paths_key = key
-            ref, other = adv.tracks
-            t_eff = adv.time_s + latency
-            a, b = ref.at(t_eff), other.at(t_eff)
-            for s, o in adv.outcomes.items():
-                if o.predicted_time_s is None:
-                    rec.log(f"world/predicted/{s.value}", rr.Clear(recursive=False))
-                    continue
-                paths = strategy_paths(
-                    a, b, s, o.predicted_time_s + 2.0, plan=o.straight,
-                    straight_sysid=adv.straight_sysid,
-                )  # fmt: skip
-                strips = [np.c_[e, -n] for n, e in paths.values()]
-                chosen = s is adv.strategy
-                self._switch_point(s, o.straight, a, b, chosen)
-                rec.log(
-                    f"world/predicted/{s.value}",
-                    rr.LineStrips2D(
-                        strips,
-                        colors=[STRATEGY_COLORS[s]] * 2,
-                        radii=[1.2 if chosen else 0.4] * 2,
-                        labels=[s.value, ""] if chosen else None,
-                    ),
-                )
-
-    def _switch_point(self, s, plan, a, b, chosen: bool) -> None:
-        """The point on strategy ``s``'s predicted path where its ``plan`` sends the slower
-        vehicle straight (cleared when there is none); tracks ``a``, ``b`` at the effect time."""
-        path = f"world/predicted/{s.value}/straight_from"
-        if plan is None:
-            self.rec.log(path, rr.Clear(recursive=False))
-            return
-        n, e = switch_position(a, b, s, plan)
-        label = f"V{plan.sysid} straight" if chosen else None
-        self.rec.log(
-            path,
-            rr.Points2D([[e, -n]], colors=[STRATEGY_COLORS[s]], radii=[3.0], labels=label),
-        )
-
     def _relative(self, adv: Advisory, now: float) -> None:
+        """The pair on the paper's plane; a new diagram asked of the worker (never waited for)
+        when θ, ω or ν moved enough and a second has passed (``now``, s)."""
         pair = adv.nondimensional
         if pair is None:
             return
-        rec = self.rec
-        rec.log(
+        self.rec.log(
             "relative/pair",
             rr.Points2D(
                 [[pair.x, -pair.y]], labels=["vehicle 2"], radii=[0.06], colors=[(255, 255, 255)]
@@ -269,49 +305,22 @@ class Recorder:
         if not moved or now - self._diagram_time < DIAGRAM_EVERY_S:
             return
         self._diagram_key, self._diagram_time = key, now
-        log_diagram(
-            rec,
-            pair.theta,
-            pair.omega,
-            speed_ratio=nu,
-            around=(pair.x, pair.y),
-            n=DIAGRAM_GRID if nu == 1.0 else DIAGRAM_GRID_UNEQUAL,
-        )
-
-    def _advisory(self, adv: Advisory) -> None:
-        rec = self.rec
-        for s, o in adv.outcomes.items():
-            if o.predicted_miss_m is not None:
-                rec.log(f"advisory/miss/{s.value}", rr.Scalars(o.predicted_miss_m))
-            if o.ideal_miss_m is not None:
-                rec.log(f"advisory/ideal/{s.value}", rr.Scalars(o.ideal_miss_m))
-        if adv.predicted_miss_m is not None:
-            rec.log("advisory/miss/chosen", rr.Scalars(adv.predicted_miss_m))
-        chosen = adv.outcomes.get(adv.strategy) if adv.strategy is not None else None
-        if chosen is not None and chosen.miss_partner_straight_m is not None:
-            # issue 11: what the chosen strategy leaves if the partner does nothing
-            rec.log("advisory/miss/partner_straight", rr.Scalars(chosen.miss_partner_straight_m))
-        if adv.alone is not None and adv.alone.miss_m is not None:
-            rec.log("advisory/miss/one_sided", rr.Scalars(adv.alone.miss_m))
-        for name, v in (
-            ("range", adv.range_m),
-            ("time/to_cpa", adv.time_to_cpa_s),
-            ("time/last_moment", adv.last_moment_s),
-        ):
-            if v is not None and math.isfinite(v):
-                rec.log(f"advisory/{name}", rr.Scalars(v))
-        rec.log("advisory/state", rr.Scalars(STATE_CODE[adv.state]))
+        times = getattr(self, "_times", {"telemetry": ("timestamp", now)})
+        self.diagrams.request(dict(times), pair.theta, pair.omega, nu, (pair.x, pair.y))
 
     def _commands(self, adv: Advisory, states) -> None:
-        rec = self.rec
+        """Each vehicle's command and what it flies (bank in deg, or yaw rate in deg/s), one
+        call: V{id} commanded (NaN when none), V{id} flown."""
+        ids = tuple(st.sysid for st in states)
+        self._vehicle_styles(ids)
+        vals = []
         for st in states:
-            base = f"commands/vehicle{st.sysid}"
             c = adv.commands.get(st.sysid)
-            if c is not None:
-                rec.log(f"{base}/commanded", rr.Scalars(math.degrees(c.value)))
             flown = st.roll_rad if st.roll_rad is not None else st.yaw_rate_rps
-            if flown is not None:
-                rec.log(f"{base}/flown", rr.Scalars(math.degrees(flown)))
+            vals += [value(None if c is None else math.degrees(c.value))]
+            vals += [value(None if flown is None else math.degrees(flown))]
+        if vals:
+            self.rec.log("commands", rr.Scalars(vals))
 
     def fleet(self, fleet: FleetAdvisory) -> None:
         """From the ``fleet`` advisory: every pair's alerting state and range
@@ -322,27 +331,23 @@ class Recorder:
         for p in fleet.order:
             adv = fleet.pairs[p]
             base = f"pairs/{p[0]}-{p[1]}"
-            rec.log(f"{base}/state", rr.Scalars(STATE_CODE[adv.state]))
-            if adv.range_m is not None and math.isfinite(adv.range_m):
-                rec.log(f"{base}/range", rr.Scalars(adv.range_m))
+            rng = value(adv.range_m)
+            rec.log(base, rr.Scalars([STATE_CODE[adv.state], rng]))
             if adv is not primary:
                 for e in adv.events:
                     rec.log("events", rr.TextLog(f"{p[0]}-{p[1]} {e}: {adv.reason}", level="WARN"))
-            for tr in adv.tracks:
-                if tr.sysid in seen:
-                    continue
-                seen.add(tr.sysid)
-                pt = [tr.east_m, -tr.north_m]
-                rec.log(
-                    f"world/vehicle{tr.sysid}",
-                    rr.Points2D([pt], labels=[str(tr.sysid)], colors=[OTHER_COLOR], radii=[2.5]),
-                )
+        self.world.others(fleet, seen)
 
     def close(self) -> None:
-        """Flush everything to the file (and viewer) and end the recording. Raises
-        ``RecordingError`` when the file could not be written to the end (it is ended all
-        the same)."""
+        """Draw the pending diagram, write the final headline and layout, flush everything to
+        the file (and viewer) and end the recording. Raises ``RecordingError`` when the file
+        could not be written to the end (it is ended all the same)."""
         try:
+            self.diagrams.close(CLOSE_TIMEOUT_S)
+            if not self.failed:
+                self.headline.log_final()
+                if self.story.engaged_s is not None:
+                    self._send_layout()
             self.rec.flush(timeout_sec=CLOSE_TIMEOUT_S)
         except RuntimeError as e:
             self.failed = True
@@ -368,6 +373,7 @@ __all__ = [
     "DIAGRAM_GRID",
     "DIAGRAM_GRID_UNEQUAL",
     "STRATEGY_COLORS",
+    "TRACK_EVERY",
     "LinkStats",
     "Recorder",
     "RecordingError",

@@ -240,30 +240,3 @@ def _log_trajectories(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
             f"relative/terminal_zero_range_rate/{s.value}",
             rr.LineStrips2D([np.c_[line.x, -line.y]], colors=[STRATEGY_COLORS[s]]),
         )
-
-
-def blueprint() -> rrb.Blueprint:
-    """Map and relative plane side by side, time series below, events at the bottom."""
-    return rrb.Blueprint(
-        rrb.Vertical(
-            rrb.Horizontal(
-                rrb.Spatial2DView(origin="world", name="map (east, north, m)"),
-                rrb.Spatial2DView(origin="relative", name="the paper's plane (R1)"),
-            ),
-            rrb.Horizontal(
-                rrb.TimeSeriesView(origin="advisory/miss", name="miss per strategy (m)"),
-                rrb.TimeSeriesView(
-                    origin="advisory/time", name="time to CPA, to the last moment (s)"
-                ),
-                rrb.TimeSeriesView(origin="advisory/state", name="alerting state"),
-            ),
-            rrb.Horizontal(
-                rrb.TimeSeriesView(origin="advisory/range", name="range (m)"),
-                rrb.TimeSeriesView(origin="commands", name="commanded vs flown (deg, deg/s)"),
-                rrb.TimeSeriesView(origin="link", name="link"),
-            ),
-            rrb.TextLogView(origin="events", name="events"),
-            row_shares=[3, 2, 2, 1],
-        ),
-        collapse_panels=False,
-    )
