@@ -190,6 +190,17 @@ def test_diagram_command_records_the_synthesis(tmp_path):
     assert (x, -y) == pytest.approx((tp.x, tp.y), abs=1e-5)
     assert any(k.startswith("/relative/trajectories/") for k in rows)
     assert any(k.startswith("/relative/terminal_zero_range_rate/") for k in rows)
+    # axes labelled, and each trajectory drawn over a dark outline (not lost in its region)
+    axes = " ".join(_col(rows["/relative/axes/ends"][0], "Points2D:labels"))
+    assert "R1 (right)" in axes and "R1 (ahead)" in axes
+    trajectories = [
+        k for k in rows if k.startswith("/relative/trajectories/") and k.count("/") == 3
+    ]
+    outlined = [
+        k for k in rows if k.startswith("/relative/trajectories/") and k.endswith("/outline")
+    ]
+    assert trajectories and len(outlined) == len(trajectories), (trajectories, outlined)
+    assert "/summary" not in rows  # no flight, no headline
     bad = subprocess.run(
         [str(EXE), "diagram", "--theta", "0", "--omega", "1"], capture_output=True, text=True
     )

@@ -172,3 +172,45 @@ def test_few_log_calls_per_cycle(tmp_path):
         sim.wait(timeout=30)
     assert s.engagements == 1
     assert calls[0] / s.cycles <= 12.0, calls[0] / s.cycles
+
+
+def _xvfb() -> bool:
+    import shutil
+
+    return shutil.which("xvfb-run") is not None
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _xvfb(), reason="needs xvfb-run (apt-get install xvfb mesa-vulkan-drivers)")
+def test_the_viewer_opens_the_demo_at_the_engagement(demo, tmp_path):
+    """The real viewer under Xvfb on the demo's recording: the screenshot shows the encounter
+    (the chosen LL paths' blue and both vehicles' colours on screen, zoomed: thick enough to
+    count), not two dots 1.4 km apart."""
+    import os
+    import subprocess
+    import tempfile
+
+    import numpy as np
+    from PIL import Image
+
+    from rig import EXE
+
+    _, rrd, _ = demo
+    shot = tmp_path / "demo.png"
+    env = dict(os.environ, XDG_RUNTIME_DIR=tempfile.mkdtemp(), HOME=str(tmp_path))
+    subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", str(EXE.parent / "rerun"), str(rrd),
+         "--bind", "127.0.0.1", "--port", "0", "--screenshot-to", str(shot),
+         "--window-size", "1600x1000"],
+        env=env, capture_output=True, timeout=240, check=True,
+    )  # fmt: skip
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    h, w, _ = img.shape
+    top = img[int(0.12 * h) : int(0.5 * h), : int(0.37 * w)].reshape(-1, 3)  # the local map
+
+    def share(rgb, tol=40):
+        return float(np.mean(np.all(np.abs(top - np.array(rgb)) < tol, axis=1)))
+
+    assert img.std() > 20.0
+    assert share((31, 119, 180)) > 0.002  # LL, the chosen strategy's paths
+    assert share((66, 135, 245)) + share((245, 130, 48)) > 0.0005  # the vehicles

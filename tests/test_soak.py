@@ -5,6 +5,12 @@ Run with ``python -m pytest tests/test_soak.py -m slow -q -s`` (it prints its fi
 First run (2026-12-21): 36,000 cycles, 11.3 MB per 5 minutes throughout (150.7 MB for the
 hour: linear), but RSS 375 MB at 10 min and 479 MB at 55 min (+28 %, ~2.3 MB/min): the
 memory criterion fails, the leak is not found yet.
+After the compact recordings (issue 13: ~8 log calls a cycle instead of ~18-30, 10 s chunks
+instead of one per advisor second; 2026-12-21, 5.5 min wall): 36,000 cycles, ~2.1 MB per 5
+minutes throughout (32.9 MB for the hour), RSS 343 MB at 10 min and 368 MB at 55 min (+7.4 %):
+both criteria pass. A rerun-only loop (10 log calls an iteration to a FileSink) levels off at
+~140 MB after ~30,000 iterations: rerun itself does not leak per call here, its memory grows
+with what it holds between flushes.
 Before (the recorder re-logged the whole track every 10 cycles): 103 MB after 20 min and
 467 MB after 40 min of lockstep flight, quadratic."""
 

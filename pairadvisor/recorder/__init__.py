@@ -344,7 +344,7 @@ class Recorder:
         could not be written to the end (it is ended all the same)."""
         try:
             self.diagrams.close(CLOSE_TIMEOUT_S)
-            if not self.failed:
+            if not self.failed and self.start_s is not None:  # a flight was recorded
                 self.headline.log_final()
                 if self.story.engaged_s is not None:
                     self._send_layout()

@@ -138,6 +138,7 @@ def log_diagram(
         rec.log("events", rr.TextLog(f"no synthesis diagram here: {e}", level="INFO"))
         return
     _log_regions(rec, d)
+    _log_axes(rec, d)
     _log_legend(rec, d)
     _log_curves(rec, d)
     if trajectories:
@@ -154,11 +155,39 @@ def _log_regions(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
     cell = (d.x[1] - d.x[0]) * 0.5
     rec.log(
         "relative/regions",
-        rr.Points2D(np.c_[X.ravel(), -Y.ravel()], class_ids=codes.ravel(), radii=[cell]),
+        rr.Points2D(
+            np.c_[X.ravel(), -Y.ravel()], class_ids=codes.ravel(), radii=[cell], draw_order=1.0
+        ),  # under every line (rerun draws points at 30, lines at 20 by default)
     )
     z = d.zero_range_rate
     rec.log(
         "relative/zero_range_rate", rr.LineStrips2D([np.c_[z.x, -z.y]], colors=[(255, 255, 255)])
+    )
+
+
+def _log_axes(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
+    """The x and y axes through vehicle 1 (the origin), named at their ends with their values
+    (R1), drawn over the regions."""
+    e = d.extent
+    rec.log(
+        "relative/axes",
+        rr.LineStrips2D(
+            [[[-e, 0.0], [e, 0.0]], [[0.0, e], [0.0, -e]]],
+            colors=[(230, 230, 230)],
+            radii=rr.Radius.ui_points(1.0),
+            draw_order=15.0,
+        ),
+    )
+    rec.log(
+        "relative/axes/ends",
+        rr.Points2D(
+            [[-e, 0.0], [e, 0.0], [0.0, e], [0.0, -e]],
+            labels=[f"{-e:.3g}", f"x = {e:.3g} R1 (right)", f"{-e:.3g}", f"y = {e:.3g} R1 (ahead)"],
+            colors=[(230, 230, 230)],
+            radii=rr.Radius.ui_points(2.0),
+            show_labels=True,
+            draw_order=15.0,
+        ),
     )
 
 
@@ -229,12 +258,25 @@ def _log_trajectories(rec: rr.RecordingStream, d: SynthesisDiagram) -> None:
     """The optimal trajectories from the reference dispersal point and the triple point, and
     the terminal zero range-rate lines (16) on which they end."""
     for i, tr in enumerate(d.trajectories):
+        strip = np.c_[tr.x, -tr.y]
+        base = f"relative/trajectories/{i}_{tr.strategy.value}"
+        # white over a dark outline, over the regions: never lost in its own region's colour
         rec.log(
-            f"relative/trajectories/{i}_{tr.strategy.value}",
-            rr.LineStrips2D(
-                [np.c_[tr.x, -tr.y]], colors=[STRATEGY_COLORS[tr.strategy]], labels=[tr.label]
-            ),
-        )
+            f"{base}/outline",
+            rr.LineStrips2D([strip], colors=[(0, 0, 0)], radii=rr.Radius.ui_points(4.0),
+                            draw_order=19.0),
+        )  # fmt: skip
+        rec.log(
+            base,
+            rr.LineStrips2D([strip], colors=[(255, 255, 255)], radii=rr.Radius.ui_points(1.8),
+                            draw_order=20.0),
+        )  # fmt: skip
+        rec.log(  # named where it ends (the starts coincide: labels there overlap)
+            f"{base}/end",
+            rr.Points2D([strip[-1]], labels=[f"{tr.label} ({tr.strategy.value})"],
+                        colors=[STRATEGY_COLORS[tr.strategy]], radii=rr.Radius.ui_points(4.0),
+                        show_labels=True, draw_order=21.0),
+        )  # fmt: skip
     for s, line in d.terminal_lines.items():
         rec.log(
             f"relative/terminal_zero_range_rate/{s.value}",
