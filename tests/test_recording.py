@@ -83,7 +83,7 @@ EXPECTED = [
     "/world/predicted/LR",
     "/world/predicted/names",
     "/geo/vehicles",
-    "/geo/tracks/vehicle1/1",
+    "/geo/tracks/vehicle1/3",
     "/relative/regions",
     "/relative/pair",
     "/relative/zero_range_rate",

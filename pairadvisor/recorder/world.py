@@ -23,6 +23,7 @@ from .plane import STRATEGY_COLORS
 VEHICLE_COLORS = [(66, 135, 245), (245, 130, 48)]
 OTHER_COLOR = (180, 180, 180)  # a vehicle outside the most urgent pair
 TRACK_EVERY = 30  # cycles between track segments (each logs only its own points, once)
+GEO_EVERY = 4  # track segments per geographic segment (each entity costs the file an index)
 PATH_WIDE = rr.Radius.ui_points(3.5)  # the chosen strategy's predicted paths (screen points)
 PATH_THIN = rr.Radius.ui_points(1.5)  # the other strategies'
 CIRCLE_POINTS = 49
@@ -99,7 +100,7 @@ class World:
             self.rec.log(f"world/tracks/vehicle{sysid}/{k}", strip)
             del path[:-1]  # the last point starts the next segment: one line on the map
             geo = self.geo_tracks.get(sysid, [])
-            if len(geo) > 1:
+            if len(geo) > 1 and k % GEO_EVERY == GEO_EVERY - 1:  # fewer, longer segments
                 self.rec.log(
                     f"geo/tracks/vehicle{sysid}/{k}",
                     rr.GeoLineStrings(lat_lon=[geo], colors=[color], radii=rr.Radius.ui_points(2)),
