@@ -44,6 +44,7 @@ class World:
         self._recent: dict[int, deque] = {}  # by id: the last APPROACH_POINTS points
         self._static: dict[int, float] = {}  # by id: the required miss its circle was drawn for
         self._paths_key = None
+        self._geo_colors: list | None = None
         self.extent: list[float] | None = None  # [xmin, xmax, ymin, ymax] seen since engage
         self.growing = False  # the extent grows (from the engagement to the release)
 
@@ -62,10 +63,10 @@ class World:
                 3.0 * tr.speed_mps * math.sin(tr.course),
                 -3.0 * tr.speed_mps * math.cos(tr.course),
             ]
-            rec.log(
+            rec.log(  # the arrow's colour is static (below): only what moves, each cycle
                 base,
                 rr.Transform3D(translation=[p[0], p[1], 0.0]),
-                rr.Arrows2D(vectors=[vec], colors=[color]),
+                rr.Arrows2D.from_fields(vectors=[vec]),
             )
             self._track(tr.sysid, p, cycle, color)
             if self.growing and self.extent is not None:
@@ -76,6 +77,7 @@ class World:
         """Vehicle ``sysid``'s dot and label (``color``) and its ``required`` miss circle (m),
         static under ``base``: its transform moves them."""
         ring = np.linspace(0.0, 2.0 * math.pi, CIRCLE_POINTS)
+        self.rec.log(base, rr.Arrows2D.from_fields(colors=[color]), static=True)
         self.rec.log(
             f"{base}/dot",
             rr.Points2D([[0.0, 0.0]], labels=[f"V{sysid}"], colors=[color], radii=[2.5]),
@@ -130,11 +132,16 @@ class World:
             pts.append(ll)
             colors.append(VEHICLE_COLORS[i % 2])
             self.geo_tracks.setdefault(st.sysid, []).append(ll)
-        if pts:
+        if not pts:
+            return
+        if colors != self._geo_colors:  # static: each cycle logs only the positions
+            self._geo_colors = colors
             self.rec.log(
                 "geo/vehicles",
-                rr.GeoPoints(lat_lon=pts, colors=colors, radii=rr.Radius.ui_points(6)),
+                rr.GeoPoints.from_fields(colors=colors, radii=rr.Radius.ui_points(6)),
+                static=True,
             )
+        self.rec.log("geo/vehicles", rr.GeoPoints.from_fields(positions=pts))
 
     def predicted(self, adv, latency: float) -> None:
         """Both vehicles' predicted paths under each strategy of ``adv`` (the chosen one wide),
