@@ -8,7 +8,7 @@ blueprint cannot place the time cursor). rerun's 2D views point y down, so every
 logged as (x, -y): north (the map) and "ahead of vehicle 1" (the paper's plane) are up on the
 screen. Readers undo the sign.
 
-Compact: ~12 log calls a cycle (several series per entity, named once, static), chunks batched
+Compact: ~8-10 log calls a cycle (several series per entity, named once, static), chunks batched
 by rerun over ``BATCH_TICK_S`` (a file flush every ``FLUSH_WALL_S`` of wall time), the diagram
 computed off the cycle (``diagram_worker``).
 
@@ -131,7 +131,7 @@ class Recorder:
         self.world = World(self.rec)
         self.headline = Headline(self.rec)
         self.diagrams = DiagramWorker(self.rec)
-        self.story = Story()
+        self.story = Story(live=live)
         self.start_s: float | None = None  # the run's start (advisor clock, s): flight_time 0
         self._stale = False
         self._state: AlertState | None = None

@@ -1,9 +1,10 @@
 """The default layout of a flight's recording (rerun blueprint): the headline on top, the map
 (local plane and geographic) beside the paper's plane, the advisory's series below, the events
-given room. Sent at the start and again when the story happens (``Layout``): at the engagement
+given room. Sent at the start and again when the story happens (``send``): at the engagement
 the map is zoomed to the encounter, the paper's plane titled with θ, ω, ν, and the time panel
 opens on the ``engagement`` timeline (it starts at the engagement: the cursor opens there) with
-the engagement selected; at the release and at the close the selection spans the encounter.
+the engagement selected, paused (following, when a viewer watches live); at the release and at
+the close the selection spans the encounter.
 """
 
 from __future__ import annotations
@@ -23,12 +24,13 @@ AFTER_S = 5.0  # the time selection closes this long after the release
 class Story:
     """Where the story is: the encounter's ``extent`` on the map ([xmin, xmax, ymin, ymax],
     rerun's coordinates), the engagement and release in seconds of flight, the paper's plane
-    ``title``."""
+    ``title``, and whether a viewer watches ``live``."""
 
     extent: list[float] | None = None
     engaged_s: float | None = None
     released_s: float | None = None
     title: str = ""
+    live: bool = False  # a viewer watches live: it keeps following the data, never paused
 
 
 def _bounds(extent: list[float] | None) -> rrb.VisualBounds2D | None:
@@ -49,8 +51,9 @@ def _time_panel(story: Story) -> rrb.TimePanel:
         return rrb.TimePanel(timeline="flight_time", state="collapsed")
     end = (story.released_s if story.released_s is not None else story.engaged_s) + AFTER_S
     sel = AbsoluteTimeRange(TimeInt(seconds=0.0), TimeInt(seconds=end - story.engaged_s))
+    play = "following" if story.live else "paused"
     return rrb.TimePanel(
-        timeline="engagement", state="collapsed", play_state="paused", time_selection=sel
+        timeline="engagement", state="collapsed", play_state=play, time_selection=sel
     )
 
 
