@@ -246,14 +246,9 @@ def test_replay_of_a_mavproxy_tlog_reproduces_the_live_run(tmp_path):
     assert r["commands"] == live["commands_sent"] == r["live"]["commands"]
     assert r["states"] == live["states"]
     # the two recordings agree on what the advisor said
-    lv = [
-        _col(x, "Scalars:scalars")[0]
-        for x in read_rrd(tmp_path / "live.rrd")["/advisory/miss/chosen"]
-    ]
-    rv = [
-        _col(x, "Scalars:scalars")[0]
-        for x in read_rrd(tmp_path / "replay.rrd")["/advisory/miss/chosen"]
-    ]
+    lv = [v[0] for v in _scalars(read_rrd(tmp_path / "live.rrd"), "/advisory/miss/advised")]
+    rv = [v[0] for v in _scalars(read_rrd(tmp_path / "replay.rrd"), "/advisory/miss/advised")]
+    lv, rv = [v for v in lv if not math.isnan(v)], [v for v in rv if not math.isnan(v)]
     assert lv == rv and lv
 
 

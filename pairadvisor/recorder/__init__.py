@@ -71,6 +71,7 @@ CLOSE_TIMEOUT_S = 30.0  # the final flush waits at most this long (a viewer may 
 ABANDON_TIMEOUT_S = 2.0  # a failed recording's disconnect is waited for this long
 FREE_EVERY_S = 1.0  # the free space is checked this often (advisor clock)...
 FLUSH_WALL_S = 5.0  # ...and the file flushed this often (wall clock): a failed write shows
+FLUSH_ADVISOR_S = 10.0  # ...or this often of the advisor's clock (a lockstep run is fast)
 BATCH_TICK_S = 10.0  # rerun's batcher gathers rows this long into one chunk (file only)...
 BATCH_TICK_LIVE_S = 1.0  # ...and this long when a viewer watches live
 BATCH_BYTES = 4 << 20  # or this many bytes
@@ -141,6 +142,7 @@ class Recorder:
         self._diagram_time = -math.inf
         self._free_at: float | None = None  # the advisor's clock at the last free-space check
         self._flushed_wall = time.monotonic()
+        self._flushed_adv = -math.inf  # the advisor's clock at the last flush, s
         self.failed = False  # a write failed: rerun's writer is gone
 
     def _vehicle_styles(self, sysids: tuple[int, ...]) -> None:
@@ -259,8 +261,9 @@ class Recorder:
 
     def _flush_due(self, now: float) -> None:
         """Check the free space every ``FREE_EVERY_S`` of the advisor's clock ``now`` (s) and
-        flush the file every ``FLUSH_WALL_S`` of wall time, so that a write that fails is
-        known. Raises ``RecordingError`` when it has failed."""
+        flush the file every ``FLUSH_WALL_S`` of wall time or ``FLUSH_ADVISOR_S`` of the
+        advisor's clock (a lockstep run covers minutes in seconds), so that a write that fails
+        is known. Raises ``RecordingError`` when it has failed."""
         if self.path is None:
             return
         if self._free_at is not None and now - self._free_at < FREE_EVERY_S:
@@ -271,9 +274,10 @@ class Recorder:
             raise RecordingError(
                 f"cannot write {self.path} (no space left on device: {free / 1e6:.2f} MB free)"
             )
-        if time.monotonic() - self._flushed_wall < FLUSH_WALL_S:
+        wall_due = time.monotonic() - self._flushed_wall >= FLUSH_WALL_S
+        if not wall_due and now - self._flushed_adv < FLUSH_ADVISOR_S:
             return
-        self._flushed_wall = time.monotonic()
+        self._flushed_wall, self._flushed_adv = time.monotonic(), now
         try:
             self.rec.flush(timeout_sec=5.0)
         except RuntimeError as e:
