@@ -103,6 +103,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         self._marked = False  # the lockstep marker sent
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
+        self.on_cycle: Callable[[float], None] | None = None  # each cycle's start: the console
         self.advisories: list[Advisory] = []
         self.recording_error: str | None = None  # why the recorder was dropped mid-run
         self.on_recording_error: Callable[[str], None] | None = None  # e.g. delete its file
@@ -122,6 +123,8 @@ class AdvisoryLoop(Announcing, ModeControl):
         are known; returns the most urgent pair's advisory (None until two are known)."""
         t0 = time.perf_counter()
         states = {s: st for s in self.sysids if (st := self._state(s)) is not None}
+        if self.on_cycle is not None:
+            self.on_cycle(now)
         self._heartbeat(now, active=len(states) >= 2)
         if len(states) < 2:
             self._record_cycle(t0)

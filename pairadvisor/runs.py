@@ -9,13 +9,13 @@ import math
 import os
 import subprocess
 import sys
-from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from advisor import AdvisorError
 from advisor.physical.airframes import Config
 
+from .console import Console
 from .loop import AdvisoryLoop
 from .loop_summary import LoopSummary
 from .recorder.files import Viewer, attach_run_files, open_run_files
@@ -35,6 +35,32 @@ class RunError(AdvisorError):
 
 def _stamp() -> str:
     return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+
+
+#: The simulator's unix time at its time 0 in lockstep (``sim.server.FAST_EPOCH``, whose
+#: module is not imported here): a demo's console and summary count from it.
+FAST_EPOCH = 1_700_000_000.0
+
+
+def airframes_beside(tlog: Path) -> Path:
+    """Where a run's airframe file is kept: ``FILE.toml`` beside its ``FILE.tlog``."""
+    return Path(tlog).with_suffix(".toml")
+
+
+def save_airframes(tlog: Path | None, text: str) -> Path | None:
+    """Keep ``text``, the exact airframe file the advisor used, beside the run's ``tlog``
+    (``airframes_beside``) so that ``replay`` of the tlog reproduces the run without
+    arguments. None (nothing written) without a tlog; a file that cannot be written is one
+    warning line on stderr. Returns the path written."""
+    if tlog is None:
+        return None
+    path = airframes_beside(tlog)
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as e:
+        sys.stderr.write(f"logs: cannot write {path} ({e.strerror or e})\n")
+        return None
+    return path
 
 
 def recording_paths(
@@ -69,7 +95,7 @@ def sim_command(
     ``fast``, with the ``faults`` string and its ``seed``, for ``duration`` simulated seconds
     (None: the scenario's own), signing with the key file ``signing_key`` if not None. It
     prints its truth as JSON at the end."""
-    cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--out", out, "--json"]
+    cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--mavlink", out, "--json"]
     cmd += ["--seed", str(seed)]
     if fast:
         cmd.append("--fast")
@@ -127,8 +153,8 @@ def simulate(
     trust.apply(loop.link)
     attach_run_files(loop, files)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])
-    if progress is not None:
-        loop.on_event = _event_printer(progress)
+    if progress is not None:  # from the simulator's time 0: in lockstep, its fixed epoch
+        Console(progress, t0=FAST_EPOCH if fast else None, from_first_receipt=not fast).attach(loop)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         sim_command(
@@ -154,19 +180,8 @@ def simulate(
         ok = True
     finally:
         paths = (None, None) if files is None else files.finish(ok)
+    save_airframes(paths[1], scenario.airframe_toml())
     return _encounter(scenario, config, summary.to_dict(), truth, paths)
-
-
-def _event_printer(progress: TextIO) -> Callable[[float, Any], None]:
-    """The loop's ``on_event``: one line per alerting event, timed from the first."""
-    t0: list[float] = []
-
-    def show(now: float, adv) -> None:
-        t0.append(now) if not t0 else None
-        progress.write(f"  t = {now - t0[0]:6.1f} s  {adv.state.value:<17} {adv.reason}\n")
-        progress.flush()
-
-    return show
 
 
 def _run_beside(
@@ -294,6 +309,8 @@ def run_advisor(
     listen: TextIO | None = None,
     gcs: str | None = None,
     signing: Signing | None = None,
+    console: Console | None = None,
+    airframes_text: str | None = None,
 ) -> EncounterResult:
     """``pairadvisor run``: the advisory loop for the airframes ``config`` against MAVLink
     ``endpoints`` (one for both vehicles, or one each) for ``duration`` seconds (None: until
@@ -302,7 +319,9 @@ def run_advisor(
     did (times of its clock). The UDP endpoints it listens on are told on ``listen`` (e.g.
     stderr), with the port the OS chose for ``udpin:HOST:0``, and the TCP ones not up yet.
     ``gcs``: a ground station's endpoint that the announcements (STATUSTEXT, COLLISION) also
-    go to, or None. ``signing``: the link's key (``pairadvisor.trust``)."""
+    go to, or None. ``signing``: the link's key (``pairadvisor.trust``). ``console``: the live
+    console (``pairadvisor.console``) fed by the loop, or None. ``airframes_text``: the airframe
+    file as read, kept beside the tlog (``save_airframes``), or None."""
     trust = Trust.of(config, signing)
     files = open_run_files(
         record,
@@ -322,10 +341,14 @@ def run_advisor(
             for where in loop.link.waiting():
                 listen.write(f"pairadvisor: connecting to {where} (retrying, every 0.5-2 s)\n")
             listen.flush()
+        if console is not None:
+            console.attach(loop)
         s = loop.run(duration, idle_timeout_s=5.0 if fast else math.inf)
         ok = True
     finally:
         rrd, tlog_path = (None, None) if files is None else files.finish(ok)
+    if airframes_text is not None:
+        save_airframes(tlog_path, airframes_text)
     d = s.to_dict()
     return EncounterResult(
         **_loop_fields(d),

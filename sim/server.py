@@ -39,7 +39,7 @@ from link.signing import Guard, SigningError, read_key, sign_outgoing
 from .compliance import Compliance
 from .errors import SimError
 from .faults import FaultSpec, FaultSpecError, FaultyDownlink, parse_faults
-from .options import MANY_NAMES, NAMES
+from .options import MANY_NAMES, NAMES, RANDOM_LINE
 from .scenarios import Scenario, get
 from .vehicle import SimVehicle
 
@@ -295,7 +295,7 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
     """Run the simulator with the parsed ``sim.options`` ``args``, reporting on ``out``;
     the exit status (0). Raises ``SimError`` for bad options or endpoints."""
     if args.list:
-        out.write("\n".join(NAMES + MANY_NAMES) + "\n")
+        out.write("\n".join((*NAMES, *MANY_NAMES, RANDOM_LINE)) + "\n")
         return 0
     try:
         scenario = get(args.scenario)
@@ -303,8 +303,8 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
         raise SimError(str(e.args[0])) from None
     if args.airframes_out:
         Path(args.airframes_out).write_text(scenario.airframe_toml(), encoding="utf-8")
-    if not args.out:
-        raise SimError("give --out ENDPOINT (for example udpout:127.0.0.1:14550)")
+    if not args.mavlink:
+        raise SimError("give --mavlink ENDPOINT (for example udpout:127.0.0.1:14550)")
     duration = scenario.duration_s if args.duration is None else args.duration
     if not (math.isfinite(duration) and duration > 0):
         raise SimError(f"--duration must be > 0, got {duration!r}")
@@ -312,7 +312,7 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
         key = None if args.signing_key is None else read_key(args.signing_key)
         server = SimServer(
             scenario,
-            args.out,
+            args.mavlink,
             fast=args.fast,
             faults=args.faults,
             seed=args.seed,

@@ -143,7 +143,7 @@ def run_through_mavproxy(
     heartbeats tell the simulator where MAVProxy is)."""
     run = cli_process(
         "run",
-        *("--airframes", str(airframes), "--fast", "--json", "--connect", ANY_PORT),
+        *("--airframes", str(airframes), "--fast", "--json", "--mavlink", ANY_PORT),
         *run_args,
         cwd=tmp_path,
     )

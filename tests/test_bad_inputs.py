@@ -297,7 +297,7 @@ def test_an_endless_batch_csv_is_refused():
 
 
 def test_a_directory_given_as_a_tlog(capsys, tmp_path):
-    code, _, err = _pa(capsys, "replay", tmp_path, "--out", tmp_path / "r.rrd")
+    code, _, err = _pa(capsys, "replay", tmp_path, "--save", tmp_path / "r.rrd")
     _one_line_error(code, err, "not a file")
 
 
@@ -305,14 +305,14 @@ def test_a_directory_given_as_out(capsys, tmp_path):
     tlog = tmp_path / "x.tlog"
     tlog.write_bytes(b"")
     (tmp_path / "out").mkdir()
-    code, _, err = _pa(capsys, "replay", tlog, "--out", tmp_path / "out")
+    code, _, err = _pa(capsys, "replay", tlog, "--save", tmp_path / "out")
     _one_line_error(code, err, "is a directory, expected a file name")
 
 
 def test_out_under_a_regular_file(capsys, tmp_path):
     tlog = tmp_path / "x.tlog"
     tlog.write_bytes(b"")
-    code, _, err = _pa(capsys, "replay", tlog, "--out", tlog / "sub" / "r.rrd")
+    code, _, err = _pa(capsys, "replay", tlog, "--save", tlog / "sub" / "r.rrd")
     _one_line_error(code, err, "is a file, not a directory")
 
 
@@ -448,12 +448,12 @@ def full_disk(tmp_path):
 
 @pytest.mark.skipif(not FIVE.exists(), reason=f"the real logs are absent ({FIVE})")
 def test_a_full_disk_leaves_no_partial_recording(tmp_path, full_disk):
-    """``replay --out`` on a full disk raised rerun's RuntimeError (a traceback) and left a
+    """``replay --save`` on a full disk raised rerun's RuntimeError (a traceback) and left a
     valid-looking recording of the first 256 KiB; now exit 2 with the reason, nothing left."""
     tlog = tmp_path / "slice.tlog"
     _write(tlog, read_tlog(FIVE.read_bytes())[:6000])
     out = full_disk / "r.rrd"
-    p = cli("replay", str(tlog), "--out", str(out), timeout=120)
+    p = cli("replay", str(tlog), "--save", str(out), timeout=120)
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr[-3000:]
     ours = [x for x in p.stderr.splitlines() if x.startswith("pairadvisor: error: ")]
     assert len(ours) == 1 and "cannot write the recording" in ours[0], p.stderr[-3000:]

@@ -197,7 +197,7 @@ def test_diagram_command_records_the_speed_ratio(tmp_path):
             str(_NU),
             "--n",
             "41",
-            "--out",
+            "--save",
             str(out),
             "--json",
         ],

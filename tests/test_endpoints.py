@@ -46,7 +46,7 @@ def test_a_ground_station_sees_the_advisories_and_no_commands(tmp_path):
     port = gcs.getsockname()[1]
     run = cli_process(
         "run",
-        *("--airframes", str(af), "--fast", "--json", "--connect", ANY_PORT),
+        *("--airframes", str(af), "--fast", "--json", "--mavlink", ANY_PORT),
         *("--gcs", f"udpout:127.0.0.1:{port}"),
         cwd=tmp_path,
     )
@@ -143,7 +143,7 @@ def _run_against(server: Autopilot, tmp_path, duration_s: float = 6.0):
     run = cli_process(
         "run",
         *("--airframes", str(af), "--json", "--duration", str(duration_s)),
-        *("--connect", f"tcp:127.0.0.1:{server.port}"),
+        *("--mavlink", f"tcp:127.0.0.1:{server.port}"),
         cwd=tmp_path,
     )
     try:

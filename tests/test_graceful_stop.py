@@ -21,7 +21,7 @@ def test_bad_duration_is_one_line_and_exit_2(value, tmp_path):
     r = cli(
         "run",
         *("--airframes", str(ROOT / "examples" / "airframes.toml")),
-        *("--connect", "udpin:127.0.0.1:0", f"--duration={value}"),
+        *("--mavlink", "udpin:127.0.0.1:0", f"--duration={value}"),
         timeout=20.0,
         cwd=tmp_path,
     )
@@ -65,7 +65,7 @@ def test_a_stop_signal_while_engaged_gives_the_vehicles_back(sig, tmp_path):
     gcs.bind(("127.0.0.1", 0))
     run = cli_process(
         "run",
-        *("--airframes", str(airframes), "--connect", ANY_PORT, "--json"),
+        *("--airframes", str(airframes), "--mavlink", ANY_PORT, "--json"),
         *("--duration", "60", "--gcs", f"udpout:127.0.0.1:{gcs.getsockname()[1]}"),
         cwd=tmp_path,
     )

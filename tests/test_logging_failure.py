@@ -68,7 +68,7 @@ def test_run_save_under_a_regular_file_is_one_line_before_anything_runs(tmp_path
     (tmp_path / "f").write_text("")
     r = cli(
         "run",
-        *("--airframes", AIRFRAMES, "--connect", "udpin:127.0.0.1:0"),
+        *("--airframes", AIRFRAMES, "--mavlink", "udpin:127.0.0.1:0"),
         *("--duration", "0.5", "--json", "--save", "f/x.rrd"),
         cwd=tmp_path,
         timeout=30,

@@ -271,6 +271,6 @@ def test_demo_cli(tmp_path):
     bad = cli("demo", "--scenario", "nowhere", "--fast")
     assert bad.returncode != 0 and "unknown scenario" in bad.stderr
     bad = cli(
-        "run", "--airframes", str(ROOT / "examples/airframes.toml"), "--connect", "serial:/dev/null"
+        "run", "--airframes", str(ROOT / "examples/airframes.toml"), "--mavlink", "serial:/dev/null"
     )
     assert bad.returncode != 0 and len(bad.stderr.strip().splitlines()) == 1

@@ -86,7 +86,7 @@ def refused_run(tmp_path_factory):
     gcs = Listener()
     run = cli_process(
         "run",
-        *("--airframes", str(af), "--fast", "--json", "--connect", ANY_PORT),
+        *("--airframes", str(af), "--fast", "--json", "--mavlink", ANY_PORT),
         *("--gcs", f"udpout:127.0.0.1:{gcs.port}"),
         cwd=tmp,
     )

@@ -147,7 +147,7 @@ def test_recorded_values_are_the_advisors(live):
 def test_diagram_command_records_the_synthesis(tmp_path):
     out = tmp_path / "d.rrd"
     p = subprocess.run(
-        [str(EXE), "diagram", "--theta", "5pi/6", "--omega", "4", "--n", "41", "--out", str(out)],
+        [str(EXE), "diagram", "--theta", "5pi/6", "--omega", "4", "--n", "41", "--save", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -193,7 +193,7 @@ def test_replay_of_a_mavproxy_tlog_reproduces_the_live_run(tmp_path):
             str(tmp_path / "flight.tlog"),
             "--airframes",
             str(af),
-            "--out",
+            "--save",
             str(tmp_path / "replay.rrd"),
             "--json",
         ],
@@ -226,7 +226,7 @@ def test_replay_without_airframes_and_without_ticks(tmp_path):
 
     res = runs.simulate("head_on", fast=False, duration=12.0, logs=tmp_path)
     p = subprocess.run(
-        [str(EXE), "replay", res.tlog, "--out", str(tmp_path / "r.rrd"), "--json"],
+        [str(EXE), "replay", res.tlog, "--save", str(tmp_path / "r.rrd"), "--json"],
         capture_output=True,
         text=True,
         timeout=300,
@@ -255,7 +255,18 @@ def test_the_real_viewer_renders_a_recording(live, tmp_path):
 
     rrd = tmp_path / "shot.rrd"
     p = subprocess.run(
-        [str(EXE), "diagram", "--theta", "2pi/3", "--omega", "0.5", "--n", "81", "--out", str(rrd)],
+        [
+            str(EXE),
+            "diagram",
+            "--theta",
+            "2pi/3",
+            "--omega",
+            "0.5",
+            "--n",
+            "81",
+            "--save",
+            str(rrd),
+        ],
         capture_output=True,
         text=True,
     )

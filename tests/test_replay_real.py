@@ -102,7 +102,7 @@ def _closest(fa, fb, start, end):
 @cache
 def replayed(path: Path, sysids: str | None = None) -> dict:
     out = Path(f"/tmp/pairadvisor-test-replay-{path.stem}-{sysids}.rrd")
-    args = ["replay", str(path), "--out", str(out), "--json"]
+    args = ["replay", str(path), "--save", str(out), "--json"]
     if sysids:
         args += ["--sysids", sysids]
     from rig import EXE
@@ -171,7 +171,7 @@ def test_bad_sysids_exit_2_with_one_line(tmp_path):
 
     for bad, fragment in (("1,9", "system id 9 is not a vehicle"), ("1", "two system ids")):
         p = subprocess.run(
-            [str(EXE), "replay", str(TWO), "--sysids", bad, "--out", str(tmp_path / "x.rrd")],
+            [str(EXE), "replay", str(TWO), "--sysids", bad, "--save", str(tmp_path / "x.rrd")],
             capture_output=True,
             text=True,
             timeout=120,
@@ -272,7 +272,7 @@ def test_one_log_per_vehicle_is_merged_by_time(tmp_path):
             "replay",
             *(str(tmp_path / f"v{s}.tlog") for s in (2, 1)),
             "--json",
-            "--out",
+            "--save",
             str(tmp_path / "m.rrd"),
         ],
         capture_output=True,

@@ -157,13 +157,13 @@ def test_a_key_file_of_the_wrong_size_is_one_line_and_exit_2(tmp_path):
     airframes = tmp_path / "a.toml"
     airframes.write_text(get("crossing_90").airframe_toml(), encoding="utf-8")
     r = cli(
-        "run", "--airframes", str(airframes), "--connect", ANY_PORT, "--signing-key", str(short)
+        "run", "--airframes", str(airframes), "--mavlink", ANY_PORT, "--signing-key", str(short)
     )
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.strip().splitlines() == [
         f"pairadvisor: error: signing key {short}: 31 bytes; a MAVLink signing key is exactly 32"
     ]
-    r = cli("run", "--airframes", str(airframes), "--connect", ANY_PORT, "--require-signing")
+    r = cli("run", "--airframes", str(airframes), "--mavlink", ANY_PORT, "--require-signing")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
@@ -219,7 +219,7 @@ def test_a_wrong_key_is_rejected_and_no_advisory_is_built_on_it(tmp_path):
     airframes = tmp_path / "a.toml"
     airframes.write_text(get("crossing_90").airframe_toml(), encoding="utf-8")
     run = cli_process(
-        *("run", "--airframes", str(airframes), "--connect", ANY_PORT, "--json"),
+        *("run", "--airframes", str(airframes), "--mavlink", ANY_PORT, "--json"),
         *("--duration", "5", "--signing-key", str(mine), "--require-signing"),
         cwd=tmp_path,
     )
@@ -287,7 +287,7 @@ def test_signed_through_mavproxy_with_the_same_key(tmp_path):
     airframes = tmp_path / "a.toml"
     airframes.write_text(get("crossing_90").airframe_toml(), encoding="utf-8")
     run = cli_process(
-        *("run", "--airframes", str(airframes), "--fast", "--json", "--connect", ANY_PORT),
+        *("run", "--airframes", str(airframes), "--fast", "--json", "--mavlink", ANY_PORT),
         *("--signing-key", str(key), "--require-signing"),
         cwd=tmp_path,
     )

@@ -107,7 +107,7 @@ def test_a_tcp_peer_killed_mid_run_never_stalls_the_loop(tmp_path):
     run = cli_process(
         "run",
         *("--airframes", str(airframes), "--json", "--duration", f"{DURATION_S:g}"),
-        *("--connect", f"tcp:127.0.0.1:{relay.port}", "--connect", ANY_PORT),
+        *("--mavlink", f"tcp:127.0.0.1:{relay.port}", "--mavlink", ANY_PORT),
         cwd=tmp_path,
     )
     sim = None
@@ -116,7 +116,7 @@ def test_a_tcp_peer_killed_mid_run_never_stalls_the_loop(tmp_path):
         sim = start_sim(
             "crossing_90",
             f"udpout:127.0.0.1:{relay.udp_port}",
-            "--out",
+            "--mavlink",
             f"udpout:127.0.0.1:{port}",
             fast=False,
             duration=DURATION_S + 20.0,
@@ -155,16 +155,16 @@ def test_a_tcp_peer_killed_mid_run_never_stalls_the_loop(tmp_path):
 
 
 def test_tcpin_endpoints_serve_a_lockstep_encounter(tmp_path):
-    """``run --connect tcpin:HOST:0`` says the port it listens on, the simulator connects to it
-    as a TCP client (``--out tcp:``), the encounter is resolved. Before: AttributeError at
-    start (pymavlink's tcpin has no socket before its first peer), and ``sim --out tcpin:``
+    """``run --mavlink tcpin:HOST:0`` says the port it listens on, the simulator connects to it
+    as a TCP client (``--mavlink tcp:``), the encounter is resolved. Before: AttributeError at
+    start (pymavlink's tcpin has no socket before its first peer), and ``sim --mavlink tcpin:``
     a TypeError."""
     airframes = tmp_path / "tie_break.toml"
     airframes.write_text(get("tie_break").airframe_toml(), encoding="utf-8")
     run = cli_process(
         "run",
         *("--airframes", str(airframes), "--json", "--fast"),  # ends when the clock stops
-        *("--connect", "tcpin:127.0.0.1:0"),
+        *("--mavlink", "tcpin:127.0.0.1:0"),
         cwd=tmp_path,
     )
     sim = None
@@ -185,7 +185,7 @@ def test_tcpin_endpoints_serve_a_lockstep_encounter(tmp_path):
 
 
 def test_sim_serves_tcpin(tmp_path):
-    """``sim --out tcpin:`` starts, runs and reports (a TypeError before)."""
+    """``sim --mavlink tcpin:`` starts, runs and reports (a TypeError before)."""
     sim = start_sim("head_on", "tcpin:127.0.0.1:0", fast=False, duration=1.0)
     out, err = sim.communicate(timeout=30)
     assert sim.returncode == 0, err

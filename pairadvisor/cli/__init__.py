@@ -11,7 +11,9 @@ Building the parser imports nothing heavy (no numpy, numba, scipy, pymavlink or 
 command imports what it needs when it runs.
 
 - ``synthesis``: ``solve`` (and ``--batch``), ``dispersal``, ``triple``, ``diagram``;
-- ``flight``: ``demo``, ``sim``, ``run``, ``eval``, ``replay``, ``advise``;
+- ``flight``: ``demo``, ``sim``, ``eval``, ``advise`` (and the shared rerun and signing options);
+- ``live``: ``run`` (with its live console, ``pairadvisor.console``) and ``replay``;
+- ``flags``: the one flag scheme and its deprecated old spellings;
 - ``output``: JSON (NaN → null) and the text tables;
 - ``numbers``: ``parse_number`` (floats and multiples of pi).
 """
@@ -19,17 +21,32 @@ command imports what it needs when it runs.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 from typing import NoReturn, TextIO
 
-from . import flight, synthesis
+from . import flight, live, synthesis
 
 EXIT_ERROR = 2
 
 
+#: What argparse takes as a negative value, not an option: ``-1.5``, ``-1e-3``, and the
+#: angles ``-30deg``, ``-0.5rad``, ``-pi/2``, ``-2pi/3`` (argparse's own rule knows only
+#: ``-1`` and ``-.5``, and said "expected one argument" for ``--theta -30deg``).
+NEGATIVE_VALUE = re.compile(
+    r"^-(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?(?:deg|°|rad)?$|^-(?:\d+\.?\d*)?\*?pi(?:/\d+\.?\d*)?$",
+    re.IGNORECASE,
+)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error message (the usage stays available with --help)."""
+    """argparse with a one-line error message (the usage stays available with --help) and
+    negative angles with their unit taken as values (``NEGATIVE_VALUE``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_VALUE
 
     def error(self, message: str) -> NoReturn:
         """Print ``prog: error: message`` on one line and exit with status 2."""
@@ -60,9 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     flight.add_demo(sub)
     flight.add_sim(sub)
-    flight.add_run(sub)
+    live.add_run(sub)
     flight.add_eval(sub)
-    flight.add_replay(sub)
+    live.add_replay(sub)
     synthesis.add_diagram(sub)
     synthesis.add_solve(sub)
     synthesis.add_dispersal(sub)

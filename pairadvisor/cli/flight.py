@@ -1,6 +1,7 @@
 """The flight commands, in SI units (metres, seconds; degrees only in the text output):
-``demo`` (a simulated encounter), ``sim``, ``run`` (the advisor against MAVLink endpoints),
-``eval`` (Monte-Carlo), ``replay`` (a telemetry log) and ``advise`` (one snapshot).
+``demo`` (a simulated encounter), ``sim``, ``eval`` (Monte-Carlo) and ``advise`` (one
+snapshot), and the options ``run`` and ``replay`` (``cli.live``) share with them: rerun's
+(``--save``, ``--spawn``, ``--viewer``), signing's and ``--quiet``.
 
 Each ``add_*`` registers its subcommand from light modules only (``sim.options``); the loop,
 the link, the simulator and rerun are imported when a command runs.
@@ -14,15 +15,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from sim.options import MANY_NAMES, NAMES
+from sim.options import MANY_NAMES, NAMES, RANDOM_LINE
 from sim.options import add_arguments as sim_arguments
 
+from .flags import FORMATTER, JSON_HELP, deprecated_alias, epilog
 from .output import (
     dump_json,
     print_advisory,
     print_encounter,
     print_eval,
-    print_replay,
     print_sitl,
 )
 from .synthesis import demo_figures
@@ -32,18 +33,33 @@ if TYPE_CHECKING:
 
 
 def _rerun_args(p: argparse.ArgumentParser, connect_flag: str = "--connect") -> None:
-    """rerun's usual choices (the examples' script_add_args): a file is always written."""
+    """rerun's choices in the one flag scheme (``cli.flags``): ``--save FILE.rrd``,
+    ``--spawn``, ``--viewer [URL]``; ``connect_flag``, the old spelling of ``--viewer`` on
+    this command, stays as a deprecated alias. A file is always written."""
     g = p.add_argument_group("rerun")
     g.add_argument("--save", metavar="FILE.rrd", help="write the recording here, not in logs/")
     g.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
     g.add_argument(
-        connect_flag,
+        "--viewer",
         dest="rerun_connect",
         nargs="?",
         const="",
         default=None,
         metavar="URL",
         help="stream to a running viewer (default URL if omitted)",
+    )
+    deprecated_alias(
+        g, connect_flag, "--viewer", dest="rerun_connect", nargs="?", const="", metavar="URL"
+    )
+
+
+def _quiet_arg(p: argparse.ArgumentParser) -> None:
+    """``--quiet``: no live console on stderr (the summary is still printed)."""
+    p.add_argument(
+        "--quiet",
+        "-q",
+        action="store_true",
+        help="no live console (vehicles, alerts, engage/release, link problems) on stderr",
     )
 
 
@@ -93,10 +109,22 @@ def check_output_path(path: str, flag: str) -> None:
 
 def add_demo(sub: argparse._SubParsersAction) -> None:
     """Register ``demo`` on the subparsers ``sub``."""
-    d = sub.add_parser("demo", help="a simulated encounter resolved over real MAVLink/UDP")
+    d = sub.add_parser(
+        "demo",
+        help="a simulated encounter resolved over real MAVLink/UDP",
+        description="A simulated pair (its own process) and the advisor, over real "
+        "MAVLink/UDP on loopback; the recording and the tlog (and the airframe file beside it) "
+        "under logs/ or where --save says. Events are printed on stderr as they happen.",
+        epilog=epilog(
+            "pairadvisor demo --fast",
+            "pairadvisor demo --scenario crossing_90 --spawn",
+            "pairadvisor demo --scenario random_7 --fast --save /tmp/r7.rrd --json",
+        ),
+        formatter_class=FORMATTER,
+    )
     d.add_argument("--scenario", default="head_on", help="scenario name (see --list)")
     d.add_argument("--fast", action="store_true", help="lockstep, faster than real time")
-    d.add_argument("--list", action="store_true", help="print the scenario names")
+    d.add_argument("--list", action="store_true", help="print the scenario names (and random_SEED)")
     d.add_argument("--faults", help='simulated faults, e.g. "loss=0.3,latency=0.3"')
     d.add_argument("--seed", type=int, default=0, help="seed of the faults")
     d.add_argument("--synthesis", action="store_true", help="the paper's figures instead")
@@ -110,7 +138,8 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="the ArduPilot checkout built for SITL (default: $PAIRADVISOR_SITL_DIR)",
     )
-    d.add_argument("--json", action="store_true")
+    d.add_argument("--json", action="store_true", help=JSON_HELP)
+    _quiet_arg(d)
     _signing_args(d)
     _rerun_args(d)
     d.set_defaults(func=cmd_demo)
@@ -118,52 +147,18 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
 
 def add_sim(sub: argparse._SubParsersAction) -> None:
     """Register ``sim`` (the options of ``python -m sim``) on the subparsers ``sub``."""
-    sm = sub.add_parser("sim", help="only the simulated pair (real time), for other tools")
+    sm = sub.add_parser(
+        "sim",
+        help="only the simulated pair (real time), for other tools",
+        epilog=epilog(
+            "pairadvisor sim --scenario head_on --mavlink udpout:127.0.0.1:14550 "
+            "--airframes-out pair.toml",
+            "pairadvisor sim --list",
+        ),
+        formatter_class=FORMATTER,
+    )
     sim_arguments(sm)
     sm.set_defaults(func=cmd_sim)
-
-
-def add_run(sub: argparse._SubParsersAction) -> None:
-    """Register ``run`` on the subparsers ``sub``."""
-    r = sub.add_parser("run", help="only the advisor, against anything that speaks MAVLink")
-    r.add_argument("--airframes", required=True, metavar="FILE.toml")
-    r.add_argument(
-        "--connect",
-        action="append",
-        required=True,
-        metavar="ENDPOINT",
-        help="e.g. udpin:127.0.0.1:14550 (twice: one endpoint per vehicle)",
-    )
-    r.add_argument(
-        "--gcs",
-        metavar="ENDPOINT",
-        help="also send the announcements (STATUSTEXT, COLLISION) to a ground station, "
-        "e.g. udpout:127.0.0.1:14551 (never commands)",
-    )
-    r.add_argument(
-        "--duration",
-        type=_duration,
-        help="seconds to run, finite and > 0 (default: until interrupted)",
-    )
-    r.add_argument("--fast", action="store_true", help="follow a lockstep simulator's clock")
-    r.add_argument("--json", action="store_true")
-    _signing_args(r)
-    _rerun_args(r, connect_flag="--rerun-connect")
-    r.set_defaults(func=cmd_run)
-
-
-def _duration(text: str) -> float:
-    """``run --duration S``: seconds from ``text``, finite and above zero (``nan`` never ended
-    a run and ``-1`` ended it at once, exit 0)."""
-    import math
-
-    try:
-        s = float(text)
-    except ValueError:
-        s = math.nan
-    if not (math.isfinite(s) and s > 0.0):
-        raise argparse.ArgumentTypeError(f"expected seconds, finite and > 0, got {text!r}")
-    return s
 
 
 def add_eval(sub: argparse._SubParsersAction) -> None:
@@ -178,38 +173,21 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
     e.set_defaults(func=cmd_eval)
 
 
-def add_replay(sub: argparse._SubParsersAction) -> None:
-    """Register ``replay`` on the subparsers ``sub``."""
-    rp = sub.add_parser("replay", help="rerun the advisor over a telemetry log (tlog)")
-    rp.add_argument("tlog", metavar="FLIGHT.tlog", nargs="+", help="one, or one per vehicle")
-    rp.add_argument("--airframes", metavar="FILE.toml", help="default: generic limits by type")
-    rp.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_replay_NAME.rrd")
-    rp.add_argument(
-        "--sysids", metavar="A,B", type=_sysid_pair, help="the pair (default: every pair)"
-    )
-    rp.add_argument("--json", action="store_true")
-    rp.set_defaults(func=cmd_replay)
-
-
-def _sysid_pair(text: str) -> tuple[int, int]:
-    """``--sysids A,B``: two MAVLink system ids (1..255) from ``text``."""
-    parts = text.split(",")
-    try:
-        ids = tuple(int(p) for p in parts)
-    except ValueError:
-        ids = ()
-    if len(ids) != 2 or not all(1 <= i <= 255 for i in ids):
-        raise argparse.ArgumentTypeError(f"expected two system ids A,B in 1..255, got {text!r}")
-    return ids
-
-
 def add_advise(sub: argparse._SubParsersAction) -> None:
     """Register ``advise`` on the subparsers ``sub``."""
-    a = sub.add_parser("advise", help="the physical advisory for a two-vehicle snapshot")
+    a = sub.add_parser(
+        "advise",
+        help="the physical advisory for a two-vehicle snapshot",
+        epilog=epilog(
+            "pairadvisor advise snapshot.json --airframes examples/airframes.toml",
+            "pairadvisor advise snap.json --airframes pair.toml --reference 2 --json",
+        ),
+        formatter_class=FORMATTER,
+    )
     a.add_argument("snapshot", metavar="SNAPSHOT.json", help="both vehicles' states (see README)")
     a.add_argument("--airframes", required=True, metavar="FILE.toml", help="airframe file")
     a.add_argument("--reference", type=int, help="system id taken as vehicle 1 (default: lower)")
-    a.add_argument("--json", action="store_true")
+    a.add_argument("--json", action="store_true", help=JSON_HELP)
     a.set_defaults(func=cmd_advise)
 
 
@@ -218,7 +196,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     ``--list``, or ``--synthesis``). Returns the exit status; raises ``AdvisorError`` when the
     run fails."""
     if args.list and not args.sitl:
-        out.write("\n".join((*NAMES, *MANY_NAMES)) + "\n")
+        out.write("\n".join((*NAMES, *MANY_NAMES, RANDOM_LINE)) + "\n")
         return 0
     if args.synthesis:
         return demo_figures(out, as_json=args.json)
@@ -231,7 +209,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     with stop_signals(), contextlib.redirect_stdout(sys.stderr):
         r = runs.simulate(
             args.scenario,
-            progress=None if args.json else sys.stderr,
+            progress=None if args.quiet else sys.stderr,
             fast=args.fast,
             faults=args.faults,
             seed=args.seed,
@@ -290,44 +268,6 @@ def cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
         raise AdvisorError(str(e)) from None
 
 
-def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
-    """``run`` (from the parsed ``args``, printing on ``out``): the advisor against one or two
-    MAVLink endpoints. Returns the exit status."""
-    from advisor import AdvisorError
-    from advisor.formats.airframe_file import load_config
-    from link.errors import EndpointError
-
-    from .. import runs
-
-    config = load_config(args.airframes)
-    if not 1 <= len(args.connect) <= max(2, len(config.vehicles)):
-        raise AdvisorError(
-            "give --connect once (every vehicle, e.g. through a router) or once per vehicle"
-        )
-    from ..loop import stop_signals
-
-    try:
-        # SIGTERM, SIGINT: the vehicles given back, the summary printed; stdout is the summary's
-        with stop_signals(), contextlib.redirect_stdout(sys.stderr):
-            r = runs.run_advisor(
-                config,
-                args.connect,
-                duration=args.duration,
-                fast=args.fast,
-                viewer=_viewer(args),
-                listen=sys.stderr,
-                gcs=args.gcs,
-                signing=_signing(args),
-            )
-    except EndpointError as e:
-        raise AdvisorError(str(e)) from None
-    if args.json:
-        dump_json(r.to_dict(), out)
-    else:
-        print_encounter(r, out)
-    return 0
-
-
 def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     """``eval`` (from the parsed ``args``, printing on ``out``): ``--n`` seeded random
     encounters. Returns the exit status."""
@@ -349,27 +289,6 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
         dump_json(r.to_dict(), out)
     else:
         print_eval(r, out)
-    return 0
-
-
-def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
-    """``replay`` (from the parsed ``args``, printing on ``out``): the advisor over a tlog,
-    written as a recording. Returns the exit status."""
-    from advisor.formats.airframe_file import load_config
-
-    from .. import runs
-    from ..replay import replay
-
-    config = load_config(args.airframes) if args.airframes else None
-    stem = Path(args.tlog[0]).stem
-    if args.out:
-        check_output_path(args.out, "--out")
-    rrd = Path(args.out) if args.out else runs.recording_paths(f"replay_{stem}")[0]
-    r = replay(args.tlog, config=config, out=rrd, progress=sys.stderr, sysids=args.sysids)
-    if args.json:
-        dump_json(r.to_dict(), out)
-    else:
-        print_replay(r, out)
     return 0
 
 

@@ -144,17 +144,28 @@ def print_advisory(adv: Advisory, out: TextIO) -> None:
         w(f"note        {adv.note}\n")
 
 
-def print_encounter(r: EncounterResult, out: TextIO) -> None:
+def print_encounter(r: EncounterResult, out: TextIO, t0: float | None = None) -> None:
     """``demo``'s and ``run``'s summary of the encounter ``r`` on ``out``: states, strategy,
-    misses (m), counts, cycle times."""
+    misses (m), counts, cycle times. ``t0``: the run's start on the advisor's clock (s), the
+    live console's origin, that ``run``'s times are counted from (a demo's already count from
+    its simulator's epoch). A run that received nothing says ``received   0`` and no strategy."""
     w = out.write
+    start = 0.0 if r.simulated or t0 is None else t0
+    received = r.link.get("received")
     w(f"scenario   {r.scenario if r.simulated else 'run'}\n")
-    w(f"states     {' -> '.join(r.states)}\n")
-    if r.strategy is None:
+    if not r.simulated:
+        w(f"received   {received} messages from the vehicles\n")
+    w(f"states     {' -> '.join(r.states) or 'none'}\n")
+    if r.strategy is None and received == 0:
+        w("strategy   none: nothing was received, so nothing was advised\n")
+    elif r.strategy is None:
         w("strategy   none: no resolution was needed\n")
     else:
         tb = " (tie-break: the shorter maneuver)" if r.tie_break else ""
-        w(f"strategy   {r.strategy}{tb}, engaged at t = {r.engage_time_s:.1f} s\n")
+        w(f"strategy   {r.strategy}{tb}, engaged at t = {r.engage_time_s - start:.1f} s")
+        if r.release_time_s is not None:
+            w(f", released at t = {r.release_time_s - start:.1f} s")
+        w("\n")
         w(f"miss       unresolved {r.unresolved_miss_m:.1f} m, ")
         w(f"predicted {r.predicted_miss_m:.1f} m")
         if r.simulated:

@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
-from .numbers import parse_number
+from .flags import FORMATTER, JSON_HELP, deprecated_alias, epilog
+from .numbers import angle, parse_number
 from .output import (
     dump_json,
     print_dispersal_curve,
@@ -26,14 +27,25 @@ from .output import (
 #: ``solve --tie-tol``'s default as its help shows it; a test checks it is
 #: ``advisor.DEFAULT_TIE_TOL``, the value used when the option is not given.
 TIE_TOL_SHOWN = "1e-09"
+#: ``--theta``'s help, wherever an angle is read.
+THETA_HELP = "relative heading: radians, or with a unit: 5pi/6, 150deg, 2.6rad"
 
 
 def add_solve(sub: argparse._SubParsersAction) -> None:
     """Register ``solve`` on the subparsers ``sub``."""
-    s = sub.add_parser("solve", help="optimal strategy for a non-dimensional state")
+    s = sub.add_parser(
+        "solve",
+        help="optimal strategy for a non-dimensional state",
+        epilog=epilog(
+            "pairadvisor solve --x -0.3 --y 1.1 --theta 150deg --omega 4",
+            "pairadvisor solve --batch states.csv --json > solutions.jsonl",
+            note="--json: " + JSON_HELP + " (with --batch: one JSON line per row).",
+        ),
+        formatter_class=FORMATTER,
+    )
     s.add_argument("--x", type=parse_number, help="vehicle 2 right of vehicle 1 (units of R1)")
     s.add_argument("--y", type=parse_number, help="vehicle 2 ahead of vehicle 1 (units of R1)")
-    s.add_argument("--theta", type=parse_number, help="relative heading, rad (e.g. 5pi/6)")
+    s.add_argument("--theta", type=angle("--theta"), help=THETA_HELP)
     s.add_argument("--omega", type=parse_number, help="turn-rate ratio w2max/w1max > 0")
     s.add_argument(
         "--tie-tol",
@@ -54,39 +66,63 @@ def add_solve(sub: argparse._SubParsersAction) -> None:
         help="CSV with columns x,y,theta,omega[,speed_ratio] ('-' = stdin)",
     )
     s.add_argument(
-        "--json", action="store_true", help="JSON output (one line per row with --batch)"
+        "--json", action="store_true", help=JSON_HELP + " (one line per row with --batch)"
     )
     s.set_defaults(func=cmd_solve)
 
 
 def add_dispersal(sub: argparse._SubParsersAction) -> None:
     """Register ``dispersal`` on the subparsers ``sub``."""
-    ds = sub.add_parser("dispersal", help="a dispersal curve, or one point of it")
+    ds = sub.add_parser(
+        "dispersal",
+        help="a dispersal curve, or one point of it",
+        epilog=epilog(
+            "pairadvisor dispersal --curve rr-ll --theta 5pi/6 --omega 4",
+            "pairadvisor dispersal --curve rr-ll --theta 150deg --omega 4 --miss 0.6 --json",
+        ),
+        formatter_class=FORMATTER,
+    )
     ds.add_argument(
         "--curve", required=True, help="rr-ll, rl-ll, rl-rr (lr-ll, lr-rr for theta > pi)"
     )
-    ds.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    ds.add_argument("--theta", type=angle("--theta"), required=True, help=THETA_HELP)
     ds.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
     ds.add_argument("--miss", type=parse_number, help="the point with this miss r_T")
     ds.add_argument("--points", type=int, default=200, help="points on the whole curve (200)")
     ds.add_argument("--miss-max", type=parse_number, help="largest r_T on rl-* curves")
-    ds.add_argument("--json", action="store_true")
+    ds.add_argument("--json", action="store_true", help=JSON_HELP)
     ds.set_defaults(func=cmd_dispersal)
 
 
 def add_triple(sub: argparse._SubParsersAction) -> None:
     """Register ``triple`` on the subparsers ``sub``."""
-    t = sub.add_parser("triple", help="the triple point")
-    t.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    t = sub.add_parser(
+        "triple",
+        help="the triple point",
+        epilog=epilog(
+            "pairadvisor triple --theta 5pi/6 --omega 4",
+            "pairadvisor triple --theta 150deg --omega 4 --json",
+        ),
+        formatter_class=FORMATTER,
+    )
+    t.add_argument("--theta", type=angle("--theta"), required=True, help=THETA_HELP)
     t.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
-    t.add_argument("--json", action="store_true")
+    t.add_argument("--json", action="store_true", help=JSON_HELP)
     t.set_defaults(func=cmd_triple)
 
 
 def add_diagram(sub: argparse._SubParsersAction) -> None:
     """Register ``diagram`` on the subparsers ``sub``."""
-    dg = sub.add_parser("diagram", help="the synthesis diagram for theta0, omega, as a recording")
-    dg.add_argument("--theta", type=parse_number, required=True, help="relative heading, rad")
+    dg = sub.add_parser(
+        "diagram",
+        help="the synthesis diagram for theta0, omega, as a recording",
+        epilog=epilog(
+            "pairadvisor diagram --theta 5pi/6 --omega 4",
+            "pairadvisor diagram --theta 120deg --omega 0.5 --n 201 --save diagram.rrd",
+        ),
+        formatter_class=FORMATTER,
+    )
+    dg.add_argument("--theta", type=angle("--theta"), required=True, help=THETA_HELP)
     dg.add_argument("--omega", type=parse_number, required=True, help="turn-rate ratio")
     dg.add_argument(
         "--speed-ratio",
@@ -97,8 +133,9 @@ def add_diagram(sub: argparse._SubParsersAction) -> None:
         "curves and triple point; otherwise regions with the slower vehicle's switch)",
     )
     dg.add_argument("--n", type=int, default=301, help="grid points per side (301)")
-    dg.add_argument("--out", metavar="FILE.rrd", help="default: logs/DATE_diagram.rrd")
-    dg.add_argument("--json", action="store_true")
+    dg.add_argument("--save", metavar="FILE.rrd", help="default: logs/DATE_diagram.rrd")
+    deprecated_alias(dg, "--out", "--save", dest="save", metavar="FILE.rrd")
+    dg.add_argument("--json", action="store_true", help=JSON_HELP)
     dg.set_defaults(func=cmd_diagram)
 
 
@@ -214,7 +251,7 @@ def cmd_diagram(args: argparse.Namespace, out: TextIO) -> int:
             f"--speed-ratio must be in [{SPEED_RATIO_MIN:g}, {SPEED_RATIO_MAX:g}] "
             f"(nu = V2/V1), got {nu:g}"
         )
-    rrd = Path(args.out) if args.out else runs.recording_paths("diagram")[0]
+    rrd = Path(args.save) if args.save else runs.recording_paths("diagram")[0]
     name = f"synthesis diagram theta={args.theta:g} omega={args.omega:g} nu={nu:g}"
     title = diagram_title(args.theta, args.omega, nu)
     rec = Recorder(rrd, recording_name=name, layout=diagram_blueprint(title))

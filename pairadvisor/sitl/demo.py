@@ -70,7 +70,7 @@ def _prepare(scen: SitlScenario, links: list[VehicleSetup], progress) -> dict:
 def _advisor(workdir: Path, airframes: Path, duration_s: float) -> subprocess.Popen:
     argv = [sys.executable, "-m", "pairadvisor", "run", "--airframes", str(airframes)]
     for i in range(2):
-        argv += ["--connect", f"tcp:127.0.0.1:{ports(i)[1]}"]
+        argv += ["--mavlink", f"tcp:127.0.0.1:{ports(i)[1]}"]
     argv += ["--duration", f"{duration_s:g}", "--json", "--save", str(workdir / "advisor.rrd")]
     return subprocess.Popen(
         argv,
