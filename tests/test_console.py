@@ -73,9 +73,15 @@ def test_run_against_sim_prints_each_event_once(tmp_path):
 
 
 def test_quiet_silences_the_console(tmp_path):
-    out, err = _run_against_sim(tmp_path, "head_on", "--quiet")
+    """``--quiet``: no console line, the summary as ever; and the run keeps the airframe file
+    it was given beside its tlog (``FILE.toml``, the same text)."""
+    rrd = tmp_path / "quiet.rrd"
+    out, err = _run_against_sim(tmp_path, "head_on", "--quiet", "--save", str(rrd))
     assert _console(err) == [], err
     assert "strategy   " in out and "engaged at t = " in out
+    assert rrd.with_suffix(".tlog").stat().st_size > 1000
+    kept = rrd.with_suffix(".toml").read_text(encoding="utf-8")
+    assert kept == (tmp_path / "head_on.toml").read_text(encoding="utf-8")
 
 
 def test_demo_console_and_summary_share_the_clock(tmp_path):

@@ -181,7 +181,7 @@ def cmd_replay(args: argparse.Namespace, out: TextIO) -> int:
     if airframes is None and beside.is_file():
         airframes = str(beside)
         sys.stderr.write(
-            f"replay: airframes from {beside} (the run's own; --airframes to override)\n"
+            f"replay: airframes from {beside} (the run's own; --airframes overrides)\n"
         )
     config = load_config(airframes) if airframes else None
     stem = Path(args.tlog[0]).stem
