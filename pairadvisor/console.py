@@ -105,13 +105,13 @@ class Console:
         if self.t0 is None and not self.from_first_receipt:
             self.t0 = now
         if link.counts.get("received", 0) == 0:
-            self._nothing(now)
-            return
-        if self.t0 is None:  # from the first receipt: the earliest one the link kept
-            first = [v.first_receipt_s for v in link.vehicles.values()]
-            self.t0 = min((f for f in first if math.isfinite(f)), default=now)
-        for sysid, v in sorted(link.vehicles.items()):
-            self._vehicle(now, sysid, v)
+            self._nothing(now)  # (frames rejected before they count are still said below)
+        else:
+            if self.t0 is None:  # from the first receipt: the earliest one the link kept
+                first = [v.first_receipt_s for v in link.vehicles.values()]
+                self.t0 = min((f for f in first if math.isfinite(f)), default=now)
+            for sysid, v in sorted(link.vehicles.items()):
+                self._vehicle(now, sysid, v)
         for text in link.events[self._events_seen :]:
             self.say(now, text)
         self._events_seen = len(link.events)
@@ -141,12 +141,24 @@ class Console:
     # --- what the link shows -----------------------------------------------------------
 
     def _nothing(self, now: float) -> None:
-        """Nothing received yet: said once after ``NOTHING_S`` wall seconds."""
+        """Nothing received yet: said once after ``NOTHING_S`` wall seconds (nothing at all,
+        or frames that were all dropped: rejected, spoofed, malformed, foreign)."""
         waited = self.wall() - self._started_wall
         if self._nothing_said or waited < NOTHING_S:
             return
         self._nothing_said = True
         where = ", ".join(self._listening()) or "the endpoints given"
+        counts = self.loop.link.counts
+        dropped = sum(counts.get(k, 0) for k in _COUNTERS) + sum(
+            (counts.get("rejected") or {}).values()
+        )
+        if dropped:  # frames came, none was taken: the link lines said why
+            self.say(
+                now,
+                f"nothing accepted on {where} for {NOTHING_S:.0f} s: "
+                f"{dropped} frames arrived, every one dropped (see the link lines)",
+            )
+            return
         self.say(
             now,
             f"nothing received on {where} for {NOTHING_S:.0f} s "

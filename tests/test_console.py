@@ -5,6 +5,7 @@ says so, and exits 3 with ``received 0`` in its summary."""
 from __future__ import annotations
 
 import collections
+import itertools
 import json
 import re
 import signal
@@ -140,3 +141,66 @@ def test_ctrl_c_without_duration_prints_the_summary(tmp_path):
     d = json.loads(out)
     assert d["stopped_by"] == "SIGINT" and d["link"]["received"] == 0
     assert run.returncode == 3
+
+
+def test_rejected_frames_are_said_at_most_once_per_5_s(tmp_path):
+    """``run --require-signing`` against a simulator that does not sign (real time, 8 s):
+    every frame rejected as unsigned (its HEARTBEATs, ~80); the console says so on a line at
+    most every 5 s (two or three lines, each counting the new ones), and that nothing was
+    accepted, not that nothing arrived. Exit 3: nothing was received."""
+    airframes = tmp_path / "c90.toml"
+    airframes.write_text(get("crossing_90").airframe_toml(), encoding="utf-8")
+    key = tmp_path / "k.key"
+    key.write_bytes(bytes(range(32)))
+    run = cli_process("run", "--airframes", str(airframes), "--mavlink", ANY_PORT,
+                      "--duration", "8", "--signing-key", str(key), "--require-signing",
+                      "--json", cwd=tmp_path)  # fmt: skip
+    sim = None
+    try:
+        port = listening_port(run)
+        sim = start_sim("crossing_90", f"udpout:127.0.0.1:{port}", fast=False, duration=12.0)
+        out, err = run.communicate(timeout=60)
+    finally:
+        for p in (run, sim):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(timeout=10)
+    assert run.returncode == 3, err
+    d = json.loads(out)
+    rejected = d["link"]["rejected"]["unsigned"]
+    assert rejected > 20, d["link"]  # its HEARTBEATs: no stream is asked of a vehicle unseen
+    lines = _console(err)
+    said = [(t, x) for t, x in lines if x.startswith("link: ") and "rejected (unsigned)" in x]
+    assert 1 <= len(said) <= 3, lines
+    assert all(b[0] - a[0] >= 5.0 - 0.11 for a, b in itertools.pairwise(said)), said
+    totals = [int(re.search(r"\((\d+) in all\)", x).group(1)) for _, x in said]
+    assert totals == sorted(totals) and totals[-1] <= rejected
+    nothing = [x for _, x in lines if x.startswith("nothing ")]
+    assert len(nothing) == 1 and nothing[0].startswith("nothing accepted on udpin:"), lines
+
+
+def test_a_silent_vehicle_is_said_once_and_its_return(tmp_path):
+    """Lockstep head_on with vehicle 1 silent for 6 s from t = 5 s (``1.dropout=5:6``): one
+    line when its data goes stale (at the onset, about 1 s old), one when it is fresh again;
+    nothing per cycle, nothing about vehicle 2."""
+    airframes = tmp_path / "head_on.toml"
+    airframes.write_text(get("head_on").airframe_toml(), encoding="utf-8")
+    run = cli_process("run", "--airframes", str(airframes), "--fast", "--mavlink", ANY_PORT,
+                      cwd=tmp_path)  # fmt: skip
+    sim = None
+    try:
+        port = listening_port(run)
+        sim = start_sim("head_on", f"udpout:127.0.0.1:{port}", faults="1.dropout=5:6")
+        _, err = run.communicate(timeout=120)
+        sim.communicate(timeout=60)
+    finally:
+        for p in (run, sim):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(timeout=10)
+    lines = _console(err)
+    stale = [(t, x) for t, x in lines if x.startswith("vehicle 1: ") and "(stale)" in x]
+    fresh = [(t, x) for t, x in lines if x == "vehicle 1: fresh data again"]
+    assert len(stale) == 1 and len(fresh) == 1, lines
+    assert 5.0 < stale[0][0] < 7.5 and 11.0 <= fresh[0][0] < 12.5, (stale, fresh)
+    assert not any(x.startswith("vehicle 2: ") and "(stale)" in x for _, x in lines), lines
