@@ -107,7 +107,9 @@ def test_disk_full_mid_run_drops_the_recording_and_advises_on(tmp_path):
     assert d["recording"] is None
     assert not [n for n in left if n.endswith((".rrd", ".part"))], left
     tlog = d["details"]["tlog"]
-    assert left == ([] if tlog is None else [tlog.split("/")[-1]])
+    # with the tlog, its airframe file beside it (issue 13; a few hundred bytes)
+    kept = [] if tlog is None else [tlog.split("/")[-1], tlog.split("/")[-1][:-5] + ".toml"]
+    assert left == sorted(kept)
 
 
 def test_failed_demo_leaves_no_files(tmp_path):

@@ -240,7 +240,7 @@ def test_a_wrong_key_is_rejected_and_no_advisory_is_built_on_it(tmp_path):
         for p in (run, sim):
             if p is not None and p.poll() is None:
                 p.kill()
-    assert run.returncode == 0, err
+    assert run.returncode == 3, err  # nothing accepted: received 0 (issue 13: exit 3)
     d = json.loads(out)
     d = d.get("details", d) | d
     rejected = d["link"]["rejected"]

@@ -209,7 +209,7 @@ def cmd_demo(args: argparse.Namespace, out: TextIO) -> int:
     with stop_signals(), contextlib.redirect_stdout(sys.stderr):
         r = runs.simulate(
             args.scenario,
-            progress=None if args.quiet else sys.stderr,
+            progress=None if args.json or args.quiet else sys.stderr,  # the console: text mode
             fast=args.fast,
             faults=args.faults,
             seed=args.seed,
