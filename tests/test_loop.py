@@ -239,7 +239,7 @@ def test_eval_runs_random_encounters():
 
 def test_demo_cli(tmp_path):
     p = cli("demo", "--list")
-    assert p.stdout.split() == [*NAMES, *MANY_NAMES]
+    assert p.stdout.splitlines()[:-1] == [*NAMES, *MANY_NAMES]  # then random_SEED's line
     p = cli(
         "demo",
         "--scenario",
