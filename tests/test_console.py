@@ -204,3 +204,19 @@ def test_a_silent_vehicle_is_said_once_and_its_return(tmp_path):
     assert len(stale) == 1 and len(fresh) == 1, lines
     assert 5.0 < stale[0][0] < 7.5 and 11.0 <= fresh[0][0] < 12.5, (stale, fresh)
     assert not any(x.startswith("vehicle 2: ") and "(stale)" in x for _, x in lines), lines
+
+
+def test_real_time_demo_console_counts_from_the_simulators_start():
+    """``demo --scenario tie_break`` in real time (engaged at once, released 2.7 s later): the
+    console's engage and release at the summary's times, which the simulator's epoch gives
+    (the console starts its clock at the first message, not at the advisor's start, a second
+    or so earlier while the simulator process starts)."""
+    p = cli("demo", "--scenario", "tie_break", timeout=120)
+    assert p.returncode == 0, p.stderr
+    lines = _console(p.stderr)
+    engage = [t for t, x in lines if x.startswith("ENGAGE LL: ")]
+    release = [t for t, x in lines if x.startswith("RELEASE 1-2: ")]
+    m = re.search(r"engaged at t = (\d+\.\d) s, released at t = (\d+\.\d) s", p.stdout)
+    assert m and len(engage) == 1 and len(release) == 1, (p.stdout, lines)
+    assert abs(engage[0] - float(m.group(1))) <= 0.15, (engage, m.group(0))
+    assert abs(release[0] - float(m.group(2))) <= 0.15, (release, m.group(0))
