@@ -225,6 +225,7 @@ def test_replay_without_airframes_and_without_ticks(tmp_path):
     from pairadvisor import runs
 
     res = runs.simulate("head_on", fast=False, duration=12.0, logs=tmp_path)
+    runs.airframes_beside(res.tlog).unlink()  # the run's own airframe file: not used here
     p = subprocess.run(
         [str(EXE), "replay", res.tlog, "--save", str(tmp_path / "r.rrd"), "--json"],
         capture_output=True,
