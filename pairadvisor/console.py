@@ -78,6 +78,7 @@ class Console:
         self._counts: dict[str, int] = {}  # each problem counter when last said
         self._said_at: dict[str, float] = {}  # when each problem kind was last said (s)
         self._stale: dict[int, bool] = {}  # vehicles said stale
+        self._silent: set[int] = set()  # vehicles said silent (nothing heard for SILENT_S)
         self._states: dict[tuple, str] = {}  # each pair's alerting state last said
 
     def attach(self, loop) -> None:
@@ -188,11 +189,14 @@ class Console:
             return
         age = now - st.time_s
         stale = age > limit
+        heard = now - v.last_receipt_s
         if stale and not self._stale.get(sysid):
-            heard = now - v.last_receipt_s
-            words = f"silent for {heard:.1f} s" if heard > SILENT_S else f"data {age:.1f} s old"
-            self.say(now, f"vehicle {sysid}: {words} (stale): no command from its data")
+            self.say(now, f"vehicle {sysid}: data {age:.1f} s old (stale): no command from it")
+        if stale and heard > SILENT_S and sysid not in self._silent:
+            self._silent.add(sysid)
+            self.say(now, f"vehicle {sysid}: silent for {heard:.1f} s")
         elif not stale and self._stale.get(sysid):
+            self._silent.discard(sysid)
             self.say(now, f"vehicle {sysid}: fresh data again")
         self._stale[sysid] = stale
 

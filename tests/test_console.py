@@ -181,8 +181,9 @@ def test_rejected_frames_are_said_at_most_once_per_5_s(tmp_path):
 
 def test_a_silent_vehicle_is_said_once_and_its_return(tmp_path):
     """Lockstep head_on with vehicle 1 silent for 6 s from t = 5 s (``1.dropout=5:6``): one
-    line when its data goes stale (at the onset, about 1 s old), one when it is fresh again;
-    nothing per cycle, nothing about vehicle 2."""
+    line when its data goes stale (at the onset, about 1 s old), one when nothing at all has
+    been heard for 3 s, one when it is fresh again; nothing per cycle, nothing about
+    vehicle 2."""
     airframes = tmp_path / "head_on.toml"
     airframes.write_text(get("head_on").airframe_toml(), encoding="utf-8")
     run = cli_process("run", "--airframes", str(airframes), "--fast", "--mavlink", ANY_PORT,
@@ -200,9 +201,11 @@ def test_a_silent_vehicle_is_said_once_and_its_return(tmp_path):
                 p.wait(timeout=10)
     lines = _console(err)
     stale = [(t, x) for t, x in lines if x.startswith("vehicle 1: ") and "(stale)" in x]
+    silent = [(t, x) for t, x in lines if x.startswith("vehicle 1: silent for ")]
     fresh = [(t, x) for t, x in lines if x == "vehicle 1: fresh data again"]
-    assert len(stale) == 1 and len(fresh) == 1, lines
+    assert len(stale) == 1 and len(silent) == 1 and len(fresh) == 1, lines
     assert 5.0 < stale[0][0] < 7.5 and 11.0 <= fresh[0][0] < 12.5, (stale, fresh)
+    assert 8.0 <= silent[0][0] < 8.5, silent  # nothing heard for 3 s: from t = 5 s
     assert not any(x.startswith("vehicle 2: ") and "(stale)" in x for _, x in lines), lines
 
 
