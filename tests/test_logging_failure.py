@@ -68,7 +68,7 @@ def test_run_save_under_a_regular_file_is_one_line_before_anything_runs(tmp_path
     (tmp_path / "f").write_text("")
     r = cli(
         "run",
-        *("--airframes", AIRFRAMES, "--connect", "udpin:127.0.0.1:0"),
+        *("--airframes", AIRFRAMES, "--mavlink", "udpin:127.0.0.1:0"),
         *("--duration", "0.5", "--json", "--save", "f/x.rrd"),
         cwd=tmp_path,
         timeout=30,
@@ -108,7 +108,9 @@ def test_disk_full_mid_run_drops_the_recording_and_advises_on(tmp_path):
     assert d["recording"] is None
     assert not [n for n in left if n.endswith((".rrd", ".part"))], left
     tlog = d["details"]["tlog"]
-    assert left == ([] if tlog is None else [tlog.split("/")[-1]])
+    # with the tlog, its airframe file beside it (issue 13; a few hundred bytes)
+    kept = [] if tlog is None else [tlog.split("/")[-1], tlog.split("/")[-1][:-5] + ".toml"]
+    assert left == sorted(kept)
 
 
 def test_failed_demo_leaves_no_files(tmp_path):

@@ -251,7 +251,7 @@ def test_eval_runs_random_encounters():
 
 def test_demo_cli(tmp_path):
     p = cli("demo", "--list")
-    assert p.stdout.split() == [*NAMES, *MANY_NAMES]
+    assert p.stdout.splitlines()[:-1] == [*NAMES, *MANY_NAMES]  # then random_SEED's line
     p = cli(
         "demo",
         "--scenario",
@@ -283,6 +283,6 @@ def test_demo_cli(tmp_path):
     bad = cli("demo", "--scenario", "nowhere", "--fast")
     assert bad.returncode != 0 and "unknown scenario" in bad.stderr
     bad = cli(
-        "run", "--airframes", str(ROOT / "examples/airframes.toml"), "--connect", "serial:/dev/null"
+        "run", "--airframes", str(ROOT / "examples/airframes.toml"), "--mavlink", "serial:/dev/null"
     )
     assert bad.returncode != 0 and len(bad.stderr.strip().splitlines()) == 1
