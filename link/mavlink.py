@@ -78,7 +78,8 @@ def parse_endpoint(text: str) -> Endpoint:
 def open_endpoint(text: str, source_system: int = 255, source_component: int = 0):
     """A connection for an endpoint string (MAVLink 2, robust parsing): pymavlink's, or for
     ``tcp:`` a ``link.tcp.TcpClient``, which connects in the background and reconnects (an
-    autopilot that is not up yet is no error).
+    autopilot that is not up yet is no error), or for ``mem:NAME`` one end of an in-process
+    pair of datagram queues (``link.memory``: no socket).
 
     :param text: the endpoint string (see ``parse_endpoint``).
     :param source_system: the system id this side sends as (1..255).
@@ -86,6 +87,10 @@ def open_endpoint(text: str, source_system: int = 255, source_component: int = 0
     :returns: a ``mavutil`` connection.
     :raises EndpointError: when the string is malformed or the socket cannot be opened.
     """
+    if text.startswith("mem:"):  # in-process, no socket (``link.memory``)
+        from .memory import connect
+
+        return connect(text[4:], source_system, source_component)
     ep = parse_endpoint(text)
     if ep.kind == "tcp":
         from .tcp import TcpClient  # it builds on this module

@@ -1,0 +1,57 @@
+"""The in-process path of ``eval`` (``link.memory``, ``sim.stepped``, ``pairadvisor.inprocess``):
+the same bytes, the same loop, the same simulator as over UDP, and so the same encounter."""
+
+from __future__ import annotations
+
+import pytest
+
+from link.errors import EndpointError
+from link.mavlink import mavlink, open_endpoint, receive
+from link.memory import connect
+from pairadvisor.inprocess import simulate_inprocess
+from pairadvisor.runs import RunError, simulate
+
+
+def test_memory_pair_carries_datagrams_as_udp_does():
+    a = open_endpoint("mem:t1", 1, 1)
+    b = open_endpoint("mem:t1", 250, 191)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    hb = mavlink.MAVLink_heartbeat_message(1, 3, 0, 0, 4, 3).pack(mav)
+    a.write(hb)
+    a.write(b"\xfd\x30garbage")  # a malformed datagram: counted once, cannot eat the next
+    a.write(hb)
+    msgs, bad = receive(b)
+    assert [m.get_type() for m in msgs] == ["HEARTBEAT", "HEARTBEAT"] and bad == 1
+    assert receive(b) == ([], 0)
+    with pytest.raises(EndpointError, match="both ends"):
+        connect("t1")
+    a.close()
+    b.close()
+    c = connect("t1")  # free again once both ends are closed
+    c.close()
+
+
+#: What a run reports that depends on the wall clock, not on the encounter: the cycle's cost,
+#: and the link's and the simulator's message counts (over UDP the simulator repeats an
+#: instant's telemetry after 1 s of waiting on the wall: lost stream answers, a loaded host).
+_WALL = {"cycle_ms_p50", "cycle_ms_p99", "link", "sim", "recording", "tlog"}
+
+
+@pytest.mark.parametrize(("seed", "faults"), [(11, None), (12, "loss=0.05,latency=0.2,2.no_turn")])
+def test_same_encounter_in_process_and_over_udp(seed, faults):
+    from dataclasses import asdict
+
+    a = asdict(simulate_inprocess(f"random_{seed}", seed=seed, faults=faults))
+    b = asdict(simulate(f"random_{seed}", fast=True, seed=seed, faults=faults, record=False))
+    assert a["engagements"] >= 1 and a["cycles"] > 800  # a real encounter, resolved
+    assert {k: v for k, v in a.items() if k not in _WALL} == {
+        k: v for k, v in b.items() if k not in _WALL
+    }
+    assert a["sim"]["faults"] == b["sim"]["faults"]  # the same seeded downlink
+
+
+def test_bad_scenario_and_faults_are_one_line_errors():
+    with pytest.raises(RunError, match="unknown scenario"):
+        simulate_inprocess("nowhere")
+    with pytest.raises(RunError, match="simulator failed"):
+        simulate_inprocess("random_1", faults="loss=2")
