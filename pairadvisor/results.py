@@ -97,19 +97,6 @@ _RUN = (
     "tlog",
 )
 
-#: What ``eval --json`` keeps of each encounter.
-_EVAL_ROW = (
-    "scenario",
-    "strategy",
-    "achieved_miss_m",
-    "ideal_miss_m",
-    "predicted_miss_m",
-    "switches",
-    "refusals",
-    "noncompliant",
-    "min_separation_m",
-)
-
 
 @dataclass(frozen=True)
 class EncounterResult:
@@ -219,10 +206,21 @@ class EvalResult:
     or None), how many ``engaged`` (of them ``one_sided``: one vehicle resolving alone, no
     ideal miss, outside ``achieved_over_optimal``), how many ended ``below_required`` (the
     achieved miss under ``required_miss_m``, m), the quantiles of ``achieved_over_optimal``,
-    the summed ``stale_commands`` and ``switches``, and every encounter in ``runs``;
+    the summed ``stale_commands`` and ``switches``, and each encounter's row in ``runs`` (up to
+    ``montecarlo.summary.RUNS_LISTED`` encounters, else empty);
     ``noncompliant`` the encounters where a partner was found not to comply, and for them the
     quantiles of the achieved miss over the best one-sided miss available when that was found
-    (``achieved_over_best_available``)."""
+    (``achieved_over_best_available``).
+
+    The safety figures (``pairadvisor.montecarlo.safety``): ``encounters`` (= n), whether each
+    seed's own faults were drawn (``model_faults``), the NMAC distances ``nmac_m`` and
+    ``nmac_vert_m``, the NMACs with the logic (``nmac``) and flying straight
+    (``nmac_unequipped``), their ``risk_ratio`` (None without an unequipped NMAC) and its
+    ``risk_ratio_ci95`` ([low, high]), the rate ``encounters_per_min`` over ``wall_s``; the
+    quantiles of the ``achieved_miss_m`` (the truth's, while the advisory held the pair),
+    ``unequipped_miss_m`` and ``min_separation_m`` (m); the encounters that alerted
+    (``alerts``) and engaged late (``late_engagements``: predicted below the required miss at
+    engagement); the ``worst`` encounters (closest), each with its replay command."""
 
     n: int
     faults: str | None
@@ -232,14 +230,34 @@ class EvalResult:
     achieved_over_optimal: RatioQuantiles
     stale_commands: int
     switches: int
-    runs: list[EncounterResult]
+    runs: list[dict]
     noncompliant: int = 0
     achieved_over_best_available: RatioQuantiles | None = None
     one_sided: int = 0
+    encounters: int = 0
+    model_faults: bool = False
+    nmac_m: float | None = None
+    nmac_vert_m: float | None = None
+    nmac: int = 0
+    nmac_unequipped: int = 0
+    risk_ratio: float | None = None
+    risk_ratio_ci95: list = field(default_factory=lambda: [None, None])
+    encounters_per_min: float | None = None
+    wall_s: float | None = None
+    achieved_miss_m: RatioQuantiles | None = None
+    unequipped_miss_m: RatioQuantiles | None = None
+    min_separation_m: RatioQuantiles | None = None
+    alerts: int = 0
+    late_engagements: int = 0
+    worst: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
-        """``eval --json``: the totals and seven keys of each encounter (``refusals`` the
-        last)."""
+        """``eval --json``: the totals, the safety figures, the worst encounters and each
+        encounter's row (``runs`` the last)."""
+
+        def q(x: RatioQuantiles | None):
+            return None if x is None else x.to_dict()
+
         return {
             "n": self.n,
             "faults": self.faults,
@@ -251,12 +269,24 @@ class EvalResult:
             "switches": self.switches,
             "one_sided": self.one_sided,
             "noncompliant": self.noncompliant,
-            "achieved_over_best_available": (
-                None
-                if self.achieved_over_best_available is None
-                else self.achieved_over_best_available.to_dict()
-            ),
-            "runs": [{k: getattr(r, k) for k in _EVAL_ROW} for r in self.runs],
+            "achieved_over_best_available": q(self.achieved_over_best_available),
+            "encounters": self.encounters,
+            "model_faults": self.model_faults,
+            "nmac_m": self.nmac_m,
+            "nmac_vert_m": self.nmac_vert_m,
+            "nmac": self.nmac,
+            "nmac_unequipped": self.nmac_unequipped,
+            "risk_ratio": self.risk_ratio,
+            "risk_ratio_ci95": self.risk_ratio_ci95,
+            "encounters_per_min": self.encounters_per_min,
+            "wall_s": self.wall_s,
+            "achieved_miss_m": q(self.achieved_miss_m),
+            "unequipped_miss_m": q(self.unequipped_miss_m),
+            "min_separation_m": q(self.min_separation_m),
+            "alerts": self.alerts,
+            "late_engagements": self.late_engagements,
+            "worst": self.worst,
+            "runs": self.runs,
         }
 
 

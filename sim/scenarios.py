@@ -27,8 +27,6 @@ import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from advisor.formats.airframe_file import default_config, default_file_text, parse_config
 from advisor.physical.airframes import Config
 from advisor.physical.geodesy import TangentPlane
@@ -346,30 +344,20 @@ def many_scenarios() -> dict[str, Scenario]:
 
 
 def random_scenario(seed: int) -> Scenario:
-    """A seeded random encounter: airframes, crossing angle, speeds, straight-line miss below
-    the required one, meeting 35-50 s after the start.
+    """A seeded random encounter, the encounter model's draw for ``seed``
+    (``sim.encounter_model``, which documents the distributions): airframes, crossing angle,
+    speeds, straight-line miss below the required one, meeting 35-50 s after the start.
 
     ``seed``: the seed of numpy's generator (the same seed, the same scenario); the scenario
-    is named ``random_SEED``. The first speed is 15.5-19 m/s, the second 0.5-1.5 times it
-    (clipped to 8-28 m/s: real mixed pairs, ν far from 1, inside the supported [0.25, 4]),
-    the crossing angle 60-300°, the straight-line miss within ±40 m."""
-    rng = np.random.default_rng(seed)
-    pairs = [
-        ("trainer", "surveyor"),
-        ("trainer", "trainer"),
-        ("surveyor", "surveyor"),
-        ("trainer", "quad"),
-        ("surveyor", "quad"),
-    ]
-    a, b = pairs[int(rng.integers(len(pairs)))]
-    va = float(rng.uniform(15.5, 19.0))
-    vb = float(np.clip(va * rng.uniform(0.5, 1.5), 8.0, 28.0))
-    angle = float(rng.uniform(60.0, 300.0))
-    t_meet = float(rng.uniform(35.0, 50.0))
-    miss = float(rng.uniform(-40.0, 40.0))
+    is named ``random_SEED``."""
+    from .encounter_model import draw
+
+    d = draw(seed)
     name = f"random_{seed}"
     desc = f"random encounter (seed {seed})"
-    return _meeting(name, desc, a, b, angle, va, vb, t_meet=t_meet, miss_m=miss)
+    return _meeting(
+        name, desc, d.a, d.b, d.crossing_deg, d.va, d.vb, t_meet=d.t_meet, miss_m=d.miss_m
+    )
 
 
 def get(name: str) -> Scenario:

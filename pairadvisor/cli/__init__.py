@@ -11,7 +11,8 @@ Building the parser imports nothing heavy (no numpy, numba, scipy, pymavlink or 
 command imports what it needs when it runs.
 
 - ``synthesis``: ``solve`` (and ``--batch``), ``dispersal``, ``triple``, ``diagram``;
-- ``flight``: ``demo``, ``sim``, ``run``, ``eval``, ``replay``, ``advise``;
+- ``flight``: ``demo``, ``sim``, ``run``, ``replay``, ``advise``;
+- ``evaluation``: ``eval`` (Monte-Carlo, ``pairadvisor.montecarlo``);
 - ``output``: JSON (NaN → null) and the text tables;
 - ``numbers``: ``parse_number`` (floats and multiples of pi).
 """
@@ -23,7 +24,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn, TextIO
 
-from . import flight, synthesis
+from . import evaluation, flight, synthesis
 
 EXIT_ERROR = 2
 
@@ -61,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     flight.add_demo(sub)
     flight.add_sim(sub)
     flight.add_run(sub)
-    flight.add_eval(sub)
+    evaluation.add_eval(sub)
     flight.add_replay(sub)
     synthesis.add_diagram(sub)
     synthesis.add_solve(sub)

@@ -1,6 +1,6 @@
 """The flight commands, in SI units (metres, seconds; degrees only in the text output):
 ``demo`` (a simulated encounter), ``sim``, ``run`` (the advisor against MAVLink endpoints),
-``eval`` (Monte-Carlo), ``replay`` (a telemetry log) and ``advise`` (one snapshot).
+``replay`` (a telemetry log) and ``advise`` (one snapshot).
 
 Each ``add_*`` registers its subcommand from light modules only (``sim.options``); the loop,
 the link, the simulator and rerun are imported when a command runs.
@@ -21,7 +21,6 @@ from .output import (
     dump_json,
     print_advisory,
     print_encounter,
-    print_eval,
     print_replay,
     print_sitl,
 )
@@ -164,18 +163,6 @@ def _duration(text: str) -> float:
     if not (math.isfinite(s) and s > 0.0):
         raise argparse.ArgumentTypeError(f"expected seconds, finite and > 0, got {text!r}")
     return s
-
-
-def add_eval(sub: argparse._SubParsersAction) -> None:
-    """Register ``eval`` on the subparsers ``sub``."""
-    e = sub.add_parser("eval", help="Monte-Carlo over random simulated encounters")
-    e.add_argument("--n", type=int, default=20, help="number of encounters")
-    e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
-    e.add_argument("--seed", type=int, default=0)
-    e.add_argument("--json", action="store_true")
-    _signing_args(e)
-    _rerun_args(e)
-    e.set_defaults(func=cmd_eval)
 
 
 def add_replay(sub: argparse._SubParsersAction) -> None:
@@ -325,30 +312,6 @@ def cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         dump_json(r.to_dict(), out)
     else:
         print_encounter(r, out)
-    return 0
-
-
-def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
-    """``eval`` (from the parsed ``args``, printing on ``out``): ``--n`` seeded random
-    encounters. Returns the exit status."""
-    from advisor import AdvisorError
-
-    from .. import evaluation
-
-    if args.n < 1:
-        raise AdvisorError("--n must be at least 1")
-    r = evaluation.evaluate(
-        args.n,
-        faults=args.faults,
-        seed=args.seed,
-        progress=sys.stderr,
-        viewer=_viewer(args),
-        signing=_signing(args),
-    )
-    if args.json:
-        dump_json(r.to_dict(), out)
-    else:
-        print_eval(r, out)
     return 0
 
 

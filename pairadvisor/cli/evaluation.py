@@ -1,0 +1,160 @@
+"""``pairadvisor eval``: Monte-Carlo over the encounter model (``pairadvisor.montecarlo``), in
+process by default, over UDP with ``--udp``, on Dask with ``--workers`` / ``--scheduler``.
+
+Registered from light modules only; the loop, the simulator and Dask are imported when it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import TextIO
+
+from .output import dump_json
+
+#: What ``eval --save/--spawn/--connect`` says (it writes no single recording).
+NO_RECORDING = (
+    "eval writes no recording; replay one encounter as a demo: "
+    "pairadvisor demo --scenario random_SEED --fast --seed SEED"
+)
+
+
+def _positive(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        k = 0
+    if k < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
+    return k
+
+
+def add_eval(sub: argparse._SubParsersAction) -> None:
+    """Register ``eval`` on the subparsers ``sub``."""
+    e = sub.add_parser(
+        "eval",
+        help="Monte-Carlo over random simulated encounters: risk ratio, misses",
+        description="Monte-Carlo over the encounter model (docs/encounter-model.md): each "
+        "random_SEED flown in lockstep, in this process (default) or over UDP (--udp).",
+    )
+    e.add_argument("--n", type=_positive, default=20, help="number of encounters")
+    e.add_argument("--seed", type=int, default=0, help="the first encounter's seed")
+    e.add_argument("--faults", help='simulated faults for every encounter, e.g. "loss=0.3"')
+    e.add_argument(
+        "--model-faults",
+        action="store_true",
+        help="also each encounter's own drawn telemetry faults and non-compliance",
+    )
+    e.add_argument(
+        "--udp", action="store_true", help="each encounter over UDP, the simulator a process"
+    )
+    e.add_argument(
+        "--workers",
+        type=_positive,
+        metavar="N",
+        help="a local Dask cluster of N worker processes (default from "
+        "2000 encounters on: one per CPU, if Dask is installed)",
+    )
+    e.add_argument(
+        "--scheduler", metavar="tcp://HOST:8786", help="an existing Dask cluster's scheduler"
+    )
+    e.add_argument("--batch", type=_positive, metavar="K", help="seeds per Dask task")
+    e.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object on stdout (the summary) instead of text; progress and "
+        "events go to stderr",
+    )
+    g = e.add_argument_group("MAVLink 2 signing")
+    g.add_argument("--signing-key", metavar="FILE", help="32-byte key: both sides sign")
+    g.add_argument("--require-signing", action="store_true", help="reject unsigned frames")
+    for flag in ("--save", "--connect", "--viewer"):  # gone: one line, exit 2 (cmd_eval)
+        e.add_argument(flag, dest=f"gone_{flag[2:]}", nargs="?", const="", help=argparse.SUPPRESS)
+    e.add_argument("--spawn", dest="gone_spawn", action="store_true", help=argparse.SUPPRESS)
+    e.set_defaults(func=cmd_eval)
+
+
+def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
+    """``eval`` (from the parsed ``args``, printing on ``out``). Returns the exit status."""
+    from advisor import AdvisorError
+
+    from ..montecarlo import evaluate
+    from ..montecarlo.evaluate import CLUSTER_FROM
+    from ..trust import Signing
+
+    for flag in ("save", "connect", "viewer", "spawn"):
+        if getattr(args, f"gone_{flag}") not in (None, False):
+            raise AdvisorError(f"--{flag}: {NO_RECORDING}")
+    workers = args.workers
+    if workers is None and args.scheduler is None and args.n >= CLUSTER_FROM:
+        try:
+            import dask.distributed  # noqa: F401
+
+            workers = os.cpu_count() or 1
+        except ImportError:
+            sys.stderr.write("eval: Dask not installed, running serially\n")
+    signing = None
+    if args.signing_key or args.require_signing:
+        signing = Signing(args.signing_key, args.require_signing)
+    r = evaluate(
+        args.n,
+        seed=args.seed,
+        faults=args.faults,
+        model_faults=args.model_faults,
+        udp=args.udp,
+        workers=workers,
+        scheduler=args.scheduler,
+        batch=args.batch,
+        signing=signing,
+        progress=sys.stderr,
+    )
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_eval(r, out)
+    return 0
+
+
+def _q(q, fmt: str = ".3f") -> str:
+    if q is None or q.p50 is None:
+        return "-"
+    return (
+        f"min {q.min:{fmt}}  p5 {q.p5:{fmt}}  median {q.p50:{fmt}}  p95 {q.p95:{fmt}}  "
+        f"max {q.max:{fmt}}"
+    )
+
+
+def print_eval(r, out: TextIO) -> None:
+    """``eval``'s table of ``r`` (an ``EvalResult``) on ``out``.
+
+    :param r: the summary.
+    :param out: where it goes.
+    """
+    w = out.write
+    alone = f", {r.one_sided} of them one-sided" if r.one_sided else ""
+    own = " + each encounter's own" if r.model_faults else ""
+    w(f"{r.n} random encounters ({r.engaged} engaged{alone}), faults: {r.faults or 'none'}{own}\n")
+    if r.risk_ratio is None:
+        w(f"risk ratio       - (no unequipped NMAC in {r.n})\n")
+    else:
+        lo, hi = r.risk_ratio_ci95
+        w(f"risk ratio       {r.risk_ratio:.4f}  (95 % CI {lo:.4f} - {hi:.4f})\n")
+    w(
+        f"NMAC (< {r.nmac_m:g} m)   with the logic {r.nmac}, unequipped {r.nmac_unequipped} "
+        f"of {r.n}\n"
+    )
+    w(f"achieved / optimal miss  {_q(r.achieved_over_optimal)}\n")
+    w(f"achieved miss (m)        {_q(r.achieved_miss_m, '.1f')}\n")
+    w(f"unequipped miss (m)      {_q(r.unequipped_miss_m, '.1f')}\n")
+    w(f"below the required {r.required_miss_m:g} m: {r.below_required}\n")
+    w(
+        f"alerts {r.alerts}, late engagements {r.late_engagements}, switches {r.switches}, "
+        f"stale commands {r.stale_commands}, non-compliant {r.noncompliant}\n"
+    )
+    if r.encounters_per_min:
+        w(f"{r.encounters_per_min:.1f} encounters per minute ({r.wall_s:.1f} s)\n")
+    if r.worst:
+        w("closest encounters:\n")
+        for x in r.worst[:5]:
+            w(f"  {x['min_separation_m']:7.1f} m  {x['replay']}\n")

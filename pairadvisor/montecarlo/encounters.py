@@ -1,0 +1,123 @@
+"""One encounter of the Monte-Carlo: flown, then reduced to a row (a small JSON-able dict)
+that is all the summary needs, so that 10⁵ of them fit in memory and travel cheaply from a
+Dask worker."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..results import EncounterResult
+from ..trust import Signing
+from .safety import NMAC_M
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How every encounter of a run is flown: ``faults`` (``sim.faults`` text, every
+    encounter, or None), ``model_faults`` (also each seed's own drawn faults,
+    ``sim.encounter_model.draw_faults``), ``udp`` (the simulator in its own process over UDP,
+    else in process), ``signing`` (both sides' key, ``pairadvisor.trust``, or None)."""
+
+    faults: str | None = None
+    model_faults: bool = False
+    udp: bool = False
+    signing: Signing | None = None
+
+
+def faults_of(seed: int, settings: Settings) -> str | None:
+    """The faults encounter ``seed`` is flown with under ``settings``.
+
+    :param seed: the encounter's seed.
+    :param settings: the run's settings.
+    """
+    from sim.encounter_model import combine_faults, draw_faults
+
+    own = draw_faults(seed) if settings.model_faults else None
+    return combine_faults(own, settings.faults)
+
+
+def fly(seed: int, settings: Settings) -> EncounterResult:
+    """Encounter ``random_SEED`` flown in lockstep, unrecorded, as ``settings`` say.
+
+    :param seed: the encounter's seed (its geometry and its faults' seed).
+    :param settings: the run's settings.
+    """
+    faults = faults_of(seed, settings)
+    if settings.udp:
+        from ..runs import simulate
+
+        return simulate(
+            f"random_{seed}",
+            fast=True,
+            faults=faults,
+            seed=seed,
+            record=False,
+            signing=settings.signing,
+        )
+    from ..inprocess import simulate_inprocess
+
+    return simulate_inprocess(f"random_{seed}", faults=faults, seed=seed, signing=settings.signing)
+
+
+def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
+    """What the summary keeps of encounter ``seed``: ``r`` and its unequipped straight flight
+    (``sim.encounter_model.straight_cpa``).
+
+    :param seed: the encounter's seed.
+    :param r: the flown encounter.
+    :param faults: the faults it was flown with.
+    """
+    from sim.encounter_model import straight_cpa
+    from sim.scenarios import random_scenario
+
+    sc = random_scenario(seed)
+    unequipped, t_cpa = straight_cpa(sc.starts, sc.duration_s)
+    best = r.noncompliant[0].get("best_available_m") if r.noncompliant else None
+    return {
+        "seed": seed,
+        "scenario": f"random_{seed}",
+        "faults": faults,
+        "strategy": r.strategy,
+        "engaged": bool(r.engagements),
+        "engagements": r.engagements,
+        "switches": r.switches,
+        "stale_commands": r.stale_commands,
+        "achieved_miss_m": r.achieved_miss_m,
+        "min_separation_m": r.min_separation_m,
+        "ideal_miss_m": r.ideal_miss_m,
+        "predicted_miss_m": r.predicted_miss_m,
+        "required_miss_m": r.required_miss_m,
+        "best_available_m": best,
+        "noncompliant": bool(r.noncompliant),
+        "refusals": sum(v.get("count", 0) for v in r.refusals.values()),
+        "alerted": any(s in ("traffic", "resolution") for s in r.states),
+        "unequipped_miss_m": unequipped,
+        "unequipped_cpa_s": t_cpa,
+        "late": bool(
+            r.engagements
+            and r.predicted_miss_m is not None
+            and r.predicted_miss_m < r.required_miss_m
+        ),
+        "nmac": r.min_separation_m < NMAC_M,
+        "nmac_unequipped": unequipped < NMAC_M,
+        "cycle_ms_p99": r.cycle_ms_p99 if math.isfinite(r.cycle_ms_p99 or math.nan) else None,
+    }
+
+
+def run_seed(seed: int, settings: Settings) -> dict:
+    """Encounter ``seed`` flown and reduced (``fly``, ``row``).
+
+    :param seed: the encounter's seed.
+    :param settings: the run's settings.
+    """
+    return row(seed, fly(seed, settings), faults_of(seed, settings))
+
+
+def run_batch(seeds: list[int], settings: Settings) -> list[dict]:
+    """The rows of ``seeds`` (a Dask task: one batch).
+
+    :param seeds: the encounters' seeds.
+    :param settings: the run's settings.
+    """
+    return [run_seed(s, settings) for s in seeds]

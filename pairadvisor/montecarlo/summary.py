@@ -1,0 +1,100 @@
+"""The rows of a Monte-Carlo merged into its ``EvalResult``: sorted by seed first, so the
+summary is the same whatever order (or worker) the encounters came from."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..results import EvalResult, RatioQuantiles
+from .safety import NMAC_M, NMAC_VERT_M, risk_ratio
+
+#: How many of the worst encounters the summary lists.
+WORST = 10
+#: Up to this many encounters, the summary lists each one (``runs``).
+RUNS_LISTED = 1000
+
+
+def _quantiles(values) -> RatioQuantiles:
+    """min, p5, p50, p95, max of ``values`` (Nones when empty)."""
+    a = np.asarray(values, dtype=float)
+    if a.size == 0:
+        return RatioQuantiles(None, None, None, None, None)
+    q = np.percentile(a, [0, 5, 50, 95, 100])
+    return RatioQuantiles(*(float(x) for x in q))
+
+
+def replay_command(r: dict) -> str:
+    """The command that flies encounter ``r`` again as a demo.
+
+    :param r: an encounter's row.
+    """
+    faults = f' --faults "{r["faults"]}"' if r["faults"] else ""
+    return f"pairadvisor demo --scenario random_{r['seed']} --fast --seed {r['seed']}{faults}"
+
+
+def summarize(
+    rows: list[dict], *, faults: str | None, wall_s: float, model_faults: bool = False
+) -> EvalResult:
+    """The summary of ``rows`` (``encounters.row``), flown with ``faults`` (the option's text)
+    and, if ``model_faults``, each seed's own, in ``wall_s`` seconds of wall time.
+
+    :param rows: one per encounter, any order.
+    :param faults: ``--faults`` as given, or None.
+    :param wall_s: the run's wall time, s (``encounters_per_min``).
+    :param model_faults: ``--model-faults`` was given.
+    """
+    rows = sorted(rows, key=lambda r: r["seed"])
+    n = len(rows)
+    coop = [r for r in rows if r["ideal_miss_m"]]
+    judged = [r for r in rows if r["noncompliant"] and r["best_available_m"]]
+    req = rows[0]["required_miss_m"] if rows else math.nan
+    ratio, ci = risk_ratio([r["nmac"] for r in rows], [r["nmac_unequipped"] for r in rows])
+    worst = sorted(rows, key=lambda r: (r["min_separation_m"], r["seed"]))[:WORST]
+    return EvalResult(
+        n=n,
+        faults=faults,
+        engaged=sum(1 for r in rows if r["engaged"]),
+        one_sided=sum(1 for r in rows if r["engaged"] and not r["ideal_miss_m"]),
+        below_required=sum(1 for r in rows if r["achieved_miss_m"] < req),
+        required_miss_m=req,
+        achieved_over_optimal=_quantiles([r["achieved_miss_m"] / r["ideal_miss_m"] for r in coop]),
+        stale_commands=sum(r["stale_commands"] for r in rows),
+        switches=sum(r["switches"] for r in rows),
+        runs=rows if n <= RUNS_LISTED else [],
+        noncompliant=len(judged),
+        achieved_over_best_available=_quantiles(
+            [r["achieved_miss_m"] / r["best_available_m"] for r in judged]
+        ),
+        encounters=n,
+        model_faults=model_faults,
+        nmac_m=NMAC_M,
+        nmac_vert_m=NMAC_VERT_M,
+        nmac=sum(1 for r in rows if r["nmac"]),
+        nmac_unequipped=sum(1 for r in rows if r["nmac_unequipped"]),
+        risk_ratio=ratio,
+        risk_ratio_ci95=ci,
+        encounters_per_min=n / wall_s * 60.0 if wall_s > 0 else None,
+        wall_s=wall_s,
+        achieved_miss_m=_quantiles([r["achieved_miss_m"] for r in rows]),
+        unequipped_miss_m=_quantiles([r["unequipped_miss_m"] for r in rows]),
+        min_separation_m=_quantiles([r["min_separation_m"] for r in rows]),
+        alerts=sum(1 for r in rows if r["alerted"]),
+        late_engagements=sum(1 for r in rows if r["late"]),
+        worst=[
+            {
+                k: r[k]
+                for k in (
+                    "seed",
+                    "min_separation_m",
+                    "unequipped_miss_m",
+                    "strategy",
+                    "faults",
+                    "nmac",
+                )
+            }
+            | {"replay": replay_command(r)}
+            for r in worst
+        ],
+    )
