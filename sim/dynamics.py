@@ -168,18 +168,51 @@ class VehicleModel:
     def _rk4(self, y: _State, s: float, h: float, control_rate: float | None) -> _State:
         """One classical RK4 step of length ``h`` (s) from ``s`` s into the physics step;
         ``control_rate`` is ċ when it is a constant of the piece (rate limit), None for the
-        lag (ċ from the state)."""
-        f = self._derivative
-        k1 = f(y, s, control_rate)
-        k2 = f(
-            tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)), s + 0.5 * h, control_rate
-        )
-        k3 = f(
-            tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)), s + 0.5 * h, control_rate
-        )
-        k4 = f(tuple(a + h * b for a, b in zip(y, k3, strict=True)), s + h, control_rate)
+        lag (ċ from the state). ``_derivative``'s stages written out, with the very same
+        floating-point operations in the same order (the same bits: a run repeats exactly),
+        for speed: the simulator steps each vehicle 500 times per simulated second."""
+        hh, h6 = 0.5 * h, h / 6.0
+        tau, target = self.spec.control_time_constant_s, self.target
+        lag = control_rate is None
+        if self.spec.is_fixed_wing:
+            n, e, c, u = y
+            v = self.speed_mps
+            cos, sin, tan = math.cos, math.sin, math.tan
+            r1 = (target - u) / tau if lag else control_rate
+            k1 = (v * cos(c), v * sin(c), G_MPS2 * tan(u) / v, r1)
+            c2, u2 = c + hh * k1[2], u + hh * k1[3]
+            r2 = (target - u2) / tau if lag else control_rate
+            k2 = (v * cos(c2), v * sin(c2), G_MPS2 * tan(u2) / v, r2)
+            c3, u3 = c + hh * k2[2], u + hh * k2[3]
+            r3 = (target - u3) / tau if lag else control_rate
+            k3 = (v * cos(c3), v * sin(c3), G_MPS2 * tan(u3) / v, r3)
+            c4, u4 = c + h * k3[2], u + h * k3[3]
+            r4 = (target - u4) / tau if lag else control_rate
+            k4 = (v * cos(c4), v * sin(c4), G_MPS2 * tan(u4) / v, r4)
+            return (
+                n + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                e + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+                c + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+                u + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            )
+        acc = self._accel
+        n, e, c, u, vn, ve = y  # a multirotor: yaw, yaw rate, velocity
+        r1 = (target - u) / tau if lag else control_rate
+        k1 = (vn, ve, u, r1, *acc(vn, ve, s))
+        y2 = (n + hh * k1[0], e + hh * k1[1], c + hh * k1[2], u + hh * k1[3])
+        y2 += (vn + hh * k1[4], ve + hh * k1[5])
+        r2 = (target - y2[3]) / tau if lag else control_rate
+        k2 = (y2[4], y2[5], y2[3], r2, *acc(y2[4], y2[5], s + hh))
+        y3 = (n + hh * k2[0], e + hh * k2[1], c + hh * k2[2], u + hh * k2[3])
+        y3 += (vn + hh * k2[4], ve + hh * k2[5])
+        r3 = (target - y3[3]) / tau if lag else control_rate
+        k3 = (y3[4], y3[5], y3[3], r3, *acc(y3[4], y3[5], s + hh))
+        y4 = (n + h * k3[0], e + h * k3[1], c + h * k3[2], u + h * k3[3])
+        y4 += (vn + h * k3[4], ve + h * k3[5])
+        r4 = (target - y4[3]) / tau if lag else control_rate
+        k4 = (y4[4], y4[5], y4[3], r4, *acc(y4[4], y4[5], s + h))
         return tuple(
-            a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
             for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)
         )
 

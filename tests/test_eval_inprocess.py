@@ -55,3 +55,39 @@ def test_bad_scenario_and_faults_are_one_line_errors():
         simulate_inprocess("nowhere")
     with pytest.raises(RunError, match="simulator failed"):
         simulate_inprocess("random_1", faults="loss=2")
+
+
+def _textbook_rk4(model, y, s, h, rate):
+    """Classical RK4 on ``model._derivative``, as the simulator integrated before its stages
+    were written out (the reference the fast one must match bit for bit)."""
+    f = model._derivative
+    k1 = f(y, s, rate)
+    k2 = f(tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)), s + 0.5 * h, rate)
+    k3 = f(tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)), s + 0.5 * h, rate)
+    k4 = f(tuple(a + h * b for a, b in zip(y, k3, strict=True)), s + h, rate)
+    return tuple(
+        a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+        for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)
+    )
+
+
+@pytest.mark.parametrize("name", ["head_on", "trainer_quad"])
+def test_the_simulators_written_out_rk4_is_the_textbook_one_bit_for_bit(name):
+    import numpy as np
+
+    from sim.scenarios import get
+
+    rng = np.random.default_rng(5)
+    for v in get(name).vehicles():
+        m = v.model
+        for _ in range(300):
+            m.target = float(rng.uniform(-0.6, 0.6))
+            if not m.spec.is_fixed_wing:
+                m.vel_target = tuple(rng.uniform(-15, 15, 2))
+                m.accel_ff = tuple(rng.uniform(-2, 2, 2))
+            n = 4 if m.spec.is_fixed_wing else 6
+            y = tuple(float(x) for x in rng.uniform(-1, 1, n) * [500, 500, 3, 0.5, 15, 15][:n])
+            lag = m.spec.control_rate_limit is None  # the lag, else a rate limit's rate
+            rate = None if lag else float(rng.choice([0.0, rng.uniform(-1, 1)]))
+            s, h = float(rng.uniform(0, 0.01)), float(rng.uniform(1e-4, 0.002))
+            assert m._rk4(y, s, h, rate) == _textbook_rk4(m, y, s, h, rate)

@@ -1,0 +1,87 @@
+"""Encounters per minute of ``eval`` on its paths, measured in the same run (issue 14).
+
+    .venv/bin/python benchmarks/bench_eval.py [--seeds 4] [--first 100] [--profile]
+
+For each of ``--seeds`` encounters ``random_SEED`` (from ``--first``), interleaved so a load
+on the shared machine falls on every path alike: in process (``pairadvisor.inprocess``, the
+new default), over UDP with the simulator in its own process unrecorded (``eval --udp``), and
+over UDP recorded as ``eval`` did before (a .rrd and a .tlog per encounter, under a temporary
+``PAIRADVISOR_LOGS``). Prints the median seconds per encounter of each path, encounters per
+minute, and the ratios to the in-process path; CPU seconds too (the UDP paths use two
+processes). ``--profile``: cProfile's top entries of one in-process encounter.
+Not a timed test: the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("PAIRADVISOR_LOGS", tempfile.mkdtemp(prefix="bench-eval-"))
+
+from pairadvisor.inprocess import simulate_inprocess  # noqa: E402
+from pairadvisor.runs import simulate  # noqa: E402
+
+
+def _children_cpu() -> float:
+    r = os.times()
+    return r.children_user + r.children_system
+
+
+def timed(fn) -> tuple[float, float, object]:
+    """(wall s, CPU s of this process and its children, result) of ``fn()``."""
+    w0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
+    out = fn()
+    return time.perf_counter() - w0, time.process_time() - c0 + _children_cpu() - k0, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--first", type=int, default=100)
+    ap.add_argument("--profile", action="store_true")
+    a = ap.parse_args()
+    paths = {
+        "in process": lambda s: simulate_inprocess(f"random_{s}", seed=s),
+        "UDP": lambda s: simulate(f"random_{s}", fast=True, seed=s, record=False),
+        "UDP recorded (old eval)": lambda s: simulate(f"random_{s}", fast=True, seed=s),
+    }
+    simulate_inprocess(f"random_{a.first}", seed=a.first)  # imports and numba caches warm
+    wall: dict[str, list[float]] = {k: [] for k in paths}
+    cpu: dict[str, list[float]] = {k: [] for k in paths}
+    for s in range(a.first, a.first + a.seeds):
+        misses = set()
+        for name, fn in paths.items():
+            w, c, r = timed(lambda fn=fn, s=s: fn(s))
+            wall[name].append(w)
+            cpu[name].append(c)
+            misses.add(round(r.achieved_miss_m, 6))
+        assert len(misses) == 1, f"random_{s}: the paths disagree: {misses}"
+    base = statistics.median(wall["in process"])
+    print(f"{a.seeds} encounters (random_{a.first}..), median per encounter:")
+    for name in paths:
+        m, c = statistics.median(wall[name]), statistics.median(cpu[name])
+        print(
+            f"  {name:<24} {m:6.2f} s wall ({c:5.2f} s CPU)  {60.0 / m:6.1f} enc/min  "
+            f"x{m / base:5.2f} of in process"
+        )
+    if a.profile:
+        pr = cProfile.Profile()
+        pr.enable()
+        simulate_inprocess(f"random_{a.first}", seed=a.first)
+        pr.disable()
+        st = pstats.Stats(pr)
+        st.sort_stats("cumulative").print_stats(25)
+
+
+if __name__ == "__main__":
+    main()
