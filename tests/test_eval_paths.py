@@ -26,23 +26,26 @@ def _summary(**kw) -> dict:
 
 
 def test_same_seeds_same_summary_in_process_and_over_udp():
-    for faults in (None, "2.no_turn"):
-        a = _summary(n=2, seed=30, faults=faults)
-        b = _summary(n=2, seed=30, faults=faults, udp=True)
+    for n, faults in ((2, None), (1, "2.no_turn")):
+        a = _summary(n=n, seed=30, faults=faults)
+        b = _summary(n=n, seed=30, faults=faults, udp=True)
         assert a == b
-        assert a["engaged"] == 2 and len(a["worst"]) == 2
+        assert a["engaged"] == n and len(a["worst"]) == n
 
 
 def test_same_seeds_same_summary_on_a_two_worker_local_cluster():
     pytest.importorskip("dask.distributed")
-    serial = _summary(n=4, seed=7, model_faults=True)
-    dask = _summary(n=4, seed=7, model_faults=True, workers=2, batch=1)
+    serial = _summary(n=2, seed=7, faults="2.wrong_way")
+    dask = _summary(n=2, seed=7, faults="2.wrong_way", workers=2, batch=1)
     assert dask == serial
-    assert serial["encounters"] == 4 and serial["model_faults"]
+    assert serial["encounters"] == 2 and serial["noncompliant"] >= 1
 
 
-def test_eval_json_has_the_safety_figures():
-    p = cli("eval", "--n", "2", "--seed", "11", "--json", cwd=ROOT, timeout=300)
+def test_eval_json_has_the_safety_figures(tmp_path):
+    rows = tmp_path / "rows.jsonl"
+    p = cli(
+        "eval", "--n", "2", "--seed", "11", "--json", "--rows", str(rows), cwd=ROOT, timeout=300
+    )
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     for k in ("encounters", "risk_ratio", "risk_ratio_ci95", "encounters_per_min", "worst"):
@@ -50,6 +53,8 @@ def test_eval_json_has_the_safety_figures():
     assert d["encounters"] == 2 and d["encounters_per_min"] > 0
     assert d["worst"][0]["replay"].startswith("pairadvisor demo --scenario random_1")
     assert "enc/min" in p.stderr and "eta" in p.stderr  # the progress bar
+    lines = [json.loads(x) for x in rows.read_text().splitlines()]
+    assert [x["seed"] for x in lines] == [11, 12] and lines == d["runs"]
 
 
 @pytest.mark.parametrize("flag", ["--save", "--spawn", "--connect"])

@@ -61,6 +61,11 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
     )
     e.add_argument("--batch", type=_positive, metavar="K", help="seeds per Dask task")
     e.add_argument(
+        "--rows",
+        metavar="FILE.jsonl",
+        help="write each encounter's row to FILE as it finishes (JSON lines)",
+    )
+    e.add_argument(
         "--json",
         action="store_true",
         help="print one JSON object on stdout (the summary) instead of text; progress and "
@@ -79,7 +84,6 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     """``eval`` (from the parsed ``args``, printing on ``out``). Returns the exit status."""
     from advisor import AdvisorError
 
-    from ..montecarlo import evaluate
     from ..montecarlo.evaluate import CLUSTER_FROM
     from ..trust import Signing
 
@@ -97,7 +101,30 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     signing = None
     if args.signing_key or args.require_signing:
         signing = Signing(args.signing_key, args.require_signing)
-    r = evaluate(
+    rows_out = None
+    if args.rows:
+        try:
+            rows_out = open(args.rows, "w", encoding="utf-8")  # noqa: SIM115 (closed below)
+        except OSError as e:
+            raise AdvisorError(f"--rows {args.rows}: {e.strerror or e}") from None
+    try:
+        r = _evaluate(args, workers, signing, rows_out)
+    finally:
+        if rows_out is not None:
+            rows_out.close()
+    if args.json:
+        dump_json(r.to_dict(), out)
+    else:
+        print_eval(r, out)
+    return 0
+
+
+def _evaluate(args: argparse.Namespace, workers, signing, rows_out):
+    """``evaluate`` as the parsed ``args`` say, on ``workers`` (or None), with ``signing``,
+    rows written to ``rows_out`` (or None)."""
+    from ..montecarlo import evaluate
+
+    return evaluate(
         args.n,
         seed=args.seed,
         faults=args.faults,
@@ -108,12 +135,8 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
         batch=args.batch,
         signing=signing,
         progress=sys.stderr,
+        rows_out=rows_out,
     )
-    if args.json:
-        dump_json(r.to_dict(), out)
-    else:
-        print_eval(r, out)
-    return 0
 
 
 def _q(q, fmt: str = ".3f") -> str:

@@ -32,7 +32,7 @@ def run_on_dask(
     workers: int | None,
     scheduler: str | None,
     batch: int | None = None,
-    on_batch: Callable[[int], None] | None = None,
+    on_batch: Callable[[list[dict]], None] | None = None,
 ) -> list[dict]:
     """The rows of ``seeds`` flown on Dask.
 
@@ -41,7 +41,7 @@ def run_on_dask(
     :param workers: worker processes of a local cluster (when ``scheduler`` is None).
     :param scheduler: an existing scheduler's address, or None.
     :param batch: seeds per task (None: about 8 tasks per worker, 1 to 50 seeds each).
-    :param on_batch: told how many encounters each finished task held (the progress bar).
+    :param on_batch: given each finished task's rows (the progress bar, a rows file).
     :raises AdvisorError: without Dask, or when the scheduler cannot be reached.
     """
     try:
@@ -76,7 +76,7 @@ def run_on_dask(
                 rows.extend(got)
                 fut.release()
                 if on_batch is not None:
-                    on_batch(len(got))
+                    on_batch(got)
             return rows
     finally:
         if cluster is not None:

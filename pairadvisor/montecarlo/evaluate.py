@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from typing import TextIO
 
@@ -27,6 +28,7 @@ def evaluate(
     batch: int | None = None,
     signing: Signing | None = None,
     progress: TextIO | None = None,
+    rows_out: TextIO | None = None,
 ) -> EvalResult:
     """Monte-Carlo over the ``n`` encounters ``random_SEED``, SEED from ``seed`` on.
 
@@ -40,22 +42,32 @@ def evaluate(
     :param batch: seeds per Dask task (None: chosen from ``n`` and the workers).
     :param signing: both sides' MAVLink 2 key (``pairadvisor.trust``), or None.
     :param progress: where the progress bar goes (stderr), or None.
+    :param rows_out: a text file each encounter's row is written to as it comes (JSON
+        lines, in the order they finish: a long run that is stopped keeps what it did).
     :returns: the summary.
     """
     settings = Settings(faults=faults, model_faults=model_faults, udp=udp, signing=signing)
     seeds = list(range(seed, seed + n))
     bar = Progress(progress, n)
     t0 = time.monotonic()
+
+    def done(got: list[dict]) -> None:
+        if rows_out is not None:
+            for r in got:
+                rows_out.write(json.dumps(r) + "\n")
+            rows_out.flush()
+        bar.add(len(got))
+
     if workers is None and scheduler is None:
         rows = []
         for s in seeds:
             rows.append(run_seed(s, settings))
-            bar.add()
+            done(rows[-1:])
     else:
         from .cluster import run_on_dask
 
         rows = run_on_dask(
-            seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=bar.add
+            seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=done
         )
     bar.close()
     return summarize(rows, faults=faults, wall_s=time.monotonic() - t0, model_faults=model_faults)

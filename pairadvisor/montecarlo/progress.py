@@ -8,7 +8,8 @@ from typing import TextIO
 
 class Progress:
     """A one-line bar on ``out`` for ``total`` encounters, redrawn at most every
-    ``every_s`` seconds (and at the end).
+    ``every_s`` seconds (and at the end); on a file, not a terminal (a log of a long run), a
+    line every 30 s at most.
 
     :param out: where it is drawn (stderr), or None for none.
     :param total: how many encounters.
@@ -17,6 +18,9 @@ class Progress:
 
     def __init__(self, out: TextIO | None, total: int, every_s: float = 0.2):
         self.out, self.total, self.every_s = out, total, every_s
+        self.tty = out is not None and getattr(out, "isatty", lambda: False)()
+        if out is not None and not self.tty:
+            self.every_s = max(every_s, 30.0)
         self.done = 0
         self.t0 = time.monotonic()
         self._drawn = -1.0
@@ -36,14 +40,16 @@ class Progress:
         eta = el / self.done * (self.total - self.done) if self.done else 0.0
         w = 30
         bar = "#" * (w * self.done // self.total) + "." * (w - w * self.done // self.total)
+        start, end = ("\r", "") if self.tty else ("", "\n")
         self.out.write(
-            f"\reval [{bar}] {self.done}/{self.total}  {rate:7.1f} enc/min  eta {_hms(eta)}"
+            f"{start}eval [{bar}] {self.done}/{self.total}  {rate:7.1f} enc/min  "
+            f"eta {_hms(eta)}{end}"
         )
         self.out.flush()
 
     def close(self) -> None:
         """End the bar's line."""
-        if self.out is not None:
+        if self.out is not None and self.tty:
             self.out.write("\n")
             self.out.flush()
 
