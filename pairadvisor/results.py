@@ -220,7 +220,8 @@ class EvalResult:
     quantiles of the ``achieved_miss_m`` (the truth's, while the advisory held the pair),
     ``unequipped_miss_m`` and ``min_separation_m`` (m); the encounters that alerted
     (``alerts``) and engaged late (``late_engagements``: predicted below the required miss at
-    engagement); the ``worst`` encounters (closest), each with its replay command."""
+    engagement); the ``worst`` encounters (closest), each with its replay command; every
+    encounter's row in ``rows`` (for ``--plot``; not printed)."""
 
     n: int
     faults: str | None
@@ -250,6 +251,7 @@ class EvalResult:
     alerts: int = 0
     late_engagements: int = 0
     worst: list[dict] = field(default_factory=list)
+    rows: list[dict] = field(default_factory=list, repr=False)  # every row, not in the JSON
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals, the safety figures, the worst encounters and each

@@ -43,9 +43,9 @@ def test_same_seeds_same_summary_on_a_two_worker_local_cluster():
 
 def test_eval_json_has_the_safety_figures(tmp_path):
     rows = tmp_path / "rows.jsonl"
-    p = cli(
-        "eval", "--n", "2", "--seed", "11", "--json", "--rows", str(rows), cwd=ROOT, timeout=300
-    )
+    png = tmp_path / "eval.png"
+    args = ["--json", "--rows", str(rows), "--plot", str(png)]
+    p = cli("eval", "--n", "2", "--seed", "11", *args, cwd=ROOT, timeout=300)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     for k in ("encounters", "risk_ratio", "risk_ratio_ci95", "encounters_per_min", "worst"):
@@ -55,6 +55,7 @@ def test_eval_json_has_the_safety_figures(tmp_path):
     assert "enc/min" in p.stderr and "eta" in p.stderr  # the progress bar
     lines = [json.loads(x) for x in rows.read_text().splitlines()]
     assert [x["seed"] for x in lines] == [11, 12] and lines == d["runs"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
 
 
 @pytest.mark.parametrize("flag", ["--save", "--spawn", "--connect"])

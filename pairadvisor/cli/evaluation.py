@@ -71,6 +71,11 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         help="print one JSON object on stdout (the summary) instead of text; progress and "
         "events go to stderr",
     )
+    e.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw the miss distributions and where failures sit (needs matplotlib)",
+    )
     g = e.add_argument_group("MAVLink 2 signing")
     g.add_argument("--signing-key", metavar="FILE", help="32-byte key: both sides sign")
     g.add_argument("--require-signing", action="store_true", help="reject unsigned frames")
@@ -112,6 +117,10 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     finally:
         if rows_out is not None:
             rows_out.close()
+    if args.plot:
+        from ..montecarlo.plots import plot
+
+        plot(r.rows, args.plot)
     if args.json:
         dump_json(r.to_dict(), out)
     else:

@@ -63,6 +63,7 @@ def summarize(
         stale_commands=sum(r["stale_commands"] for r in rows),
         switches=sum(r["switches"] for r in rows),
         runs=rows if n <= RUNS_LISTED else [],
+        rows=rows,
         noncompliant=len(judged),
         achieved_over_best_available=_quantiles(
             [r["achieved_miss_m"] / r["best_available_m"] for r in judged]
