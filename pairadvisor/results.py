@@ -221,7 +221,8 @@ class EvalResult:
     ``unequipped_miss_m`` and ``min_separation_m`` (m); the encounters that alerted
     (``alerts``) and engaged late (``late_engagements``: predicted below the required miss at
     engagement); the ``worst`` encounters (closest), each with its replay command; every
-    encounter's row in ``rows`` (for ``--plot``; not printed)."""
+    encounter's row in ``rows`` (for ``--plot``; not printed); the encounters that could not be
+    flown (``failed``: seed and error), outside every figure."""
 
     n: int
     faults: str | None
@@ -252,6 +253,7 @@ class EvalResult:
     late_engagements: int = 0
     worst: list[dict] = field(default_factory=list)
     rows: list[dict] = field(default_factory=list, repr=False)  # every row, not in the JSON
+    failed: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals, the safety figures, the worst encounters and each
@@ -288,6 +290,7 @@ class EvalResult:
             "alerts": self.alerts,
             "late_engagements": self.late_engagements,
             "worst": self.worst,
+            "failed": self.failed,
             "runs": self.runs,
         }
 

@@ -80,3 +80,9 @@ def test_workers_without_dask_is_one_line():
         "pairadvisor: error: eval --workers/--scheduler needs Dask: "
         "pip install 'pairadvisor[cluster]'"
     )
+
+
+def test_bad_faults_are_one_line_before_any_encounter():
+    p = cli("eval", "--n", "3", "--faults", "loss=2", cwd=ROOT, timeout=60)
+    assert p.returncode == 2 and "eval [" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "loss" in p.stderr

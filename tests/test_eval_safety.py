@@ -74,3 +74,14 @@ def test_the_model_keeps_each_seeds_encounter_and_draws_faults_apart():
     no_turn = sum("2.no_turn" in (f or "") for f in drawn)
     assert 0.35 * 400 < none < 0.5 * 400  # 1/2 × 0.85 comply, no telemetry faults
     assert 0.03 * 400 < no_turn < 0.12 * 400  # 7 %
+
+
+def test_an_encounter_that_cannot_be_flown_is_named_not_the_end_of_the_run():
+    from pairadvisor.montecarlo.encounters import Settings, run_seed
+    from pairadvisor.montecarlo.summary import summarize
+
+    bad = run_seed(3, Settings(faults="loss=2"))  # the simulator refuses: a RunError
+    assert bad["seed"] == 3 and "simulator failed" in bad["error"]
+    s = summarize([bad], faults="loss=2", wall_s=1.0)
+    assert s.n == 0 and s.failed == [{"seed": 3, "error": bad["error"]}]
+    assert s.risk_ratio is None

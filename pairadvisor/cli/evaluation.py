@@ -184,6 +184,9 @@ def print_eval(r, out: TextIO) -> None:
         f"alerts {r.alerts}, late engagements {r.late_engagements}, switches {r.switches}, "
         f"stale commands {r.stale_commands}, non-compliant {r.noncompliant}\n"
     )
+    if r.failed:
+        seeds = ", ".join(str(x["seed"]) for x in r.failed[:10])
+        w(f"could not be flown: {len(r.failed)} (seeds {seeds}); first: {r.failed[0]['error']}\n")
     if r.encounters_per_min:
         w(f"{r.encounters_per_min:.1f} encounters per minute ({r.wall_s:.1f} s)\n")
     if r.worst:

@@ -106,12 +106,20 @@ def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
 
 
 def run_seed(seed: int, settings: Settings) -> dict:
-    """Encounter ``seed`` flown and reduced (``fly``, ``row``).
+    """Encounter ``seed`` flown and reduced (``fly``, ``row``); one that could not be flown
+    (``RunError``: a simulator that failed) is a row ``{"seed", "error"}``, so that one bad
+    encounter of 10⁵ is counted and named, not the end of the run.
 
     :param seed: the encounter's seed.
     :param settings: the run's settings.
     """
-    return row(seed, fly(seed, settings), faults_of(seed, settings))
+    from ..runs import RunError
+
+    faults = faults_of(seed, settings)
+    try:
+        return row(seed, fly(seed, settings), faults)
+    except RunError as e:
+        return {"seed": seed, "faults": faults, "error": str(e)}
 
 
 def run_batch(seeds: list[int], settings: Settings) -> list[dict]:

@@ -45,7 +45,12 @@ def evaluate(
     :param rows_out: a text file each encounter's row is written to as it comes (JSON
         lines, in the order they finish: a long run that is stopped keeps what it did).
     :returns: the summary.
+    :raises FaultSpecError: for ``faults`` the simulator cannot parse (an ``AdvisorError``).
     """
+    from sim.faults import parse_faults
+
+    if faults:
+        parse_faults(faults, [1, 2])  # bad --faults: one line (FaultSpecError), before any run
     settings = Settings(faults=faults, model_faults=model_faults, udp=udp, signing=signing)
     seeds = list(range(seed, seed + n))
     bar = Progress(progress, n)

@@ -40,12 +40,15 @@ def summarize(
     """The summary of ``rows`` (``encounters.row``), flown with ``faults`` (the option's text)
     and, if ``model_faults``, each seed's own, in ``wall_s`` seconds of wall time.
 
-    :param rows: one per encounter, any order.
+    :param rows: one per encounter, any order (those with an ``error`` are left out of the
+        figures and listed in ``failed``).
     :param faults: ``--faults`` as given, or None.
     :param wall_s: the run's wall time, s (``encounters_per_min``).
     :param model_faults: ``--model-faults`` was given.
     """
     rows = sorted(rows, key=lambda r: r["seed"])
+    failed = [{"seed": r["seed"], "error": r["error"]} for r in rows if "error" in r]
+    rows = [r for r in rows if "error" not in r]
     n = len(rows)
     coop = [r for r in rows if r["ideal_miss_m"]]
     judged = [r for r in rows if r["noncompliant"] and r["best_available_m"]]
@@ -64,6 +67,7 @@ def summarize(
         switches=sum(r["switches"] for r in rows),
         runs=rows if n <= RUNS_LISTED else [],
         rows=rows,
+        failed=failed,
         noncompliant=len(judged),
         achieved_over_best_available=_quantiles(
             [r["achieved_miss_m"] / r["best_available_m"] for r in judged]
