@@ -89,7 +89,7 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     """``eval`` (from the parsed ``args``, printing on ``out``). Returns the exit status."""
     from advisor import AdvisorError
 
-    from ..montecarlo.evaluate import CLUSTER_FROM
+    from ..montecarlo.runner import CLUSTER_FROM
     from ..trust import Signing
 
     for flag in ("save", "connect", "viewer", "spawn"):

@@ -103,3 +103,39 @@ def summarize(
             for r in worst
         ],
     )
+
+
+def main(argv: list[str]) -> int:
+    """``python -m pairadvisor.montecarlo.summary ROWS.jsonl [--json]``: the summary of the rows
+    an ``eval --rows`` wrote (a run still going, or stopped, included); the exit status.
+
+    :param argv: the rows file, and ``--json`` for the JSON summary instead of the table.
+    """
+    import contextlib
+    import json
+    import sys
+    from pathlib import Path
+
+    from ..cli.evaluation import print_eval
+    from ..cli.output import dump_json
+
+    files = [a for a in argv if a != "--json"]
+    if len(files) != 1:
+        sys.stderr.write("usage: python -m pairadvisor.montecarlo.summary ROWS.jsonl [--json]\n")
+        return 2
+    rows = []
+    for line in Path(files[0]).read_text().splitlines():
+        with contextlib.suppress(json.JSONDecodeError):  # a line being written
+            rows.append(json.loads(line))
+    r = summarize(rows, faults=None, wall_s=0.0)
+    if "--json" in argv:
+        dump_json(r.to_dict(), sys.stdout)
+    else:
+        print_eval(r, sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main(sys.argv[1:]))

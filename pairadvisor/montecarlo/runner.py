@@ -1,4 +1,4 @@
-"""``evaluate``: the seeds flown (serially here, or on Dask) and summarized."""
+"""``evaluate`` (the run): the seeds flown (serially here, or on Dask) and summarized."""
 
 from __future__ import annotations
 
