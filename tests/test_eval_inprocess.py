@@ -34,7 +34,7 @@ def test_memory_pair_carries_datagrams_as_udp_does():
 #: What a run reports that depends on the wall clock, not on the encounter: the cycle's cost,
 #: and the link's and the simulator's message counts (over UDP the simulator repeats an
 #: instant's telemetry after 1 s of waiting on the wall: lost stream answers, a loaded host).
-_WALL = {"cycle_ms_p50", "cycle_ms_p99", "link", "sim", "recording", "tlog"}
+_WALL = {"cycle_ms_p50", "cycle_ms_p99", "cycle_ms_by_state", "link", "sim", "recording", "tlog"}
 
 
 @pytest.mark.parametrize(("seed", "faults"), [(11, None), (12, "loss=0.05,latency=0.2,2.no_turn")])
