@@ -11,7 +11,8 @@ Building the parser imports nothing heavy (no numpy, numba, scipy, pymavlink or 
 command imports what it needs when it runs.
 
 - ``synthesis``: ``solve`` (and ``--batch``), ``dispersal``, ``triple``, ``diagram``;
-- ``flight``: ``demo``, ``sim``, ``eval``, ``advise`` (and the shared rerun and signing options);
+- ``flight``: ``demo``, ``sim``, ``advise`` (and the shared rerun and signing options);
+- ``evaluation``: ``eval`` (Monte-Carlo, ``pairadvisor.montecarlo``);
 - ``live``: ``run`` (with its live console, ``pairadvisor.console``) and ``replay``;
 - ``flags``: the one flag scheme and its deprecated old spellings;
 - ``output``: JSON (NaN → null) and the text tables;
@@ -26,7 +27,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn, TextIO
 
-from . import flight, live, synthesis
+from . import evaluation, flight, live, synthesis
 
 EXIT_ERROR = 2
 
@@ -78,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     flight.add_demo(sub)
     flight.add_sim(sub)
     live.add_run(sub)
-    flight.add_eval(sub)
+    evaluation.add_eval(sub)
     live.add_replay(sub)
     synthesis.add_diagram(sub)
     synthesis.add_solve(sub)

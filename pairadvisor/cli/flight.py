@@ -1,5 +1,5 @@
 """The flight commands, in SI units (metres, seconds; degrees only in the text output):
-``demo`` (a simulated encounter), ``sim``, ``eval`` (Monte-Carlo) and ``advise`` (one
+``demo`` (a simulated encounter), ``sim`` and ``advise`` (one
 snapshot), and the options ``run`` and ``replay`` (``cli.live``) share with them: rerun's
 (``--save``, ``--spawn``, ``--viewer``), signing's and ``--quiet``.
 
@@ -23,7 +23,6 @@ from .output import (
     dump_json,
     print_advisory,
     print_encounter,
-    print_eval,
     print_sitl,
 )
 from .synthesis import demo_figures
@@ -161,18 +160,6 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     sm.set_defaults(func=cmd_sim)
 
 
-def add_eval(sub: argparse._SubParsersAction) -> None:
-    """Register ``eval`` on the subparsers ``sub``."""
-    e = sub.add_parser("eval", help="Monte-Carlo over random simulated encounters")
-    e.add_argument("--n", type=int, default=20, help="number of encounters")
-    e.add_argument("--faults", help='simulated faults for every run, e.g. "loss=0.3"')
-    e.add_argument("--seed", type=int, default=0)
-    e.add_argument("--json", action="store_true")
-    _signing_args(e)
-    _rerun_args(e)
-    e.set_defaults(func=cmd_eval)
-
-
 def add_advise(sub: argparse._SubParsersAction) -> None:
     """Register ``advise`` on the subparsers ``sub``."""
     a = sub.add_parser(
@@ -266,30 +253,6 @@ def cmd_sim(args: argparse.Namespace, out: TextIO) -> int:
         return main(args, out)
     except SimError as e:
         raise AdvisorError(str(e)) from None
-
-
-def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
-    """``eval`` (from the parsed ``args``, printing on ``out``): ``--n`` seeded random
-    encounters. Returns the exit status."""
-    from advisor import AdvisorError
-
-    from .. import evaluation
-
-    if args.n < 1:
-        raise AdvisorError("--n must be at least 1")
-    r = evaluation.evaluate(
-        args.n,
-        faults=args.faults,
-        seed=args.seed,
-        progress=sys.stderr,
-        viewer=_viewer(args),
-        signing=_signing(args),
-    )
-    if args.json:
-        dump_json(r.to_dict(), out)
-    else:
-        print_eval(r, out)
-    return 0
 
 
 def cmd_advise(args: argparse.Namespace, out: TextIO) -> int:
