@@ -28,12 +28,13 @@ def _track(cfg, rate: float, t: float):
     return dataclasses.replace(tr, turn_rate=rate)
 
 
-def _run(cfg, flown, conduct=None, t_end=2.0, dt=0.1):
-    """Feed the monitor 10 Hz tracks whose turn rate is ``flown(t, predicted)``; the verdict."""
+def _run(cfg, flown, conduct=None, t_end=2.0, dt=0.1, rate0=0.0):
+    """Feed the monitor 10 Hz tracks whose turn rate is ``flown(t, predicted)``, told at t = 0
+    to turn right from the turn rate ``rate0`` (rad/s); the verdict."""
     mon = ComplianceMonitor(latency_s=0.3)
-    start = _track(cfg, 0.0, 0.0)
+    start = _track(cfg, rate0, 0.0)
     mon.command(start, +1, 0.0)
-    pred = profile(start.airframe, start.speed_mps, 0.0, +1, 0.3)
+    pred = profile(start.airframe, start.speed_mps, rate0, +1, 0.3)
     t = 0.0
     while t <= t_end + 1e-9:
         tr = _track(cfg, flown(t, pred.rate_at(t)), t)
@@ -71,6 +72,23 @@ def test_a_refused_mode_change_is_named_at_once_and_a_missing_guided_after_the_g
     assert v.kind == "refused" and v.after_s == 0.0 and "DENIED" in v.reason
     v = _run(cfg, lambda t, p: p, Conduct(guided=False))
     assert v.kind == "not_guided" and v.after_s == pytest.approx(1.0)
+
+
+def test_a_turn_reversed_faster_than_modelled_is_not_a_verdict():
+    """Told to turn right out of a full left turn, the vehicle rolls through wings level 0.4 s
+    ahead of the model (its command took effect at once, not after the configured 0.3 s of
+    latency: the simulator's lockstep does that, a fast link too). While the
+    prediction still turns left, there is nothing yet to check in the commanded sense: before,
+    the check started on the size of the predicted rate alone (random_7's second engagement:
+    "does not fly its turn (+4.2 deg/s for -9.5)", a vehicle doing what it was told)."""
+    cfg = scene.config()
+    start = _track(cfg, 0.0, 0.0)
+    left = -start.max_turn_rate
+    pred = profile(start.airframe, start.speed_mps, left, +1, 0.3)
+    assert _run(cfg, lambda t, p: pred.rate_at(t + 0.4), rate0=left, t_end=4.0) is None
+    # flying on in its left turn is still found out, once the right turn is due
+    v = _run(cfg, lambda t, p: left, rate0=left, t_end=4.0)
+    assert v is not None and v.kind == "wrong_way"
 
 
 def test_one_noisy_sample_is_not_a_verdict():

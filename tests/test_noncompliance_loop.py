@@ -73,6 +73,16 @@ def test_no_fault_no_verdict():
     assert r.noncompliant == [] and r.strategy == "LL"
 
 
+def test_a_second_engagement_out_of_a_turn_the_other_way_is_no_verdict():
+    """random_7, no fault: released at 39.5 s, vehicle 1 back in AUTO turns left at 17 deg/s
+    when RL engages again at 43.3 s; it rolls right sooner than the model's latency says.
+    Before: "vehicle 1 does not fly its turn (+4.2 deg/s for -9.5)" 0.5 s later (the
+    prediction still turning left was checked) and vehicle 2 sent on alone."""
+    r = simulate("random_7", fast=True, record=False)
+    assert r.engagements == 2 and r.noncompliant == [], r.noncompliant
+    assert r.achieved_miss_m >= REQUIRED_M
+
+
 def test_a_vehicle_not_controlled_is_never_commanded():
     """``intruder``: head_on with vehicle 2 ``controlled = false``: vehicle 1 turns alone,
     vehicle 2 stays in AUTO (10) throughout, and the pair passes beyond the required miss."""

@@ -26,8 +26,10 @@ says from when, for the advisor's decision to return to a cooperative plan.
 
 A measured rate is compared with the prediction at the time it was measured (its state's
 time), not at now: late telemetry shows the turn as it was. The rate is checked only
-once the predicted rate has reached ``CHECK_FRACTION`` of the
-commanded turn (the roll-in is then under way and the telemetry's roll says which way), and
+once the predicted rate has reached ``CHECK_FRACTION`` of the commanded turn *in the commanded
+sense* (the roll-in is then under way and the telemetry's roll says which way; out of a turn
+the other way the prediction still turns that way for a while, and a vehicle that reverses
+sooner than modelled is complying, not failing to), and
 never where the command is straight flight (a turn of zero cannot be told from a refusal of
 it). Pure: no I/O, no clock of its own (times in s of the advisor's clock).
 """
@@ -193,7 +195,7 @@ class ComplianceMonitor:
         # arrives late shows the turn as it was then (0.8 s of downlink latency read a turn
         # under way as "not flown")
         expected = w.predicted.rate_at(min(since, measured_s - w.sent_s))
-        if abs(expected) < CHECK_FRACTION * w.limit:
+        if expected * w.sense < CHECK_FRACTION * w.limit:  # not yet turning as commanded
             w.off_since = None
             return None, ""
         measured = track.turn_rate
