@@ -13,7 +13,7 @@ if TYPE_CHECKING:
     from advisor import DispersalCurve, DispersalPoint, Solution, TriplePoint
     from advisor.physical.advisory import Advisory
 
-    from ..results import EncounterResult, EvalResult, ReplayResult
+    from ..results import EncounterResult, ReplayResult
     from ..sitl.result import SitlResult
 
 
@@ -182,23 +182,6 @@ def print_encounter(r: EncounterResult, out: TextIO, t0: float | None = None) ->
     for why in r.refusals.values():
         n, hot = why["count"], why["in_conflict"]
         w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
-
-
-def print_eval(r: EvalResult, out: TextIO) -> None:
-    """``eval``'s summary of ``r`` on ``out``: engagements, achieved/optimal quantiles, misses
-    below required."""
-    q = r.achieved_over_optimal
-    alone = f", {r.one_sided} of them one-sided" if r.one_sided else ""
-    out.write(
-        f"{r.n} random encounters ({r.engaged} engaged{alone}), faults: {r.faults or 'none'}\n"
-    )
-    if q.p50 is not None:
-        out.write(
-            f"achieved / optimal miss: min {q.min:.3f}  p5 {q.p5:.3f}  "
-            f"median {q.p50:.3f}  p95 {q.p95:.3f}  max {q.max:.3f}\n"
-        )
-    out.write(f"below the required {r.required_miss_m:g} m: {r.below_required}\n")
-    out.write(f"stale commands: {r.stale_commands}, switches: {r.switches}\n")
 
 
 def print_replay(r: ReplayResult, out: TextIO) -> None:
