@@ -50,7 +50,12 @@ def _say(msg: str) -> None:
 
 
 def _digest() -> str:
-    return hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+    """What the installed environment depends on: ``pyproject.toml`` and where this checkout
+    is (the install is editable: a ``.venv`` copied or linked from another checkout points
+    at that one's code, and is installed again)."""
+    h = hashlib.sha256((ROOT / "pyproject.toml").read_bytes())
+    h.update(str(ROOT.resolve()).encode())
+    return h.hexdigest()
 
 
 def stamp_text(digest: str, extras: list[str]) -> str:

@@ -263,3 +263,15 @@ def test_help_shows_the_tie_tolerance_solve_uses():
 
     p = run("solve", "--help")
     assert p.returncode == 0 and f"(default {DEFAULT_TIE_TOL:g})" in " ".join(p.stdout.split())
+
+
+def test_the_summary_names_a_viewer_that_runs():
+    """The summary's "open it with: …" names the rerun viewer beside this Python (a newcomer's
+    ``.venv/bin`` is not on PATH: "rerun FILE" was "command not found")."""
+    import shutil
+    from pathlib import Path
+
+    from pairadvisor.cli.output import viewer_command
+
+    cmd = viewer_command()
+    assert Path(cmd).is_file() or shutil.which(cmd), cmd

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:
@@ -15,6 +17,19 @@ if TYPE_CHECKING:
 
     from ..results import EncounterResult, ReplayResult
     from ..sitl.result import SitlResult
+
+
+def viewer_command() -> str:
+    """How to open a recording from here: the ``rerun`` viewer installed beside this Python
+    (``.venv/bin/rerun`` is not on PATH), relative to the working folder when inside it;
+    plain ``rerun`` when there is none beside it."""
+    exe = Path(sys.executable).parent / "rerun"
+    if not exe.exists():
+        return "rerun"
+    try:
+        return str(exe.relative_to(Path.cwd()))
+    except ValueError:
+        return str(exe)
 
 
 def _json_default(o: Any) -> Any:
@@ -178,7 +193,7 @@ def print_encounter(r: EncounterResult, out: TextIO, t0: float | None = None) ->
     w(f"cycle      p50 {r.cycle_ms_p50:.2f} ms, p99 {r.cycle_ms_p99:.2f} ms ")
     w(f"over {r.cycles} cycles\n")
     if r.recording:
-        w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
+        w(f"recording  {r.recording}   (open it with: {viewer_command()} {r.recording})\n")
     for why in r.refusals.values():
         n, hot = why["count"], why["in_conflict"]
         w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
@@ -247,7 +262,7 @@ def print_sitl(r: SitlResult, out: TextIO) -> None:
     w(f"commands sent {r.commands_sent}\n")
     w(f"cycle      p50 {r.cycle_ms_p50:.2f} ms, p99 {r.cycle_ms_p99:.2f} ms\n")
     if r.recording:
-        w(f"recording  {r.recording}   (open it with: rerun {r.recording})\n")
+        w(f"recording  {r.recording}   (open it with: {viewer_command()} {r.recording})\n")
     for why in r.refusals.values():
         n, hot = why["count"], why["in_conflict"]
         w(f"refused    {n} cycles ({hot} in conflict): {why['message']}\n")
