@@ -58,9 +58,12 @@ def env_without_logs_setting() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if k != "PAIRADVISOR_LOGS"}
 
 
-def cli_process(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:
+def cli_process(
+    *args: str, cwd: Path | None = None, own_group: bool = False
+) -> subprocess.Popen[str]:
     """Start the ``pairadvisor`` executable with ``args`` in the background (pipes for the
-    three streams, text)."""
+    three streams, text); ``own_group``: in a session and process group of its own (as a
+    terminal's foreground job: ``os.killpg`` reaches it and its children, as Ctrl-C does)."""
     return subprocess.Popen(
         [str(EXE), *args],
         stdin=subprocess.DEVNULL,
@@ -68,6 +71,7 @@ def cli_process(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:
         stderr=subprocess.PIPE,
         text=True,
         cwd=cwd,
+        start_new_session=own_group,
     )
 
 

@@ -93,3 +93,51 @@ def test_a_stop_signal_while_engaged_gives_the_vehicles_back(sig, tmp_path):
                 p.kill()
                 p.wait(timeout=10)
     assert {k: v["mode"] for k, v in truth["vehicles"].items()} == {"1": 10, "2": 10}
+
+
+def test_ctrl_c_in_a_terminal_keeps_the_recording(tmp_path):
+    """Ctrl-C in a terminal sends SIGINT to the whole foreground process group: the loop and
+    the recorder's own process (``RecorderProcess``) alike. The recorder ignores it and is
+    closed by the loop as it stops: the summary names the recording, which rerun reads back
+    with the engagement in it."""
+    import os
+
+    import rerun.chunk as rc
+
+    airframes = tmp_path / "tie_break.toml"
+    airframes.write_text(get("tie_break").airframe_toml(), encoding="utf-8")
+    rrd = tmp_path / "flight.rrd"
+    run = cli_process(
+        "run",
+        *("--airframes", str(airframes), "--mavlink", ANY_PORT, "--json"),
+        *("--duration", "60", "--save", str(rrd)),
+        cwd=tmp_path,
+        own_group=True,
+    )
+    sim = None
+    try:
+        port = listening_port(run)
+        sim = start_sim("tie_break", f"udpout:127.0.0.1:{port}", fast=False, duration=20.0)
+        time.sleep(4.0)  # engaged at once, released 2.7 s later
+        os.killpg(run.pid, signal.SIGINT)
+        out, err = run.communicate(timeout=60)
+    finally:
+        for p in (run, sim):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(timeout=10)
+    assert run.returncode == 0, err
+    assert "Traceback" not in err, err
+    d = json.loads(out)
+    assert d["stopped_by"] == "SIGINT" and d["recording"] == str(rrd), d["recording"]
+    texts = [
+        str(v)
+        for ch in rc.RrdReader(rrd).stream().to_chunks()
+        if str(ch.entity_path) == "/events"
+        for name, col in zip(
+            ch.to_record_batch().schema.names, ch.to_record_batch().columns, strict=True
+        )
+        if name.endswith(":text")
+        for v in col.to_pylist()
+    ]
+    assert any("engage" in t for t in texts), texts[:5]

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import BinaryIO, TextIO
 
 from . import Recorder, RecordingError
+from .process import RecorderProcess
 
 
 def part_path(path: Path) -> Path:
@@ -42,10 +43,13 @@ class Viewer:
     spawn: bool = False
     connect: str | None = None
 
-    def recorder(self, path: Path, name: str) -> Recorder:
+    def recorder(self, path: Path, name: str) -> RecorderProcess:
         """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
-        chosen."""
-        return Recorder(path, spawn=self.spawn, connect_url=self.connect, recording_name=name)
+        chosen, in a process of its own (``RecorderProcess``: the live loop never waits for
+        rerun)."""
+        return RecorderProcess(
+            path, spawn=self.spawn, connect_url=self.connect, recording_name=name
+        )
 
 
 class GuardedFile:
@@ -105,12 +109,12 @@ class RunFiles:
         self,
         rrd: Path,
         tlog: Path,
-        make_recorder: Callable[[Path], Recorder],
+        make_recorder: Callable[[Path], Recorder | RecorderProcess],
         warn: TextIO | None = None,
     ):
         self.rrd, self.tlog_path = Path(rrd), Path(tlog)
         self.warn = sys.stderr if warn is None else warn
-        self.recorder: Recorder | None = None
+        self.recorder: Recorder | RecorderProcess | None = None
         self.tlog: GuardedFile | None = None
         self.error: str | None = None  # why there is no (complete) recording
         self.events: list[str] = []  # where a failure mid-run is noted (the loop's link events)
@@ -192,7 +196,7 @@ class RunFiles:
 def open_run_files(
     record: bool,
     paths: Callable[[], tuple[Path, Path]],
-    make_recorder: Callable[[Path], Recorder],
+    make_recorder: Callable[[Path], Recorder | RecorderProcess],
 ) -> RunFiles | None:
     """A run's ``RunFiles``, or None unless ``record``: ``paths()`` gives the recording's and
     the tlog's final paths (it may fail: ``logs/`` under a regular file), ``make_recorder``
