@@ -81,3 +81,23 @@ def test_the_recorder_process_writes_what_the_recorder_does(tmp_path):
     for k in a:
         assert a[k] == b[k], k
     assert there.dropped == 0 and not there.failed
+
+
+def test_the_recorder_process_does_not_depend_on_the_callers_main_module(tmp_path):
+    """A script fed on stdin (or any main module without a ``__main__`` guard) records as well:
+    the child is ``python -m pairadvisor.recorder.process``, not a re-import of the caller
+    (multiprocessing's spawn re-ran the caller's main module and died on ``<stdin>``)."""
+    import subprocess
+    import sys
+
+    script = (
+        "from pairadvisor.recorder.process import RecorderProcess\n"
+        f"r = RecorderProcess({str(tmp_path / 'x.rrd')!r})\n"
+        "r.close()\n"
+        "print('closed', r.failed)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-"], input=script, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0 and "closed False" in done.stdout, done.stderr
+    assert (tmp_path / "x.rrd").stat().st_size > 0

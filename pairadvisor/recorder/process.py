@@ -3,27 +3,37 @@ never waits for rerun.
 
 A ``Recorder`` cycle costs the loop 1.3-2.3 ms of rerun's logging (issue 14: p99 within 5 % of
 the 100 ms cycle, recording included); handed to ``RecorderProcess`` it costs a queue append,
-the pickling (~20 µs for an advisory) done by the queue's feeder thread. The child process
-builds the same ``Recorder`` from the same arguments and logs the same data in the same
-order: the file is the one the loop's own recorder would have written. Logging stays a
-separate layer fed with data, and now one that cannot stall the advisory: a slow disk or
-viewer fills the queue (``QUEUE_MAX`` cycles), whose overflow is dropped and counted
-(``dropped``), never waited for.
+the pickling (~20 µs for an advisory) being done by a feeder thread. The child
+(``python -m pairadvisor.recorder.process``, whatever the parent's main module is) builds the
+same ``Recorder`` from the same arguments and logs the same data in the same order: the file is
+the one the loop's own recorder would have written (tests/test_recording_process.py). Logging
+stays a separate layer fed with data, and now one that cannot stall the advisory: a slow disk
+or viewer fills the queue (``QUEUE_MAX`` cycles), whose overflow is dropped and counted
+(``dropped``), never waited for. The child runs ``NICE`` below the loop and ignores SIGINT and
+SIGTERM (Ctrl-C reaches a terminal's whole process group: the loop stops, then closes the
+recording); it ends its file when its input ends (the loop's process is gone).
 
 A failure in the child — the recorder could not be made, the disk is full, rerun's writer
 failed, the process died — reaches the loop as ``RecordingError`` at its next call (the loop
 drops the recording, says so once and advises on), or from ``close``.
+
+Frames on the pipes: a 4-byte little-endian length, then a pickle: ``(method, args)`` to the
+child (``init`` first), ``(kind, text)`` back (``error``, ``ended``).
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing as mp
 import os
+import pickle
 import queue
 import signal
+import struct
+import subprocess
+import sys
+import threading
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 from .failure import RecordingError
 
@@ -33,47 +43,28 @@ QUEUE_MAX = 600
 CLOSE_WAIT_S = 40.0
 #: ``abandon`` waits this long for the child to end before it is killed, s.
 ABANDON_WAIT_S = 3.0
-#: The child checks this often that the loop's process still lives, s.
-PARENT_CHECK_S = 1.0
+#: The child's scheduling priority below the loop's (``os.nice``): on a busy machine the
+#: recording waits, not the advisory.
+NICE = 10
+_HEADER = struct.Struct("<I")
 
 
-def _serve(path: str | None, options: dict, inbox, outbox) -> None:
-    """The child: a ``Recorder`` writing ``path`` made with ``options``, fed from ``inbox``
-    (``(method, args)`` until ``close`` or ``abandon``); errors and the end go to ``outbox``."""
-    from . import Recorder
+def _write(out: BinaryIO, obj: Any) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    out.write(_HEADER.pack(len(data)) + data)
+    out.flush()
 
-    # Ctrl-C in a terminal reaches the whole process group, SIGTERM may too: the loop stops
-    # cleanly and then closes this recording, which must not die first
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    parent = os.getppid()
-    try:
-        rec = Recorder(path, **options)
-    except (OSError, RuntimeError, ValueError) as e:
-        outbox.put(("error", f"cannot record to {path}: {e}"))
-        return
-    while True:
-        try:
-            method, args = inbox.get(timeout=PARENT_CHECK_S)
-        except queue.Empty:
-            if os.getppid() != parent:  # the loop's process is gone (killed): end the file
-                rec.abandon()
-                return
-            continue
-        try:
-            if method == "abandon":
-                rec.abandon()
-                outbox.put(("ended", None))
-                return
-            getattr(rec, method)(*args)
-            if method == "close":
-                outbox.put(("ended", None))
-                return
-        except RecordingError as e:
-            outbox.put(("error", str(e)))
-            if method != "close":
-                rec.abandon()
-            return
+
+def _read(inp: BinaryIO) -> Any:
+    """The next frame's object; EOFError at the end of the stream."""
+    head = inp.read(_HEADER.size)
+    if len(head) < _HEADER.size:
+        raise EOFError
+    size = _HEADER.unpack(head)[0]
+    data = inp.read(size)
+    if len(data) < size:
+        raise EOFError
+    return pickle.loads(data)  # our own parent's frames, on our own pipe
 
 
 class RecorderProcess:
@@ -83,31 +74,55 @@ class RecorderProcess:
 
     def __init__(self, path: str | Path | None = None, **options: Any):
         self.path = None if path is None else Path(path)
-        ctx = mp.get_context("spawn")  # rerun's threads and sockets are not forked
-        self._inbox = ctx.Queue(QUEUE_MAX)
-        self._outbox = ctx.Queue()
-        self._proc = ctx.Process(
-            target=_serve,
-            args=(None if path is None else str(path), options, self._inbox, self._outbox),
-            name="pairadvisor-recorder",
-            daemon=True,
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "pairadvisor.recorder.process"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
         )
-        self._proc.start()
+        self._inbox: queue.Queue = queue.Queue(QUEUE_MAX)
+        self._outbox: queue.Queue = queue.Queue()
+        self._inbox.put(("init", (None if path is None else str(path), options)))
+        threading.Thread(target=self._feed, name="recorder-feed", daemon=True).start()
+        threading.Thread(target=self._hear, name="recorder-hear", daemon=True).start()
         self.failed = False
         self.dropped = 0
         self._ended = False
+
+    @property
+    def pid(self) -> int:
+        """The child's process id (its memory is the recording's, e.g. for a soak)."""
+        return self._proc.pid
+
+    def _feed(self) -> None:
+        """The feeder thread: the queue's frames to the child, until ``close``/``abandon``."""
+        try:
+            while True:
+                msg = self._inbox.get()
+                _write(self._proc.stdin, msg)
+                if msg[0] in ("close", "abandon"):
+                    break
+        except (OSError, ValueError):  # the child is gone: ``_check`` says so
+            pass
+        with contextlib.suppress(OSError):
+            self._proc.stdin.close()
+
+    def _hear(self) -> None:
+        """The reader thread: the child's reports into the outbox, until its end."""
+        with contextlib.suppress(EOFError, OSError, pickle.UnpicklingError):
+            while True:
+                self._outbox.put(_read(self._proc.stdout))
+        self._outbox.put(("gone", None))
 
     def _check(self) -> None:
         """Raise ``RecordingError`` for a failure the child reported, or its death."""
         try:
             kind, text = self._outbox.get_nowait()
         except queue.Empty:
-            if self._proc.is_alive():
-                return
-            kind, text = "error", f"the recorder process ended (exit {self._proc.exitcode})"
+            return
         self.failed = True
-        if kind == "ended":
-            text = "the recorder process ended early"
+        if kind != "error":
+            self._proc.poll()
+            text = f"the recorder process ended (exit {self._proc.returncode})"
         raise RecordingError(text)
 
     def _send(self, method: str, args: tuple) -> None:
@@ -142,9 +157,11 @@ class RecorderProcess:
         except RecordingError as e:
             kind, text = "error", str(e)
         finally:
-            self._join()
-        if kind == "error":
+            self._join(CLOSE_WAIT_S)
+        if kind != "ended":
             self.failed = True
+            if kind != "error":
+                text = f"the recorder process ended (exit {self._proc.returncode})"
             raise RecordingError(text)
 
     def abandon(self) -> None:
@@ -157,16 +174,61 @@ class RecorderProcess:
             self._inbox.put_nowait(("abandon", ()))
         self._join(ABANDON_WAIT_S)
 
-    def _join(self, wait_s: float = ABANDON_WAIT_S) -> None:
-        self._proc.join(wait_s)
-        if self._proc.is_alive():
+    def _join(self, wait_s: float) -> None:
+        try:
+            self._proc.wait(wait_s)
+        except subprocess.TimeoutExpired:
             self._proc.kill()
-            self._proc.join(1.0)
-        for q in (self._inbox, self._outbox):
-            q.cancel_join_thread()
-            q.close()
+            self._proc.wait(5.0)
+        with contextlib.suppress(OSError):
+            self._proc.stdout.close()
 
-    @property
-    def pid(self) -> int | None:
-        """The child's process id (its memory is the recording's, e.g. for a soak)."""
-        return self._proc.pid
+
+def _serve(inp: BinaryIO, out: BinaryIO) -> int:
+    """The child: a ``Recorder`` made from the first frame on ``inp``, fed the frames after it
+    until ``close``, ``abandon`` or the end of ``inp``; errors and the end reported on
+    ``out``. Returns the exit status."""
+    from . import Recorder
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the loop stops, then closes the recording
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    with contextlib.suppress(OSError):
+        os.nice(NICE)
+    _, (path, options) = _read(inp)
+    try:
+        rec = Recorder(path, **options)
+    except (OSError, RuntimeError, ValueError) as e:
+        _write(out, ("error", f"cannot record to {path}: {e}"))
+        return 1
+    while True:
+        try:
+            method, args = _read(inp)
+        except EOFError:  # the loop's process is gone: end the file as it is
+            rec.abandon()
+            return 0
+        try:
+            if method == "abandon":
+                rec.abandon()
+                _write(out, ("ended", None))
+                return 0
+            getattr(rec, method)(*args)
+            if method == "close":
+                _write(out, ("ended", None))
+                return 0
+        except RecordingError as e:
+            _write(out, ("error", str(e)))
+            if method != "close":
+                rec.abandon()
+            return 1
+
+
+def main() -> int:
+    """The child's entry: the frames come on stdin, the reports go on a copy of stdout, and
+    stdout itself is pointed at stderr (what rerun or Python print cannot break a frame)."""
+    reports = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    return _serve(sys.stdin.buffer, reports)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
