@@ -63,7 +63,7 @@ from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, range_rate_mps
 from .freshness import stale_sysids
 from .geodesy import TangentPlane
-from .last_moment import LastMoment, last_moment
+from .last_moment import LastMoment, hint_from, last_moment
 from .maneuver_end import ManeuverEnd
 from .one_sided_steps import OneSidedSteps
 from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
@@ -108,6 +108,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         self.commanded: tuple[int, ...] = ()  # the vehicles this resolution commands
         self.uncontrolled: frozenset[int] = config.uncontrolled
         self.returned = False  # this resolution went back to a cooperative plan once
+        self.last_wait: tuple[float, float] | None = None  # (now, wait) of the last moment, s
         self.others: Sequence[VehicleState] = ()
         warm_up()  # the compiled kernels loaded now, not inside the first conflict's cycle
 
@@ -193,8 +194,10 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
                 events=events,
             )
         alone = free[0] if len(free) == 1 else None
+        hint = hint_from(self.last_wait, now_s)
         try:
-            moment = last_moment(ref, other, now_s, settings, alone_sysid=alone)
+            moment = last_moment(ref, other, now_s, settings, alone_sysid=alone, hint_s=hint)
+            self.last_wait = (now_s, moment.wait_s)
         except AdvisorError as e:
             self.state = AlertState.TRAFFIC
             return self._answer(

@@ -2,7 +2,11 @@
 miss is still at least the required miss plus the engagement margin.
 
 A coarse scan of ``SCAN_STEPS`` waits up to the straight-line closest approach finds the first
-wait that is too late; bisection then narrows it to ``TOLERANCE_S``.
+wait that is too late; bisection then narrows it to ``TOLERANCE_S``. A ``hint`` (where the last
+moment should be now: the previous cycle's, one cycle on) makes the bisection's first split a
+bracket of 2 ``TOLERANCE_S`` around it: when it holds, four evaluations instead of ~8, and the
+answer meets the same tolerance (the scan, which guarantees the first failure on its grid, is
+never skipped).
 """
 
 from __future__ import annotations
@@ -77,6 +81,7 @@ def last_moment(
     now_s: float,
     settings: AlertSettings,
     alone_sysid: int | None = None,
+    hint_s: float | None = None,
 ) -> LastMoment:
     """The last moment to act for two tracks at ``now_s`` (s), commands taking effect
     ``settings.latency_s`` after they are sent; the miss needed is ``required_miss_m +
@@ -88,7 +93,8 @@ def last_moment(
     within ``TOLERANCE_S``; 0 when commanding now already falls short) and the pair and
     outcomes if commanded now. ``alone_sysid``: only that vehicle can maneuver (its partner
     does not comply or may not be commanded): the miss is its worse case alone
-    (``alone.robust_alone``), not the cooperative strategies'."""
+    (``alone.robust_alone``), not the cooperative strategies'. ``hint_s``: where the wait is
+    expected (s from now; module docstring), or None."""
     need = settings.required_miss_m + settings.engage_margin_m
 
     def enough(wait: float) -> bool:
@@ -120,7 +126,10 @@ def last_moment(
         lo = w
     else:
         return LastMoment(hi, m0, pair, by_strategy)
+    lo, hi = _hinted(enough, lo, hi, hint_s)
     for _ in range(BISECTIONS):
+        if hi - lo < TOLERANCE_S:
+            break
         mid = 0.5 * (lo + hi)
         if enough(mid):
             lo = mid
@@ -129,3 +138,33 @@ def last_moment(
         if hi - lo < TOLERANCE_S:
             break
     return LastMoment(lo, m0, pair, by_strategy)
+
+
+def _hinted(enough, lo: float, hi: float, hint_s: float | None) -> tuple[float, float]:
+    """The bracket [``lo``, ``hi``] (s; ``enough(lo)``, not ``enough(hi)``) narrowed around
+    ``hint_s`` as far as ``enough`` confirms it: to 2 ``TOLERANCE_S`` when the hint is right
+    (a previous answer lies up to ``TOLERANCE_S`` below the last moment, and the encounter
+    drifts a few ms a cycle), else by what the two evaluations showed."""
+    if hint_s is None:
+        return lo, hi
+    centre = hint_s + 0.5 * TOLERANCE_S
+    if not lo + TOLERANCE_S < centre < hi - TOLERANCE_S:
+        return lo, hi
+    a, b = centre - TOLERANCE_S, centre + TOLERANCE_S
+    if not enough(a):
+        return lo, a
+    if enough(b):
+        return b, hi
+    return a, b
+
+
+#: A previous last moment older than this (s) gives no hint.
+HINT_MAX_AGE_S = 0.5
+
+
+def hint_from(previous: tuple[float, float] | None, now_s: float) -> float | None:
+    """Where the last moment should be at ``now_s`` (s from then): the ``previous`` one
+    (advisor time s, wait s), that much later; None without one within ``HINT_MAX_AGE_S``."""
+    if previous is None or not 0.0 < now_s - previous[0] <= HINT_MAX_AGE_S:
+        return None
+    return previous[1] - (now_s - previous[0])
