@@ -109,6 +109,9 @@ class PairLink(ModeChanges):
         self.clock = clock
         self.stream_hz = stream_hz
         self.tlog = None if tlog is None else TlogWriter(tlog)
+        # until the advisor's clock is known (a lockstep run's first tick) the tlog's records
+        # wait here, then take that time: stamped 0 they put the log's start in 1970
+        self.log_held: list[bytes] | None = None
         self.me = Identity(OWN_SYSID, OWN_COMPID)
         self.modes: dict[int, ModeRequest] = {}
         self.counts = {"malformed": 0, "foreign": 0, "received": 0, "sent": 0, "acks": 0}
@@ -156,6 +159,9 @@ class PairLink(ModeChanges):
     def _log(self, data: bytes) -> None:
         """Log one packet; a failed write is counted, said once, and ends the logging."""
         if self.tlog is None:
+            return
+        if self.log_held is not None:
+            self.log_held.append(data)
             return
         try:
             self.tlog.write(self.clock(), data)
@@ -369,6 +375,18 @@ class PairLink(ModeChanges):
     def waiting(self) -> list[str]:
         """The TCP endpoints not connected yet (retried in the background), as written."""
         return [str(c) for c in self.conns if getattr(c, "connected", True) is False]
+
+    def hold_log(self) -> None:
+        """Hold the tlog's records until ``release_log``: the advisor's clock is not known yet
+        (a lockstep run before its first tick)."""
+        if self.log_held is None:
+            self.log_held = []
+
+    def release_log(self) -> None:
+        """The advisor's clock is known: the held records are written, stamped with it."""
+        held, self.log_held = self.log_held, None
+        for data in held or ():
+            self._log(data)
 
     def close(self) -> None:
         """Close every connection (errors on closing are ignored)."""

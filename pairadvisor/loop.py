@@ -85,6 +85,8 @@ class AdvisoryLoop(Announcing, ModeControl):
         self.link = PairLink(
             endpoints, self.sysids, clock=self.clock, stream_hz=stream_hz, tlog=tlog, gcs=gcs
         )
+        if fast:
+            self.link.hold_log()  # no clock before the simulator's first tick
         self.fleet = Fleet(config)
         self.last_fleet: FleetAdvisory | None = None
         self.recorder = recorder
@@ -277,6 +279,7 @@ class AdvisoryLoop(Announcing, ModeControl):
             return None
         self._now = latest * 1e-9
         now = self._now
+        self.link.release_log()
         ticks = ticks + self.link.settle_streams()  # stream rates set at one simulated instant
         # a tick may arrive with the telemetry of its instant still in flight:
         self.link.poll(0.0)
@@ -366,6 +369,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         signal's name), the link's counters, each vehicle's messages, mode, clock, withheld
         commands and messages dropped as implausible (``link.telemetry``, by reason), and the
         link's events into the summary; the link closed."""
+        self.link.release_log()  # a lockstep run that never ticked: what it heard, at 0
         given = {str(k): m for k, m in self._give_back().items()}
         self.summary.given_back = self.summary.given_back or given
         if caught_signals():

@@ -44,3 +44,20 @@ def test_replay_of_the_demo_without_arguments_reproduces_it(demo, tmp_path):
     assert r["predicted_miss_m"] == pytest.approx(d["predicted_miss_m"], abs=0.05)
     assert r["commands"] == d["details"]["commands_sent"] == r["live"]["commands"]
     assert r["states"] == d["details"]["states"]
+
+
+def test_a_lockstep_tlog_starts_at_the_simulators_clock(demo):
+    """In lockstep the advisor's clock is the simulator's tick, unknown before the first one:
+    what the link heard before it was stamped 0, so the log "started" in 1970 and its replay
+    said "LL at t = 1700000034.3 s". The records before the first tick now take its time."""
+    from advisor.formats.tlog import TlogReader
+
+    d, rrd = demo
+    times = [r.time_s for r in TlogReader(rrd.with_suffix(".tlog").read_bytes())]
+    assert len(times) > 1000
+    assert min(times) >= 1.6e9 and max(times) - min(times) < 200.0
+    p = cli("replay", str(rrd.with_suffix(".tlog")), "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    # the replay's times are the log's (unix s); from the log's start, the demo's engagement
+    assert r["engage_time_s"] - min(times) == pytest.approx(d["engage_time_s"], abs=0.2)
