@@ -53,7 +53,7 @@ def test_every_help_has_examples_and_says_what_json_does(command):
     if "--json" in p.stdout:
         flat = " ".join(p.stdout.split())
         assert (JSON_HELP in flat) or ("print one JSON object on stdout" in flat), p.stdout
-        assert "progress and events go to stderr" in flat
+        assert "anything else (progress, warnings) goes to stderr" in flat
 
 
 def test_run_connect_still_works_and_warns(tmp_path):

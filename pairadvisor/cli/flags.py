@@ -21,7 +21,7 @@ import sys
 #: What ``--json`` does, said in every ``--help`` that has it.
 JSON_HELP = (
     "print one JSON object on stdout (the summary) instead of text; "
-    "progress and events go to stderr"
+    "anything else (progress, warnings) goes to stderr"
 )
 
 
