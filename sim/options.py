@@ -55,7 +55,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--json",
         action="store_true",
         help="print one JSON object on stdout (what really happened) instead of text; "
-        "progress and events go to stderr",
+        "anything else (progress, warnings) goes to stderr",
     )
 
 

@@ -68,8 +68,8 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
     e.add_argument(
         "--json",
         action="store_true",
-        help="print one JSON object on stdout (the summary) instead of text; progress and "
-        "events go to stderr",
+        help="print one JSON object on stdout (the summary) instead of text; anything else "
+        "(progress, warnings) goes to stderr",
     )
     e.add_argument(
         "--plot",
