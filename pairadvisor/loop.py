@@ -182,13 +182,17 @@ class AdvisoryLoop(Announcing, ModeControl):
             if len(fleet.order) > 1:
                 self.recorder.fleet(fleet)
         except RecordingError as e:
-            self.recorder = None
-            self.recording_error = f"recording dropped: {e}"
-            self.link.events.append(self.recording_error)
-            sys.stderr.write(f"logs: {e}: running without a recording\n")
-            sys.stderr.flush()
-            if self.on_recording_error is not None:
-                self.on_recording_error(self.recording_error)
+            self._drop_recording(e)
+
+    def _drop_recording(self, e: RecordingError) -> None:
+        """The recording failed (``e``): dropped, said once (an event, a line on stderr)."""
+        self.recorder = None
+        self.recording_error = f"recording dropped: {e}"
+        self.link.events.append(self.recording_error)
+        sys.stderr.write(f"logs: {e}: running without a recording\n")
+        sys.stderr.flush()
+        if self.on_recording_error is not None:
+            self.on_recording_error(self.recording_error)
 
     def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
         """One pair's advisory carried out: refusals counted, mode changes, announcements."""
@@ -370,6 +374,10 @@ class AdvisoryLoop(Announcing, ModeControl):
         commands and messages dropped as implausible (``link.telemetry``, by reason), and the
         link's events into the summary; the link closed."""
         self.link.release_log()  # a lockstep run that never ticked: what it heard, at 0
+        try:  # a recording failure behind the last cycle, said while the run can say it
+            getattr(self.recorder, "sync", lambda: None)()
+        except RecordingError as e:
+            self._drop_recording(e)
         given = {str(k): m for k, m in self._give_back().items()}
         self.summary.given_back = self.summary.given_back or given
         if caught_signals():

@@ -132,9 +132,8 @@ def simulate(
     than real time; ``faults`` and ``seed`` are the simulator's; the run is recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False; events are printed on
     ``progress``; ``duration`` (s) overrides the scenario's; ``signing``: both sides' key
-    (``pairadvisor.trust``). Returns the advisor's account and
-    the simulator's truth. Raises ``RunError`` for an unknown scenario or a failed simulator.
-    """
+    (``pairadvisor.trust``). Returns the advisor's account and the simulator's truth. Raises
+    ``RunError`` for an unknown scenario or a failed simulator."""
     from sim.scenarios import get
 
     try:
@@ -143,10 +142,11 @@ def simulate(
         raise RunError(str(e.args[0])) from None
     config = scenario.config()
     trust = Trust.of(config, signing)
+    name = f"{scenario.name}: {scenario.description}"
     files = open_run_files(
         record,
         lambda: recording_paths(scenario.name, logs, viewer),
-        lambda p: (viewer or Viewer()).recorder(p, f"{scenario.name}: {scenario.description}"),
+        lambda p: (viewer or Viewer()).recorder(p, name, lockstep=fast),
     )
     recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
     loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
@@ -155,7 +155,6 @@ def simulate(
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])
     if progress is not None:  # from the simulator's time 0: in lockstep, its fixed epoch
         Console(progress, t0=FAST_EPOCH if fast else None, from_first_receipt=not fast).attach(loop)
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         sim_command(
             scenario.name,
@@ -169,7 +168,7 @@ def simulate(
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=env,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
         cwd=SIM_CWD,
     )
     sim_duration = scenario.duration_s if duration is None else duration
@@ -327,7 +326,7 @@ def run_advisor(
     files = open_run_files(
         record,
         lambda: recording_paths("run", logs, viewer),
-        lambda p: (viewer or Viewer()).recorder(p, "pairadvisor run"),
+        lambda p: (viewer or Viewer()).recorder(p, "pairadvisor run", lockstep=fast),
     )
     recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
     ok = False

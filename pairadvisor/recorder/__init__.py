@@ -4,9 +4,8 @@ Timelines: ``telemetry`` (the advisor's clock, unix time), ``flight_time`` (seco
 first cycle, or since ``Recorder.start_s`` when the run knows its start: the console's "t ="),
 ``cycle`` (advisory cycle number) and ``engagement`` (seconds since the first engagement, from
 there on: the layout opens on it, so the viewer opens at the engagement; rerun 0.41's
-blueprint cannot place the time cursor). rerun's 2D views point y down, so every 2D entity is
-logged as (x, -y): north (the map) and "ahead of vehicle 1" (the paper's plane) are up on the
-screen. Readers undo the sign.
+blueprint cannot place the time cursor). rerun's 2D y points down: every 2D entity is logged
+as (x, -y), north (the map) and "ahead of vehicle 1" (the plane) up; readers undo the sign.
 
 Compact: ~8-10 log calls a cycle (several series per entity, named once, static), chunks batched
 by rerun over ``BATCH_TICK_S`` (a file flush every ``FLUSH_WALL_S`` of wall time), the diagram
@@ -269,15 +268,27 @@ class Recorder:
         if self._free_at is not None and now - self._free_at < FREE_EVERY_S:
             return
         self._free_at = now
-        free = free_bytes(self.path)
-        if free is not None and free < FREE_MIN_BYTES:  # stop before rerun's writer fails
-            raise RecordingError(
-                f"cannot write {self.path} (no space left on device: {free / 1e6:.2f} MB free)"
-            )
         wall_due = time.monotonic() - self._flushed_wall >= FLUSH_WALL_S
+        self._check_space()
         if not wall_due and now - self._flushed_adv < FLUSH_ADVISOR_S:
             return
         self._flushed_wall, self._flushed_adv = time.monotonic(), now
+        self.sync()
+
+    def _check_space(self) -> None:
+        """``RecordingError`` below ``FREE_MIN_BYTES`` free: before rerun's writer fails."""
+        free = free_bytes(self.path)
+        if free is not None and free < FREE_MIN_BYTES:
+            raise RecordingError(
+                f"cannot write {self.path} (no space left on device: {free / 1e6:.2f} MB free)"
+            )
+
+    def sync(self) -> None:
+        """Everything logged so far to the file now, the space checked first (the loop asks
+        at its end). Raises ``RecordingError`` when it cannot be written."""
+        if self.path is None:
+            return
+        self._check_space()
         try:
             self.rec.flush(timeout_sec=5.0)
         except RuntimeError as e:

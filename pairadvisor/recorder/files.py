@@ -43,12 +43,17 @@ class Viewer:
     spawn: bool = False
     connect: str | None = None
 
-    def recorder(self, path: Path, name: str) -> RecorderProcess:
+    def recorder(self, path: Path, name: str, *, lockstep: bool = False) -> RecorderProcess:
         """A ``Recorder`` writing ``path`` under the recording name ``name``, streaming as
         chosen, in a process of its own (``RecorderProcess``: the live loop never waits for
-        rerun)."""
+        rerun — but in ``lockstep``, where the clock is the simulator's, it waits rather than
+        lose cycles)."""
         return RecorderProcess(
-            path, spawn=self.spawn, connect_url=self.connect, recording_name=name
+            path,
+            lossless=lockstep,
+            spawn=self.spawn,
+            connect_url=self.connect,
+            recording_name=name,
         )
 
 
@@ -151,8 +156,10 @@ class RunFiles:
                 rec.close()
             except (RuntimeError, OSError) as e:
                 keep = False
-                if self.error is None:
+                if self.error is None:  # said: the run's recording is lost
                     self.error = warning_line(self.rrd.parent, e).strip()
+                    self.warn.write(self.error + "\n")
+                    self.warn.flush()
         tlog, self.tlog = self.tlog, None
         tlog_ok = keep
         if tlog is not None:

@@ -32,6 +32,7 @@ import struct
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -41,6 +42,8 @@ from .failure import RecordingError
 QUEUE_MAX = 600
 #: ``close`` waits this long for the child to flush and end its recording, s.
 CLOSE_WAIT_S = 40.0
+#: ``sync`` waits this long for the child to catch up, s.
+SYNC_WAIT_S = 10.0
 #: ``abandon`` waits this long for the child to end before it is killed, s.
 ABANDON_WAIT_S = 3.0
 #: The child's scheduling priority below the loop's (``os.nice``): on a busy machine the
@@ -69,11 +72,14 @@ def _read(inp: BinaryIO) -> Any:
 
 class RecorderProcess:
     """A ``Recorder`` (same arguments: ``path`` and the keyword ``options``) run in a child
-    process (module docstring). ``cycle`` and ``fleet`` as ``Recorder``'s, never waiting;
-    ``close`` and ``abandon`` end it. ``dropped``: cycles the full queue could not take."""
+    process (module docstring). ``cycle`` and ``fleet`` as ``Recorder``'s, never waiting —
+    unless ``lossless`` (a lockstep run, whose clock is the simulator's: a full queue is waited
+    for, up to ``CLOSE_WAIT_S``); ``close`` and ``abandon`` end it. ``dropped``: cycles the
+    full queue could not take."""
 
-    def __init__(self, path: str | Path | None = None, **options: Any):
+    def __init__(self, path: str | Path | None = None, *, lossless: bool = False, **options: Any):
         self.path = None if path is None else Path(path)
+        self.lossless = lossless  # a lockstep run waits for the recorder (simulated time)
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "pairadvisor.recorder.process"],
             stdin=subprocess.PIPE,
@@ -113,10 +119,21 @@ class RecorderProcess:
                 self._outbox.put(_read(self._proc.stdout))
         self._outbox.put(("gone", None))
 
+    def _next(self, timeout: float | None) -> tuple[str, Any]:
+        """The child's next report but a late ``synced`` (a ``sync`` that stopped waiting);
+        ``queue.Empty`` when none comes within ``timeout`` s (None: at once)."""
+        while True:
+            if timeout is None:
+                kind, text = self._outbox.get_nowait()
+            else:
+                kind, text = self._outbox.get(timeout=timeout)
+            if kind != "synced":
+                return kind, text
+
     def _check(self) -> None:
         """Raise ``RecordingError`` for a failure the child reported, or its death."""
         try:
-            kind, text = self._outbox.get_nowait()
+            kind, text = self._next(None)
         except queue.Empty:
             return
         self.failed = True
@@ -127,10 +144,16 @@ class RecorderProcess:
 
     def _send(self, method: str, args: tuple) -> None:
         self._check()
-        try:
-            self._inbox.put_nowait((method, args))
-        except queue.Full:
-            self.dropped += 1
+        deadline = time.monotonic() + (CLOSE_WAIT_S if self.lossless else 0.0)
+        while True:
+            try:
+                self._inbox.put((method, args), block=self.lossless, timeout=0.1)
+                return
+            except queue.Full:
+                self._check()  # a child that died is said, not waited for
+                if time.monotonic() >= deadline:
+                    self.dropped += 1
+                    return
 
     def cycle(self, *args: Any) -> None:
         """``Recorder.cycle`` with the same positional ``args``, in the child."""
@@ -139,6 +162,22 @@ class RecorderProcess:
     def fleet(self, fleet: Any) -> None:
         """``Recorder.fleet`` of the ``fleet`` advisory, in the child."""
         self._send("fleet", (fleet,))
+
+    def sync(self) -> None:
+        """The child has logged every cycle handed over and flushed its file
+        (``Recorder.sync``), waited for up to ``SYNC_WAIT_S``: a slow child is not a failure.
+        Raises ``RecordingError`` when it could not write them."""
+        if self._ended:
+            return
+        self._check()
+        try:
+            self._inbox.put(("sync", ()), timeout=SYNC_WAIT_S)
+            kind, text = self._outbox.get(timeout=SYNC_WAIT_S)
+        except (queue.Empty, queue.Full):
+            return  # slow, not failed: its answer, when it comes, is passed over (``_next``)
+        if kind != "synced":
+            self.failed = True
+            raise RecordingError(text if kind == "error" else "the recorder process ended")
 
     def close(self) -> None:
         """The child flushes and ends its recording (``Recorder.close``), waited for up to
@@ -149,7 +188,7 @@ class RecorderProcess:
         try:
             self._check()
             self._inbox.put(("close", ()), timeout=CLOSE_WAIT_S)
-            kind, text = self._outbox.get(timeout=CLOSE_WAIT_S)
+            kind, text = self._next(CLOSE_WAIT_S)
         except queue.Empty:
             kind, text = "error", f"the recorder did not finish within {CLOSE_WAIT_S:.0f} s"
         except queue.Full:
@@ -212,6 +251,8 @@ def _serve(inp: BinaryIO, out: BinaryIO) -> int:
                 _write(out, ("ended", None))
                 return 0
             getattr(rec, method)(*args)
+            if method == "sync":
+                _write(out, ("synced", None))
             if method == "close":
                 _write(out, ("ended", None))
                 return 0
