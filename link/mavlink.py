@@ -204,26 +204,43 @@ def receive(conn, guard=None, *, learn: bool = True) -> tuple[list, int]:
         if learn and getattr(conn, "udp_server", False):
             conn.clients.add(addr)
             conn.clients_last_alive[addr] = time.time()
-        broken = False
+        screened = False
         if guard is not None:
-            data, broken = guard.screen(data)
-        try:
-            got = mav.parse_buffer(data) or []
-        except mavlink.MAVError:
-            got = []
+            data, screened = guard.screen(data)
+        got, broken = parse_datagram(mav, data, addr)
+        msgs += got
+        bad += screened or broken
+
+
+def parse_datagram(mav, data: bytes, addr=None) -> tuple[list, bool]:
+    """One datagram's packets with pymavlink's parser ``mav``, which is reset after it (a
+    datagram holds whole packets: ``receive``). Returns the messages, each carrying ``addr``
+    as ``msg._src_addr``, and whether the datagram was malformed (BAD_DATA, an undecodable
+    packet, or a partial one at its end).
+
+    :param mav: a pymavlink ``MAVLink`` parser.
+    :param data: the datagram's bytes.
+    :param addr: where it came from (None: no address, e.g. an in-memory link).
+    """
+    msgs: list = []
+    broken = False
+    try:
+        got = mav.parse_buffer(data) or []
+    except mavlink.MAVError:
+        got = []
+        broken = True
+    for m in got:
+        if m.get_type() == "BAD_DATA":
             broken = True
-        for m in got:
-            if m.get_type() == "BAD_DATA":
-                broken = True
-            else:
-                m._src_addr = addr
-                msgs.append(m)
-        if mav.buf_len() > 0:  # a partial packet at the end of a datagram: garbage
-            broken = True
-        bad += broken
-        mav.buf = bytearray()
-        mav.buf_index = 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        else:
+            m._src_addr = addr
+            msgs.append(m)
+    if mav.buf_len() > 0:  # a partial packet at the end of a datagram: garbage
+        broken = True
+    mav.buf = bytearray()
+    mav.buf_index = 0
+    mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+    return msgs, broken
 
 
 def send_to(conn, data: bytes, addr=None) -> None:

@@ -21,7 +21,7 @@ from collections import deque
 from collections.abc import Callable
 
 from .errors import EndpointError
-from .mavlink import mavlink
+from .mavlink import mavlink, parse_datagram
 
 _PAIRS: dict[str, list[MemoryConnection | None]] = {}
 
@@ -68,28 +68,10 @@ class MemoryConnection:
             self.on_receive()
         msgs: list = []
         bad = 0
-        mav = self.mav
-        inbox = self.inbox
-        while inbox:
-            data = inbox.popleft()
-            broken = False
-            try:
-                got = mav.parse_buffer(data) or []
-            except mavlink.MAVError:
-                got = []
-                broken = True
-            for m in got:
-                if m.get_type() == "BAD_DATA":
-                    broken = True
-                else:
-                    m._src_addr = None
-                    msgs.append(m)
-            if mav.buf_len() > 0:
-                broken = True
+        while self.inbox:
+            got, broken = parse_datagram(self.mav, self.inbox.popleft())
+            msgs += got
             bad += broken
-            mav.buf = bytearray()
-            mav.buf_index = 0
-            mav.expected_length = mavlink.HEADER_LEN_V1 + 2
         return msgs, bad
 
     def close(self) -> None:
