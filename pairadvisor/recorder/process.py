@@ -40,6 +40,9 @@ from .failure import RecordingError
 
 #: Cycles the queue holds before new ones are dropped (a minute at 10 Hz).
 QUEUE_MAX = 600
+#: ...and before a lockstep run waits for the child (10 simulated minutes: a demo never waits,
+#: the child catches up while it starts and later; ~15 kB a cycle held meanwhile).
+QUEUE_LOSSLESS = 6000
 #: ``close`` waits this long for the child to flush and end its recording, s.
 CLOSE_WAIT_S = 40.0
 #: ``sync`` waits this long for the child to catch up, s.
@@ -85,7 +88,7 @@ class RecorderProcess:
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
         )
-        self._inbox: queue.Queue = queue.Queue(QUEUE_MAX)
+        self._inbox: queue.Queue = queue.Queue(QUEUE_LOSSLESS if lossless else QUEUE_MAX)
         self._outbox: queue.Queue = queue.Queue()
         self._inbox.put(("init", (None if path is None else str(path), options)))
         threading.Thread(target=self._feed, name="recorder-feed", daemon=True).start()
