@@ -23,8 +23,8 @@ import os
 
 from .loop import AdvisoryLoop
 from .results import EncounterResult
-from .runs import RunError, _encounter
-from .trust import Signing, Trust
+from .runs import RunError, _encounter, scenario_of
+from .trust import Signing
 
 _names = itertools.count()
 
@@ -46,15 +46,9 @@ def simulate_inprocess(
     ``RunError`` for an unknown scenario or bad faults."""
     from sim.errors import SimError
     from sim.faults import FaultSpecError
-    from sim.scenarios import get
     from sim.stepped import SteppedSim
 
-    try:
-        scenario = get(scenario_name)
-    except KeyError as e:
-        raise RunError(str(e.args[0])) from None
-    config = scenario.config()
-    trust = Trust.of(config, signing)
+    scenario, config, trust = scenario_of(scenario_name, signing)
     name = f"eval-{os.getpid()}-{next(_names)}"
     loop = AdvisoryLoop(config, [f"mem:{name}"], fast=True)
     trust.apply(loop.link)

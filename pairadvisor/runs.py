@@ -112,6 +112,20 @@ def sim_command(
 SIM_CWD = Path(__file__).resolve().parents[1]
 
 
+def scenario_of(scenario_name: str, signing: Signing | None) -> tuple[Scenario, Config, Trust]:
+    """The simulated encounter ``scenario_name`` (a named scenario or ``random_SEED``), its
+    airframe configuration and the trust of both sides with ``signing``. Raises ``RunError``
+    for an unknown scenario."""
+    from sim.scenarios import get
+
+    try:
+        scenario = get(scenario_name)
+    except KeyError as e:
+        raise RunError(str(e.args[0])) from None
+    config = scenario.config()
+    return scenario, config, Trust.of(config, signing)
+
+
 def simulate(
     scenario_name: str,
     *,
@@ -134,14 +148,7 @@ def simulate(
     ``progress``; ``duration`` (s) overrides the scenario's; ``signing``: both sides' key
     (``pairadvisor.trust``). Returns the advisor's account and the simulator's truth. Raises
     ``RunError`` for an unknown scenario or a failed simulator."""
-    from sim.scenarios import get
-
-    try:
-        scenario = get(scenario_name)
-    except KeyError as e:
-        raise RunError(str(e.args[0])) from None
-    config = scenario.config()
-    trust = Trust.of(config, signing)
+    scenario, config, trust = scenario_of(scenario_name, signing)
     name = f"{scenario.name}: {scenario.description}"
     files = open_run_files(
         record,
