@@ -226,7 +226,9 @@ class EvalResult:
     (``alerts``) and engaged late (``late_engagements``: predicted below the required miss at
     engagement); the ``worst`` encounters (closest), each with its replay command; every
     encounter's row in ``rows`` (for ``--plot``; not printed); the encounters that could not be
-    flown (``failed``: seed and error), outside every figure."""
+    flown (``failed``: seed and error), outside every figure; how many rows came from earlier
+    pieces of the run (``resumed``, ``eval --resume``; ``wall_s`` covers the timed pieces and
+    ``encounters_per_min`` the encounters they flew)."""
 
     n: int
     faults: str | None
@@ -258,6 +260,7 @@ class EvalResult:
     worst: list[dict] = field(default_factory=list)
     rows: list[dict] = field(default_factory=list, repr=False)  # every row, not in the JSON
     failed: list[dict] = field(default_factory=list)
+    resumed: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals, the safety figures, the worst encounters and each
@@ -288,6 +291,7 @@ class EvalResult:
             "risk_ratio_ci95": self.risk_ratio_ci95,
             "encounters_per_min": self.encounters_per_min,
             "wall_s": self.wall_s,
+            "resumed": self.resumed,
             "achieved_miss_m": q(self.achieved_miss_m),
             "unequipped_miss_m": q(self.unequipped_miss_m),
             "min_separation_m": q(self.min_separation_m),

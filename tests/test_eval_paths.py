@@ -54,7 +54,9 @@ def test_eval_json_has_the_safety_figures(tmp_path):
     assert d["worst"][0]["replay"].startswith("pairadvisor demo --scenario random_1")
     assert "enc/min" in p.stderr and "eta" in p.stderr  # the progress bar
     lines = [json.loads(x) for x in rows.read_text().splitlines()]
-    assert [x["seed"] for x in lines] == [11, 12] and lines == d["runs"]
+    assert "segment" in lines[0] and "clock" in lines[-1]  # the piece's start, its last batch
+    got = [x for x in lines if "seed" in x]
+    assert [x["seed"] for x in got] == [11, 12] and got == d["runs"]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
 
 

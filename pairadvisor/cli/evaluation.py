@@ -66,6 +66,12 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         help="write each encounter's row to FILE as it finishes (JSON lines)",
     )
     e.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on from the rows --rows FILE holds: fly only the seeds it lacks, append the "
+        "rest, summarize them all (a long run in pieces)",
+    )
+    e.add_argument(
         "--json",
         action="store_true",
         help="print one JSON object on stdout (the summary) instead of text; anything else "
@@ -106,14 +112,9 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     signing = None
     if args.signing_key or args.require_signing:
         signing = Signing(args.signing_key, args.require_signing)
-    rows_out = None
-    if args.rows:
-        try:
-            rows_out = open(args.rows, "w", encoding="utf-8")  # noqa: SIM115 (closed below)
-        except OSError as e:
-            raise AdvisorError(f"--rows {args.rows}: {e.strerror or e}") from None
+    done, rows_out = _rows_file(args, signing)
     try:
-        r = _evaluate(args, workers, signing, rows_out)
+        r = _evaluate(args, workers, signing, rows_out, done)
     finally:
         if rows_out is not None:
             rows_out.close()
@@ -128,9 +129,52 @@ def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
-def _evaluate(args: argparse.Namespace, workers, signing, rows_out):
+def _rows_file(args: argparse.Namespace, signing):
+    """``(done, rows_out)``: what ``--rows FILE`` holds when ``--resume`` is given (checked
+    against this run's settings, with ``signing``) or None, and FILE open for writing or None.
+    A FILE with rows is not overwritten without ``--resume``.
+
+    :param args: the parsed arguments.
+    :param signing: the run's key, or None.
+    :raises AdvisorError: one line, for every refusal.
+    """
+    from advisor import AdvisorError
+
+    from ..montecarlo.encounters import Settings
+    from ..montecarlo.resume import check_compatible, read_rows
+
+    if not args.rows:
+        if args.resume:
+            raise AdvisorError("--resume needs --rows FILE.jsonl (the rows to go on from)")
+        return None, None
+    got = read_rows(args.rows)
+    if got.rows and not args.resume:
+        raise AdvisorError(
+            f"--rows {args.rows} already holds {len(got.rows)} encounters: add --resume to go "
+            "on from them, or name another file"
+        )
+    done = None
+    if args.resume:
+        settings = Settings(faults=args.faults, model_faults=args.model_faults, signing=signing)
+        check_compatible(got, settings, args.rows)
+        done = got
+        if got.broken or got.untimed:
+            sys.stderr.write(
+                f"eval: {args.rows}: {len(got.rows)} encounters"
+                + (f", {got.broken} unreadable lines skipped" if got.broken else "")
+                + (f", {got.untimed} of unknown wall time" if got.untimed else "")
+                + "\n"
+            )
+    try:
+        out = open(args.rows, "a" if args.resume else "w", encoding="utf-8")  # noqa: SIM115
+    except OSError as e:
+        raise AdvisorError(f"--rows {args.rows}: {e.strerror or e}") from None
+    return done, out
+
+
+def _evaluate(args: argparse.Namespace, workers, signing, rows_out, done):
     """``evaluate`` as the parsed ``args`` say, on ``workers`` (or None), with ``signing``,
-    rows written to ``rows_out`` (or None)."""
+    rows written to ``rows_out`` (or None), going on from ``done`` (or None)."""
     from ..montecarlo import evaluate
 
     return evaluate(
@@ -145,6 +189,7 @@ def _evaluate(args: argparse.Namespace, workers, signing, rows_out):
         signing=signing,
         progress=sys.stderr,
         rows_out=rows_out,
+        done=done,
     )
 
 
@@ -187,6 +232,8 @@ def print_eval(r, out: TextIO) -> None:
     if r.failed:
         seeds = ", ".join(str(x["seed"]) for x in r.failed[:10])
         w(f"could not be flown: {len(r.failed)} (seeds {seeds}); first: {r.failed[0]['error']}\n")
+    if r.resumed:
+        w(f"{r.resumed} of the {r.n} from earlier pieces of the run (--resume)\n")
     if r.encounters_per_min:
         w(f"{r.encounters_per_min:.1f} encounters per minute ({r.wall_s:.1f} s)\n")
     if r.worst:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from typing import TextIO
 
@@ -10,6 +9,7 @@ from ..results import EvalResult
 from ..trust import Signing
 from .encounters import Settings, run_seed
 from .progress import Progress
+from .resume import RowsFile, RowsWriter
 from .summary import summarize
 
 #: From this many encounters on, ``eval`` runs on a local Dask cluster unless told otherwise.
@@ -29,6 +29,7 @@ def evaluate(
     signing: Signing | None = None,
     progress: TextIO | None = None,
     rows_out: TextIO | None = None,
+    done: RowsFile | None = None,
 ) -> EvalResult:
     """Monte-Carlo over the ``n`` encounters ``random_SEED``, SEED from ``seed`` on.
 
@@ -43,7 +44,11 @@ def evaluate(
     :param signing: both sides' MAVLink 2 key (``pairadvisor.trust``), or None.
     :param progress: where the progress bar goes (stderr), or None.
     :param rows_out: a text file each encounter's row is written to as it comes (JSON
-        lines, in the order they finish: a long run that is stopped keeps what it did).
+        lines, in the order they finish, after a segment line and with a clock line after
+        each batch: ``resume``; a long run that is stopped keeps what it did).
+    :param done: the rows of earlier pieces of this run (``resume.read_rows``, checked with
+        ``resume.check_compatible``): their seeds are not flown again, and the summary and its
+        wall time cover them too.
     :returns: the summary.
     :raises FaultSpecError: for ``faults`` the simulator cannot parse (an ``AdvisorError``).
     """
@@ -52,27 +57,39 @@ def evaluate(
     if faults:
         parse_faults(faults, [1, 2])  # bad --faults: one line (FaultSpecError), before any run
     settings = Settings(faults=faults, model_faults=model_faults, udp=udp, signing=signing)
-    seeds = list(range(seed, seed + n))
-    bar = Progress(progress, n)
+    done = done or RowsFile()
+    wanted = range(seed, seed + n)
+    earlier = [done.rows[s] for s in wanted if s in done.rows]
+    seeds = [s for s in wanted if s not in done.rows]
+    bar = Progress(progress, len(seeds))
+    writer = None if rows_out is None else RowsWriter(rows_out, settings, seed, n)
     t0 = time.monotonic()
 
-    def done(got: list[dict]) -> None:
-        if rows_out is not None:
-            for r in got:
-                rows_out.write(json.dumps(r) + "\n")
-            rows_out.flush()
+    def finished(got: list[dict]) -> None:
+        if writer is not None:
+            writer.batch(got)
         bar.add(len(got))
 
-    if workers is None and scheduler is None:
-        rows = []
+    rows: list[dict] = []
+    if not seeds:
+        pass
+    elif workers is None and scheduler is None:
         for s in seeds:
             rows.append(run_seed(s, settings))
-            done(rows[-1:])
+            finished(rows[-1:])
     else:
         from .cluster import run_on_dask
 
         rows = run_on_dask(
-            seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=done
+            seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=finished
         )
     bar.close()
-    return summarize(rows, faults=faults, wall_s=time.monotonic() - t0, model_faults=model_faults)
+    wall = time.monotonic() - t0 if seeds else 0.0
+    return summarize(
+        earlier + rows,
+        faults=faults,
+        wall_s=done.wall_s + wall,
+        model_faults=model_faults,
+        timed=done.timed_rows + len(rows),
+        resumed=len(earlier),
+    )

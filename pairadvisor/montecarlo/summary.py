@@ -35,7 +35,13 @@ def replay_command(r: dict) -> str:
 
 
 def summarize(
-    rows: list[dict], *, faults: str | None, wall_s: float, model_faults: bool = False
+    rows: list[dict],
+    *,
+    faults: str | None,
+    wall_s: float,
+    model_faults: bool = False,
+    timed: int | None = None,
+    resumed: int = 0,
 ) -> EvalResult:
     """The summary of ``rows`` (``encounters.row``), flown with ``faults`` (the option's text)
     and, if ``model_faults``, each seed's own, in ``wall_s`` seconds of wall time.
@@ -45,6 +51,9 @@ def summarize(
     :param faults: ``--faults`` as given, or None.
     :param wall_s: the run's wall time, s (``encounters_per_min``).
     :param model_faults: ``--model-faults`` was given.
+    :param timed: how many of the rows were flown within ``wall_s`` (None: all of them);
+        ``encounters_per_min`` is theirs.
+    :param resumed: how many of the rows came from earlier pieces of the run (``resume``).
     """
     rows = sorted(rows, key=lambda r: r["seed"])
     failed = [{"seed": r["seed"], "error": r["error"]} for r in rows if "error" in r]
@@ -80,7 +89,8 @@ def summarize(
         nmac_unequipped=sum(1 for r in rows if r["nmac_unequipped"]),
         risk_ratio=ratio,
         risk_ratio_ci95=ci,
-        encounters_per_min=n / wall_s * 60.0 if wall_s > 0 else None,
+        encounters_per_min=(n if timed is None else timed) / wall_s * 60.0 if wall_s > 0 else None,
+        resumed=resumed,
         wall_s=wall_s,
         achieved_miss_m=_quantiles([r["achieved_miss_m"] for r in rows]),
         unequipped_miss_m=_quantiles([r["unequipped_miss_m"] for r in rows]),
@@ -111,10 +121,7 @@ def main(argv: list[str]) -> int:
 
     :param argv: the rows file, and ``--json`` for the JSON summary instead of the table.
     """
-    import contextlib
-    import json
     import sys
-    from pathlib import Path
 
     from ..cli.evaluation import print_eval
     from ..cli.output import dump_json
@@ -123,11 +130,23 @@ def main(argv: list[str]) -> int:
     if len(files) != 1:
         sys.stderr.write("usage: python -m pairadvisor.montecarlo.summary ROWS.jsonl [--json]\n")
         return 2
-    rows = []
-    for line in Path(files[0]).read_text().splitlines():
-        with contextlib.suppress(json.JSONDecodeError):  # a line being written
-            rows.append(json.loads(line))
-    r = summarize(rows, faults=None, wall_s=0.0)
+    from advisor import AdvisorError
+
+    from .resume import read_rows
+
+    try:
+        got = read_rows(files[0])  # a line being written is skipped
+    except AdvisorError as e:
+        sys.stderr.write(f"{e}\n")
+        return 2
+    model = any(s.settings.get("model_faults") for s in got.segments)
+    r = summarize(
+        list(got.rows.values()),
+        faults=None,
+        wall_s=got.wall_s,
+        model_faults=model,
+        timed=got.timed_rows,
+    )
     if "--json" in argv:
         dump_json(r.to_dict(), sys.stdout)
     else:
