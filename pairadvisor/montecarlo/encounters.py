@@ -61,8 +61,9 @@ def fly(seed: int, settings: Settings) -> EncounterResult:
 
 
 def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
-    """What the summary keeps of encounter ``seed``: ``r`` and its unequipped straight flight
-    (``sim.encounter_model.straight_cpa``).
+    """What the summary keeps of encounter ``seed``: ``r``, its unequipped straight flight
+    (``sim.encounter_model.straight_cpa``) and where it sat in the paper's plane when it
+    engaged (``plane``).
 
     :param seed: the encounter's seed.
     :param r: the flown encounter.
@@ -70,6 +71,8 @@ def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
     """
     from sim.encounter_model import straight_cpa
     from sim.scenarios import random_scenario
+
+    from .plane import engagement_plane
 
     sc = random_scenario(seed)
     unequipped, t_cpa = straight_cpa(sc.starts, sc.duration_s)
@@ -102,7 +105,8 @@ def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
         "nmac": r.min_separation_m < NMAC_M,
         "nmac_unequipped": unequipped < NMAC_M,
         "cycle_ms_p99": r.cycle_ms_p99 if math.isfinite(r.cycle_ms_p99 or math.nan) else None,
-    }
+        "engage_time_s": r.engage_time_s,
+    } | engagement_plane(seed, r.engage_time_s)
 
 
 def run_seed(seed: int, settings: Settings) -> dict:

@@ -6,6 +6,8 @@ miss (straight flight) of every encounter, histograms, with the required miss an
 distance marked. Right: each encounter in the encounter model's plane — its crossing angle
 (vehicle 2's course minus vehicle 1's) against its unequipped miss offset — coloured by the
 minimum separation flown; encounters below the required miss are crossed, NMACs circled.
+Third: each engaged encounter in the paper's plane at engagement (``plane``: vehicle 2 in
+vehicle 1's body frame, in R1), coloured by the heading difference θ, failures crossed.
 
 Also a script, for the rows of a run (``eval --rows``):
 
@@ -14,9 +16,7 @@ Also a script, for the rows of a run (``eval --rows``):
 
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 
 from advisor import AdvisorError
 
@@ -40,7 +40,7 @@ def plot(rows: list[dict], path: str) -> None:
     from sim.encounter_model import draw
 
     req = rows[0]["required_miss_m"] if rows else 50.0
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(18, 5.2))
     achieved = [r["achieved_miss_m"] for r in rows]
     unequipped = [r["unequipped_miss_m"] for r in rows]
     top = max([*achieved, *unequipped, req]) * 1.05
@@ -77,6 +77,7 @@ def plot(rows: list[dict], path: str) -> None:
     b.set_title("where the failures sit (encounter model's plane)")
     if bad or nm:
         b.legend(fontsize=8)
+    _paper_plane(c, rows, req, fig)
     fig.tight_layout()
     try:
         fig.savefig(path, dpi=110)
@@ -84,6 +85,45 @@ def plot(rows: list[dict], path: str) -> None:
         raise AdvisorError(f"--plot {path}: {e.strerror or e}") from None
     finally:
         plt.close(fig)
+
+
+def _paper_plane(ax, rows: list[dict], req: float, fig) -> None:
+    """Each engaged encounter where it sat in the paper's plane at engagement (``plane``):
+    vehicle 2 in vehicle 1's body frame in R1, coloured by θ; below the required miss crossed.
+
+    :param ax: the axes.
+    :param rows: the encounters' rows.
+    :param req: the required miss, m.
+    :param fig: the figure (for the colour bar).
+    """
+    got = [r for r in rows if r.get("plane_x") is not None]
+    if got:
+        sc = ax.scatter(
+            [r["plane_x"] for r in got],
+            [r["plane_y"] for r in got],
+            c=[r["plane_theta_deg"] for r in got],
+            s=8,
+            cmap="twilight",
+            vmin=0.0,
+            vmax=360.0,
+        )
+        fig.colorbar(sc, ax=ax, label="θ at engagement (deg)")
+        bad = [r for r in got if r["achieved_miss_m"] < req]
+        if bad:
+            ax.scatter(
+                [r["plane_x"] for r in bad],
+                [r["plane_y"] for r in bad],
+                marker="x",
+                color="r",
+                s=30,
+                label="below required",
+            )
+            ax.legend(fontsize=8)
+    ax.plot([0.0], [0.0], marker="^", color="k")  # vehicle 1, heading up the page
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (R1, right of vehicle 1)")
+    ax.set_ylabel("y (R1, ahead of vehicle 1)")
+    ax.set_title(f"the paper's plane at engagement, {len(got)} engaged")
 
 
 def main(argv: list[str]) -> int:
@@ -94,9 +134,10 @@ def main(argv: list[str]) -> int:
     if len(argv) != 2:
         sys.stderr.write("usage: python -m pairadvisor.montecarlo.plots ROWS.jsonl OUT.png\n")
         return 2
-    rows = [json.loads(x) for x in Path(argv[0]).read_text().splitlines() if x.strip()]
+    from .resume import read_rows
+
     try:
-        plot(rows, argv[1])
+        plot(list(read_rows(argv[0]).rows.values()), argv[1])
     except AdvisorError as e:
         sys.stderr.write(f"plots: error: {e}\n")
         return 2
