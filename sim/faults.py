@@ -155,11 +155,19 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
 
 class FaultyDownlink:
     """Datagrams from one vehicle pass through here on their way out (faults seeded by
-    ``seed``); ``counts`` tallies what happened to them."""
+    ``seed``); ``counts`` tallies what happened to them.
+
+    Three generators, so that what the advisor does cannot shift the draws of the flight:
+    ``rng`` for the telemetry streams (one draw sequence per simulated instant, whatever
+    happens), ``reply_rng`` for the replies to what the advisor sends (how many requests it
+    repeats depends on its wall-clock timeouts, so on the machine's load) and ``noise_rng``
+    for the GPS error."""
 
     def __init__(self, spec: FaultSpec, seed: int):
         self.spec = spec
         self.rng = np.random.default_rng(seed)
+        self.reply_rng = np.random.default_rng([seed, 1])
+        self.noise_rng = np.random.default_rng([seed, 2])
         self._queue: list[tuple[float, int, bytes]] = []
         self._n = 0
         self.counts = {"sent": 0, "lost": 0, "silenced": 0, "garbage": 0, "reordered": 0}
@@ -167,31 +175,34 @@ class FaultyDownlink:
     def gps_noise(self) -> tuple[float, float]:
         """One draw of the GPS position error (north m, east m)."""
         s = self.spec.gps_sigma_m
-        return (0.0, 0.0) if s <= 0 else (self.rng.normal(0, s), self.rng.normal(0, s))
+        rng = self.noise_rng
+        return (0.0, 0.0) if s <= 0 else (rng.normal(0, s), rng.normal(0, s))
 
     def silent(self, now_s: float) -> bool:
         """True while the dropout silences the vehicle at simulator time ``now_s`` (s)."""
         d = self.spec.dropout
         return d is not None and d[0] <= now_s < d[0] + d[1]
 
-    def submit(self, now_s: float, data: bytes) -> None:
-        """Queue datagram ``data`` sent at ``now_s`` (s), or drop it (dropout, loss)."""
+    def submit(self, now_s: float, data: bytes, reply: bool = False) -> None:
+        """Queue datagram ``data`` sent at ``now_s`` (s), or drop it (dropout, loss); ``reply``:
+        an answer to the advisor (its faults drawn from ``reply_rng``)."""
         sp = self.spec
+        rng = self.reply_rng if reply else self.rng
         if self.silent(now_s):
             self.counts["silenced"] += 1
             return
-        if sp.loss > 0 and self.rng.random() < sp.loss:
+        if sp.loss > 0 and rng.random() < sp.loss:
             self.counts["lost"] += 1
             return
         due = now_s + sp.latency_s
-        if sp.reorder > 0 and self.rng.random() < sp.reorder:
+        if sp.reorder > 0 and rng.random() < sp.reorder:
             due += 0.05  # held back behind the datagrams that follow
             self.counts["reordered"] += 1
         self._n += 1
         heapq.heappush(self._queue, (due, self._n, data))
-        if sp.garbage > 0 and self.rng.random() < sp.garbage:
+        if sp.garbage > 0 and rng.random() < sp.garbage:
             self._n += 1
-            junk = bytes(self.rng.integers(0, 256, int(self.rng.integers(1, 64)), dtype=np.uint8))
+            junk = bytes(rng.integers(0, 256, int(rng.integers(1, 64)), dtype=np.uint8))
             heapq.heappush(self._queue, (due, self._n, b"\xfd" + junk))
             self.counts["garbage"] += 1
 

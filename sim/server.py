@@ -197,7 +197,7 @@ class SimServer:
                     if self.conn_of[v.sysid] is not conn:
                         continue
                     for reply in v.handle(msg, self.t):
-                        self.downlinks[v.sysid].submit(self.t, reply)
+                        self.downlinks[v.sysid].submit(self.t, reply, reply=True)
         for v in self.vehicles:
             conn = self.conn_of[v.sysid]
             for data in self.downlinks[v.sysid].release(self.t):
@@ -227,7 +227,7 @@ class SimServer:
                 for v in self.vehicles:
                     conn = self.conn_of[v.sysid]
                     for name in ("HEARTBEAT", "SYSTEM_TIME", "GLOBAL_POSITION_INT", "ATTITUDE"):
-                        conn.write(v._message(name, self.t))
+                        conn.write(v._message(name, self.t, repeat=True))
                 for conn in self.conns:
                     if id(conn) in waiting:
                         v = next(v for v in self.vehicles if self.conn_of[v.sysid] is conn)

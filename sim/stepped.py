@@ -101,7 +101,7 @@ class SteppedSim:
             for v in s.vehicles:
                 conn = s.conn_of[v.sysid]
                 for name in ("HEARTBEAT", "SYSTEM_TIME", "GLOBAL_POSITION_INT", "ATTITUDE"):
-                    conn.write(v._message(name, s.t))
+                    conn.write(v._message(name, s.t, repeat=True))
             for conn in s.conns:
                 if id(conn) in self._waiting:
                     conn.write(self._tick_packet(conn))

@@ -95,6 +95,7 @@ class SimVehicle:
     boot_time_s: float = 0.0  # on the simulator's clock
     epoch_s: float = 0.0  # unix time at simulator time 0 (SYSTEM_TIME maps boot time to it)
     gps_noise: object = None  # callable() -> (dn, de) metres, from faults
+    last_noise: tuple[float, float] = (0.0, 0.0)  # the last draw (m): a repeat reuses it
     clock_error_s: float = 0.0  # SYSTEM_TIME's error (fault ``clock``), s
     armed: bool = True  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED (fault ``disarmed``)
     compliance: Compliance = field(default_factory=Compliance)  # refuse_guided, no_turn…
@@ -196,7 +197,8 @@ class SimVehicle:
                 return [self._ack(c, ok, msg), self.identity.pack(home_position(self.home))]
             name = _NAMES.get(mid)
             if name is not None:
-                return [self._ack(c, ok, msg), self._message(name, now_s)]
+                # a reply: the instant's GPS error, not a draw (the advisor's retries vary)
+                return [self._ack(c, ok, msg), self._message(name, now_s, repeat=True)]
             return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
         return [self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED, msg)]
 
@@ -302,16 +304,22 @@ class SimVehicle:
                 self._next_due[name] = nxt if nxt > now_s else now_s + interval
                 yield name, self._message(name, now_s)
 
-    def _position(self):
+    def _position(self, repeat: bool = False):
         m = self.model
         n, e = m.north_m, m.east_m
         if self.gps_noise is not None:
-            dn, de = self.gps_noise()
+            if not repeat:
+                self.last_noise = self.gps_noise()
+            dn, de = self.last_noise
             n, e = n + dn, e + de
         lat, lon, _ = m.plane.from_ned([n, e, -m.alt_m])
         return lat, lon
 
-    def _message(self, name: str, now_s: float) -> bytes:
+    def _message(self, name: str, now_s: float, repeat: bool = False) -> bytes:
+        """Telemetry message ``name`` at ``now_s`` (s, simulator time), packed; ``repeat``: the
+        same instant sent again while lockstep waits, or a reply to a request (its GPS error
+        the last one drawn, not a new draw: how many repeats and requests there are depends on
+        the machine's load, and a draw would shift every later one of the seeded generator)."""
         m = self.model
         if name == "HEARTBEAT":
             kind = mavlink.MAV_TYPE_FIXED_WING if self.fixed_wing else mavlink.MAV_TYPE_QUADROTOR
@@ -324,7 +332,7 @@ class SimVehicle:
                 3,
             )
         elif name == "GLOBAL_POSITION_INT":
-            lat, lon = self._position()
+            lat, lon = self._position(repeat)
             vn, ve = m.velocity()
             msg = mavlink.MAVLink_global_position_int_message(
                 self.boot_ms(now_s),
