@@ -228,7 +228,8 @@ class EvalResult:
     encounter's row in ``rows`` (for ``--plot``; not printed); the encounters that could not be
     flown (``failed``: seed and error), outside every figure; how many rows came from earlier
     pieces of the run (``resumed``, ``eval --resume``; ``wall_s`` covers the timed pieces and
-    ``encounters_per_min`` the encounters they flew)."""
+    ``encounters_per_min`` the encounters they flew); whether the encounters had altitude
+    offsets (``altitudes``: ``random3d_SEED``, ``eval --altitude-offsets``)."""
 
     n: int
     faults: str | None
@@ -261,6 +262,7 @@ class EvalResult:
     rows: list[dict] = field(default_factory=list, repr=False)  # every row, not in the JSON
     failed: list[dict] = field(default_factory=list)
     resumed: int = 0
+    altitudes: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals, the safety figures, the worst encounters and each
@@ -292,6 +294,7 @@ class EvalResult:
             "encounters_per_min": self.encounters_per_min,
             "wall_s": self.wall_s,
             "resumed": self.resumed,
+            "altitudes": self.altitudes,
             "achieved_miss_m": q(self.achieved_miss_m),
             "unequipped_miss_m": q(self.unequipped_miss_m),
             "min_separation_m": q(self.min_separation_m),

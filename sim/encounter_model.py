@@ -15,8 +15,14 @@ the encounter it has always named):
 - miss offset: uniform in [-40, 40] m: where vehicle 2 passes, east of vehicle 1's position at
   the meeting time, flying straight (so the unequipped horizontal CPA is at most 40 m, below
   the required 50 m: every encounter is a conflict);
-- altitude offset: 0 (co-altitude, the paper's planar model and the vertical worst case:
-  every unequipped CPA closer than ``NMAC_M`` is an NMAC).
+- altitude offset: 0 for ``random_SEED`` (co-altitude, the paper's planar model and the
+  vertical worst case: every unequipped CPA closer than ``NMAC_M`` is an NMAC). For
+  ``random3d_SEED`` (``eval --altitude-offsets``), the same encounter with vehicle 2
+  ``draw_altitude_offset(SEED)`` above vehicle 1 (a third generator, ``default_rng([SEED,
+  2])``, so the rest is untouched): uniform in [-60, 60] m, twice the alerting file's
+  vertical separation (30 m) either way, so about half the pairs are vertically separated by
+  the logic's own rule (no conflict: a nuisance alert if it alerts) and 1 in 12 is within the
+  5 m of an NMAC. Both fly level: the offset holds all the run.
 
 Vehicle 1 starts at the home point flying north; vehicle 2 where, flying straight, it meets
 the offset point at the meeting time. Both fly 90 s in AUTO on a straight mission leg.
@@ -87,6 +93,18 @@ def draw(seed: int) -> Draw:
     t_meet = float(rng.uniform(35.0, 50.0))
     miss = float(rng.uniform(-40.0, 40.0))
     return Draw(a, b, va, vb, angle, t_meet, miss)
+
+
+#: The altitude offsets of ``random3d_SEED`` are uniform in ± this (m).
+ALT_OFFSET_MAX_M = 60.0
+
+
+def draw_altitude_offset(seed: int) -> float:
+    """Vehicle 2's height above vehicle 1 in ``random3d_SEED`` (m; the module docstring).
+
+    :param seed: the encounter's seed.
+    """
+    return float(np.random.default_rng([seed, 2]).uniform(-ALT_OFFSET_MAX_M, ALT_OFFSET_MAX_M))
 
 
 def draw_faults(seed: int) -> str | None:

@@ -25,8 +25,11 @@ NAMES: tuple[str, ...] = (
 #: by the simulator's ``--list``. Apart from ``NAMES`` because the advisor's ``demo`` and
 #: ``eval`` fly pairs: these are for the simulator and what advises more than two.
 MANY_NAMES: tuple[str, ...] = ("three_way", "third_party", "four_way")
-#: ``--list``'s last line: the seeded random encounters (``sim.scenarios.get``).
-RANDOM_LINE = "random_SEED   a seeded random encounter, e.g. random_7"
+#: ``--list``'s last lines: the seeded random encounters (``sim.scenarios.get``).
+RANDOM_LINE = (
+    "random_SEED   a seeded random encounter, e.g. random_7\n"
+    "random3d_SEED the same with vehicle 2 at its drawn altitude offset, e.g. random3d_7"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

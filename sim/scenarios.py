@@ -25,7 +25,7 @@ import functools
 import math
 import tomllib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from advisor.formats.airframe_file import default_config, default_file_text, parse_config
 from advisor.physical.airframes import Config
@@ -343,35 +343,41 @@ def many_scenarios() -> dict[str, Scenario]:
     return {name: _named(name) for name in MANY_NAMES}
 
 
-def random_scenario(seed: int) -> Scenario:
-    """A seeded random encounter, the encounter model's draw for ``seed``
-    (``sim.encounter_model``, which documents the distributions): airframes, crossing angle,
-    speeds, straight-line miss below the required one, meeting 35-50 s after the start.
+def random_scenario(seed: int, altitudes: bool = False) -> Scenario:
+    """The encounter model's draw for ``seed`` (``sim.encounter_model``, which documents the
+    distributions): airframes, crossing angle, speeds, straight-line miss below the required
+    one, meeting 35-50 s after the start; named ``random_SEED``. ``altitudes``: the same, with
+    vehicle 2 at its drawn altitude offset (``draw_altitude_offset``), named ``random3d_SEED``.
 
-    ``seed``: the seed of numpy's generator (the same seed, the same scenario); the scenario
-    is named ``random_SEED``."""
-    from .encounter_model import draw
+    ``seed``: the seed of numpy's generator (the same seed, the same scenario)."""
+    from .encounter_model import draw, draw_altitude_offset
 
     d = draw(seed)
-    name = f"random_{seed}"
-    desc = f"random encounter (seed {seed})"
-    return _meeting(
-        name, desc, d.a, d.b, d.crossing_deg, d.va, d.vb, t_meet=d.t_meet, miss_m=d.miss_m
-    )
+    kind = "random3d" if altitudes else "random"
+    desc = f"random encounter (seed {seed}{', altitude offset' if altitudes else ''})"
+    sc = _meeting(
+        f"{kind}_{seed}", desc, d.a, d.b, d.crossing_deg, d.va, d.vb, t_meet=d.t_meet,
+        miss_m=d.miss_m,
+    )  # fmt: skip
+    if not altitudes:
+        return sc
+    b = sc.starts[1]
+    b = replace(b, alt_m=b.alt_m + draw_altitude_offset(seed))
+    return replace(sc, starts=(sc.starts[0], b))
 
 
 def get(name: str) -> Scenario:
-    """The named scenario ``name`` (``NAMES``, ``MANY_NAMES``) or ``random_SEED``; KeyError
-    otherwise."""
+    """The named scenario ``name`` (``NAMES``, ``MANY_NAMES``), ``random_SEED`` or
+    ``random3d_SEED``; KeyError otherwise."""
     if name in _BUILDERS or name in _MANY_BUILDERS:
         return _named(name)
-    if name.startswith("random_"):
-        try:
-            return random_scenario(int(name.split("_", 1)[1]))
-        except ValueError:
-            pass
+    kind, _, seed = name.partition("_")
+    if kind in ("random", "random3d") and seed.lstrip("-").isdigit():
+        return random_scenario(int(seed), altitudes=kind == "random3d")
     known = ", ".join(NAMES + MANY_NAMES)
-    raise KeyError(f"unknown scenario {name!r}: choose one of {known} or random_SEED")
+    raise KeyError(
+        f"unknown scenario {name!r}: choose one of {known}, random_SEED or random3d_SEED"
+    )
 
 
 __all__ = [

@@ -185,4 +185,5 @@ def test_list_names_random_seed(command):
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
     assert lines[0] == "head_on"
-    assert lines[-1] == "random_SEED   a seeded random encounter, e.g. random_7"
+    assert lines[-2] == "random_SEED   a seeded random encounter, e.g. random_7"
+    assert lines[-1].startswith("random3d_SEED ")

@@ -251,7 +251,7 @@ def test_eval_runs_random_encounters():
 
 def test_demo_cli(tmp_path):
     p = cli("demo", "--list")
-    assert p.stdout.splitlines()[:-1] == [*NAMES, *MANY_NAMES]  # then random_SEED's line
+    assert p.stdout.splitlines()[:-2] == [*NAMES, *MANY_NAMES]  # then the random lines
     p = cli(
         "demo",
         "--scenario",

@@ -454,7 +454,7 @@ def test_list_names_every_scenario_and_get_builds_them():
     add_arguments(p)
     out = io.StringIO()
     assert main(p.parse_args(["--list"]), out) == 0
-    assert out.getvalue().splitlines()[:-1] == list(NAMES + MANY_NAMES)  # then random_SEED
+    assert out.getvalue().splitlines()[:-2] == list(NAMES + MANY_NAMES)  # then the random lines
     assert tuple(many_scenarios()) == MANY_NAMES
     with pytest.raises(KeyError, match="four_way"):
         get("five_way")

@@ -47,6 +47,12 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         help="also each encounter's own drawn telemetry faults and non-compliance",
     )
     e.add_argument(
+        "--altitude-offsets",
+        action="store_true",
+        help="vehicle 2 at each encounter's drawn altitude offset (random3d_SEED: uniform in "
+        "±60 m), else co-altitude (random_SEED)",
+    )
+    e.add_argument(
         "--udp", action="store_true", help="each encounter over UDP, the simulator a process"
     )
     e.add_argument(
@@ -60,6 +66,19 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         "--scheduler", metavar="tcp://HOST:8786", help="an existing Dask cluster's scheduler"
     )
     e.add_argument("--batch", type=_positive, metavar="K", help="seeds per Dask task")
+    _add_outputs(e)
+    g = e.add_argument_group("MAVLink 2 signing")
+    g.add_argument("--signing-key", metavar="FILE", help="32-byte key: both sides sign")
+    g.add_argument("--require-signing", action="store_true", help="reject unsigned frames")
+    for flag in ("--save", "--connect", "--viewer"):  # gone: one line, exit 2 (cmd_eval)
+        e.add_argument(flag, dest=f"gone_{flag[2:]}", nargs="?", const="", help=argparse.SUPPRESS)
+    e.add_argument("--spawn", dest="gone_spawn", action="store_true", help=argparse.SUPPRESS)
+    e.set_defaults(func=cmd_eval)
+
+
+def _add_outputs(e: argparse.ArgumentParser) -> None:
+    """``eval``'s outputs on its parser ``e``: the rows file (and going on from it), JSON, the
+    plot."""
     e.add_argument(
         "--rows",
         metavar="FILE.jsonl",
@@ -82,13 +101,6 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         metavar="FILE.png",
         help="draw the miss distributions and where failures sit (needs matplotlib)",
     )
-    g = e.add_argument_group("MAVLink 2 signing")
-    g.add_argument("--signing-key", metavar="FILE", help="32-byte key: both sides sign")
-    g.add_argument("--require-signing", action="store_true", help="reject unsigned frames")
-    for flag in ("--save", "--connect", "--viewer"):  # gone: one line, exit 2 (cmd_eval)
-        e.add_argument(flag, dest=f"gone_{flag[2:]}", nargs="?", const="", help=argparse.SUPPRESS)
-    e.add_argument("--spawn", dest="gone_spawn", action="store_true", help=argparse.SUPPRESS)
-    e.set_defaults(func=cmd_eval)
 
 
 def cmd_eval(args: argparse.Namespace, out: TextIO) -> int:
@@ -155,7 +167,12 @@ def _rows_file(args: argparse.Namespace, signing):
         )
     done = None
     if args.resume:
-        settings = Settings(faults=args.faults, model_faults=args.model_faults, signing=signing)
+        settings = Settings(
+            faults=args.faults,
+            model_faults=args.model_faults,
+            signing=signing,
+            altitudes=args.altitude_offsets,
+        )
         check_compatible(got, settings, args.rows)
         done = got
         if got.broken or got.untimed:
@@ -182,6 +199,7 @@ def _evaluate(args: argparse.Namespace, workers, signing, rows_out, done):
         seed=args.seed,
         faults=args.faults,
         model_faults=args.model_faults,
+        altitudes=args.altitude_offsets,
         udp=args.udp,
         workers=workers,
         scheduler=args.scheduler,
@@ -211,7 +229,11 @@ def print_eval(r, out: TextIO) -> None:
     w = out.write
     alone = f", {r.one_sided} of them one-sided" if r.one_sided else ""
     own = " + each encounter's own" if r.model_faults else ""
-    w(f"{r.n} random encounters ({r.engaged} engaged{alone}), faults: {r.faults or 'none'}{own}\n")
+    alt = ", with altitude offsets" if r.altitudes else ""
+    w(
+        f"{r.n} random encounters{alt} ({r.engaged} engaged{alone}), "
+        f"faults: {r.faults or 'none'}{own}\n"
+    )
     if r.risk_ratio is None:
         w(f"risk ratio       - (no unequipped NMAC in {r.n})\n")
     else:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..results import EncounterResult
 from ..trust import Signing
-from .safety import NMAC_M
+from .safety import NMAC_M, NMAC_VERT_M
 
 
 @dataclass(frozen=True)
@@ -17,12 +17,24 @@ class Settings:
     """How every encounter of a run is flown: ``faults`` (``sim.faults`` text, every
     encounter, or None), ``model_faults`` (also each seed's own drawn faults,
     ``sim.encounter_model.draw_faults``), ``udp`` (the simulator in its own process over UDP,
-    else in process), ``signing`` (both sides' key, ``pairadvisor.trust``, or None)."""
+    else in process), ``signing`` (both sides' key, ``pairadvisor.trust``, or None),
+    ``altitudes`` (each seed's altitude offset: ``random3d_SEED``, else co-altitude
+    ``random_SEED``)."""
 
     faults: str | None = None
     model_faults: bool = False
     udp: bool = False
     signing: Signing | None = None
+    altitudes: bool = False
+
+
+def scenario_name(seed: int, settings: Settings) -> str:
+    """The scenario flown for ``seed``: ``random_SEED``, or ``random3d_SEED`` with altitudes.
+
+    :param seed: the encounter's seed.
+    :param settings: the run's settings.
+    """
+    return f"random{'3d' if settings.altitudes else ''}_{seed}"
 
 
 def faults_of(seed: int, settings: Settings) -> str | None:
@@ -38,7 +50,8 @@ def faults_of(seed: int, settings: Settings) -> str | None:
 
 
 def fly(seed: int, settings: Settings) -> EncounterResult:
-    """Encounter ``random_SEED`` flown in lockstep, unrecorded, as ``settings`` say.
+    """Encounter ``random_SEED`` (or ``random3d_SEED``) flown in lockstep, unrecorded, as
+    ``settings`` say.
 
     :param seed: the encounter's seed (its geometry and its faults' seed).
     :param settings: the run's settings.
@@ -48,7 +61,7 @@ def fly(seed: int, settings: Settings) -> EncounterResult:
         from ..runs import simulate
 
         return simulate(
-            f"random_{seed}",
+            scenario_name(seed, settings),
             fast=True,
             faults=faults,
             seed=seed,
@@ -57,10 +70,12 @@ def fly(seed: int, settings: Settings) -> EncounterResult:
         )
     from ..inprocess import simulate_inprocess
 
-    return simulate_inprocess(f"random_{seed}", faults=faults, seed=seed, signing=settings.signing)
+    return simulate_inprocess(
+        scenario_name(seed, settings), faults=faults, seed=seed, signing=settings.signing
+    )
 
 
-def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
+def row(seed: int, r: EncounterResult, faults: str | None, altitudes: bool = False) -> dict:
     """What the summary keeps of encounter ``seed``: ``r``, its unequipped straight flight
     (``sim.encounter_model.straight_cpa``) and where it sat in the paper's plane when it
     engaged (``plane``).
@@ -68,18 +83,24 @@ def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
     :param seed: the encounter's seed.
     :param r: the flown encounter.
     :param faults: the faults it was flown with.
+    :param altitudes: it was ``random3d_SEED`` (vehicle 2 at its altitude offset).
+
+    An NMAC needs the vertical separation under ``NMAC_VERT_M`` too; the encounter model's
+    pairs fly level, so it is their altitude offset throughout (``sim.encounter_model``).
     """
     from sim.encounter_model import straight_cpa
     from sim.scenarios import random_scenario
 
     from .plane import engagement_plane
 
-    sc = random_scenario(seed)
+    sc = random_scenario(seed, altitudes)
     unequipped, t_cpa = straight_cpa(sc.starts, sc.duration_s)
+    dz = sc.starts[1].alt_m - sc.starts[0].alt_m
+    close = abs(dz) < NMAC_VERT_M
     best = r.noncompliant[0].get("best_available_m") if r.noncompliant else None
     return {
         "seed": seed,
-        "scenario": f"random_{seed}",
+        "scenario": sc.name,
         "faults": faults,
         "strategy": r.strategy,
         "engaged": bool(r.engagements),
@@ -102,10 +123,11 @@ def row(seed: int, r: EncounterResult, faults: str | None) -> dict:
             and r.predicted_miss_m is not None
             and r.predicted_miss_m < r.required_miss_m
         ),
-        "nmac": r.min_separation_m < NMAC_M,
-        "nmac_unequipped": unequipped < NMAC_M,
+        "nmac": close and r.min_separation_m < NMAC_M,
+        "nmac_unequipped": close and unequipped < NMAC_M,
         "cycle_ms_p99": r.cycle_ms_p99 if math.isfinite(r.cycle_ms_p99 or math.nan) else None,
         "engage_time_s": r.engage_time_s,
+        "alt_offset_m": dz,
     } | engagement_plane(seed, r.engage_time_s)
 
 
@@ -121,7 +143,7 @@ def run_seed(seed: int, settings: Settings) -> dict:
 
     faults = faults_of(seed, settings)
     try:
-        return row(seed, fly(seed, settings), faults)
+        return row(seed, fly(seed, settings), faults, settings.altitudes)
     except RunError as e:
         return {"seed": seed, "faults": faults, "error": str(e)}
 

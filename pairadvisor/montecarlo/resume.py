@@ -27,13 +27,13 @@ from typing import TextIO
 
 from advisor import AdvisorError
 
-from .encounters import Settings, faults_of
+from .encounters import Settings, faults_of, scenario_name
 
 
 def settings_record(settings: Settings) -> dict:
     """What a piece's segment line says of ``settings``: the faults, whether each seed's own
-    are drawn, whether frames are signed; not the transport (``udp``: both paths give the same
-    rows, ``tests/test_eval_inprocess.py``).
+    are drawn, whether frames are signed, whether altitudes are offset; not the transport
+    (``udp``: both paths give the same rows, ``tests/test_eval_inprocess.py``).
 
     :param settings: the run's settings.
     """
@@ -41,7 +41,12 @@ def settings_record(settings: Settings) -> dict:
         "faults": settings.faults,
         "model_faults": settings.model_faults,
         "signed": settings.signing is not None,
+        "altitudes": settings.altitudes,
     }
+
+
+#: What a segment line written before a setting existed meant by its absence.
+_BEFORE = {"altitudes": False}
 
 
 @dataclass
@@ -136,14 +141,18 @@ def check_compatible(done: RowsFile, settings: Settings, path: str | Path) -> No
     """
     want = settings_record(settings)
     for seg in done.segments:
-        if seg.settings != want:
+        had = {k: seg.settings.get(k, _BEFORE.get(k)) for k in want}
+        if had != want:
             diff = ", ".join(
-                f"{k} {seg.settings.get(k)!r} there, {want[k]!r} now"
-                for k in want
-                if seg.settings.get(k) != want[k]
+                f"{k} {had[k]!r} there, {want[k]!r} now" for k in want if had[k] != want[k]
             )
             raise AdvisorError(f"--resume: {path} was flown with other settings ({diff})")
     for seed, r in done.rows.items():
+        if r.get("scenario", scenario_name(seed, settings)) != scenario_name(seed, settings):
+            raise AdvisorError(
+                f"--resume: {path} flew {r['scenario']}, this run flies "
+                f"{scenario_name(seed, settings)}"
+            )
         if r.get("faults") != faults_of(seed, settings):
             raise AdvisorError(
                 f"--resume: {path} flew random_{seed} with faults {r.get('faults')!r}, "

@@ -22,6 +22,7 @@ def evaluate(
     seed: int = 0,
     faults: str | None = None,
     model_faults: bool = False,
+    altitudes: bool = False,
     udp: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
@@ -37,6 +38,7 @@ def evaluate(
     :param seed: the first seed.
     :param faults: simulated faults for every encounter (``sim.faults`` text), or None.
     :param model_faults: also each seed's own faults (``sim.encounter_model.draw_faults``).
+    :param altitudes: each seed's altitude offset (``random3d_SEED``), else co-altitude.
     :param udp: fly each over UDP with the simulator in its own process (else in process).
     :param workers: a local Dask cluster of this many worker processes (None: serial here).
     :param scheduler: an existing Dask scheduler's address (``tcp://HOST:8786``), or None.
@@ -56,7 +58,9 @@ def evaluate(
 
     if faults:
         parse_faults(faults, [1, 2])  # bad --faults: one line (FaultSpecError), before any run
-    settings = Settings(faults=faults, model_faults=model_faults, udp=udp, signing=signing)
+    settings = Settings(
+        faults=faults, model_faults=model_faults, udp=udp, signing=signing, altitudes=altitudes
+    )
     done = done or RowsFile()
     wanted = range(seed, seed + n)
     earlier = [done.rows[s] for s in wanted if s in done.rows]
@@ -90,6 +94,7 @@ def evaluate(
         faults=faults,
         wall_s=done.wall_s + wall,
         model_faults=model_faults,
+        altitudes=altitudes,
         timed=done.timed_rows + len(rows),
         resumed=len(earlier),
     )

@@ -31,7 +31,18 @@ def replay_command(r: dict) -> str:
     :param r: an encounter's row.
     """
     faults = f' --faults "{r["faults"]}"' if r["faults"] else ""
-    return f"pairadvisor demo --scenario random_{r['seed']} --fast --seed {r['seed']}{faults}"
+    name = r.get("scenario", f"random_{r['seed']}")
+    return f"pairadvisor demo --scenario {name} --fast --seed {r['seed']}{faults}"
+
+
+def _worst(rows: list[dict]) -> list[dict]:
+    """The ``worst`` list's entries of ``rows`` (the closest encounters), each with its replay
+    command.
+
+    :param rows: the encounters' rows, closest first.
+    """
+    keys = ("seed", "min_separation_m", "unequipped_miss_m", "strategy", "faults", "nmac")
+    return [{k: r[k] for k in keys} | {"replay": replay_command(r)} for r in rows]
 
 
 def summarize(
@@ -40,6 +51,7 @@ def summarize(
     faults: str | None,
     wall_s: float,
     model_faults: bool = False,
+    altitudes: bool = False,
     timed: int | None = None,
     resumed: int = 0,
 ) -> EvalResult:
@@ -51,6 +63,7 @@ def summarize(
     :param faults: ``--faults`` as given, or None.
     :param wall_s: the run's wall time, s (``encounters_per_min``).
     :param model_faults: ``--model-faults`` was given.
+    :param altitudes: the encounters had altitude offsets (``random3d_SEED``).
     :param timed: how many of the rows were flown within ``wall_s`` (None: all of them);
         ``encounters_per_min`` is theirs.
     :param resumed: how many of the rows came from earlier pieces of the run (``resume``).
@@ -91,27 +104,14 @@ def summarize(
         risk_ratio_ci95=ci,
         encounters_per_min=(n if timed is None else timed) / wall_s * 60.0 if wall_s > 0 else None,
         resumed=resumed,
+        altitudes=altitudes,
         wall_s=wall_s,
         achieved_miss_m=_quantiles([r["achieved_miss_m"] for r in rows]),
         unequipped_miss_m=_quantiles([r["unequipped_miss_m"] for r in rows]),
         min_separation_m=_quantiles([r["min_separation_m"] for r in rows]),
         alerts=sum(1 for r in rows if r["alerted"]),
         late_engagements=sum(1 for r in rows if r["late"]),
-        worst=[
-            {
-                k: r[k]
-                for k in (
-                    "seed",
-                    "min_separation_m",
-                    "unequipped_miss_m",
-                    "strategy",
-                    "faults",
-                    "nmac",
-                )
-            }
-            | {"replay": replay_command(r)}
-            for r in worst
-        ],
+        worst=_worst(worst),
     )
 
 
@@ -140,11 +140,13 @@ def main(argv: list[str]) -> int:
         sys.stderr.write(f"{e}\n")
         return 2
     model = any(s.settings.get("model_faults") for s in got.segments)
+    alts = any(s.settings.get("altitudes") for s in got.segments)
     r = summarize(
         list(got.rows.values()),
         faults=None,
         wall_s=got.wall_s,
         model_faults=model,
+        altitudes=alts,
         timed=got.timed_rows,
     )
     if "--json" in argv:
