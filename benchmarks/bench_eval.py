@@ -1,6 +1,7 @@
 """Encounters per minute of ``eval`` on its paths, measured in the same run (issue 14).
 
     .venv/bin/python benchmarks/bench_eval.py [--seeds 4] [--first 100] [--profile]
+        [--baseline REV [--repeats 3]]
 
 For each of ``--seeds`` encounters ``random_SEED`` (from ``--first``), interleaved so a load
 on the shared machine falls on every path alike: in process (``pairadvisor.inprocess``, the
@@ -9,6 +10,10 @@ over UDP recorded as ``eval`` did before (a .rrd and a .tlog per encounter, unde
 ``PAIRADVISOR_LOGS``). Prints the median seconds per encounter of each path, encounters per
 minute, and the ratios to the in-process path; CPU seconds too (the UDP paths use two
 processes). ``--profile``: cProfile's top entries of one in-process encounter.
+``--baseline REV``: also the whole command ``pairadvisor eval --n SEEDS`` of the checkout at git
+revision REV (a temporary worktree; e.g. 6344922, the eval of when issue 14 was filed: each
+encounter a UDP run with its simulator process, recorded) against today's, each a fresh
+process, interleaved ``--repeats`` times: wall seconds per encounter, imports included.
 Not a timed test: the machine is shared.
 """
 
@@ -44,12 +49,61 @@ def timed(fn) -> tuple[float, float, object]:
     return time.perf_counter() - w0, time.process_time() - c0 + _children_cpu() - k0, out
 
 
+def whole_commands(rev: str, n: int, first: int, repeats: int) -> None:
+    """``eval --n n --seed first`` of revision ``rev`` and of this checkout, each a fresh
+    process, interleaved ``repeats`` times; prints the median wall s per encounter and the
+    ratio.
+
+    :param rev: the baseline's git revision.
+    :param n: encounters per command.
+    :param first: their first seed.
+    :param repeats: how many times each command runs.
+    """
+    import subprocess
+
+    tree = Path(tempfile.mkdtemp(prefix="bench-eval-base-"))
+    subprocess.run(
+        ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev],
+        check=True,
+        capture_output=True,
+    )
+    try:
+        trees = {f"eval at {rev}": tree, "eval now": ROOT}
+        wall: dict[str, list[float]] = {k: [] for k in trees}
+        for _ in range(repeats):
+            for name, t in trees.items():
+                env = dict(os.environ, PYTHONPATH=str(t))
+                cmd = [sys.executable, "-m", "pairadvisor", "eval", "--n", str(n)]
+                cmd += ["--seed", str(first), "--json"]
+                w0 = time.perf_counter()
+                subprocess.run(cmd, cwd=t, env=env, check=True, capture_output=True)
+                wall[name].append((time.perf_counter() - w0) / n)
+        base = statistics.median(wall[f"eval at {rev}"])
+        print(f"pairadvisor eval --n {n} --seed {first}, {repeats} runs each, per encounter:")
+        for name, ws in wall.items():
+            m = statistics.median(ws)
+            print(
+                f"  {name:<24} {m:6.2f} s wall  {60.0 / m:7.1f} enc/min  x{base / m:6.2f} "
+                f"of the baseline's rate"
+            )
+    finally:
+        subprocess.run(
+            ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+            capture_output=True,
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--first", type=int, default=100)
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--baseline", metavar="REV")
+    ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
+    if a.baseline:
+        whole_commands(a.baseline, a.seeds, a.first, a.repeats)
+        return
     paths = {
         "in process": lambda s: simulate_inprocess(f"random_{s}", seed=s),
         "UDP": lambda s: simulate(f"random_{s}", fast=True, seed=s, record=False),
