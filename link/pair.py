@@ -40,7 +40,6 @@ import contextlib
 import select
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from typing import BinaryIO
 
 from advisor.formats.tlog import TlogWriter
@@ -56,24 +55,11 @@ from .mode_changes import ModeChanges, ModeRequest
 from .signing import Guard, sign_outgoing
 from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
+from .timesync import Tick
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 SYSTEM_TIME_HZ = 1.0
-
-
-@dataclass
-class Tick:
-    """A TIMESYNC request from a vehicle: in lockstep runs, the simulator's clock.
-
-    :param conn: the connection it arrived on (the answer goes back there).
-    :param ts1: the sender's clock, ns.
-    :param addr: the address it came from (None on a byte stream).
-    """
-
-    conn: object
-    ts1: int
-    addr: tuple | None = None
 
 
 class PairLink(ModeChanges):
@@ -225,6 +211,8 @@ class PairLink(ModeChanges):
                 self._mode_ack(src, msg.result)
         elif (ts1 := tick_ns(msg)) is not None:
             ticks.append(Tick(conn, ts1, addr))
+        elif kind == "TIMESYNC":  # an answer: to one of our requests (``probe_round_trips``)?
+            v.round_trips.answer(msg.ts1, now)
         buf = msg.get_msgbuf()
         if buf:  # logged after it was decoded: advising never waits on the log
             self._log(bytes(buf))
@@ -235,7 +223,7 @@ class PairLink(ModeChanges):
         :param sysid: one of the two vehicles.
         :returns: the state (SI units), or None before its position and time are known.
         """
-        return vehicle_state(self.vehicles[sysid])
+        return vehicle_state(self.vehicles[sysid], self.clock())
 
     # --- writing -----------------------------------------------------------------------
 
@@ -275,6 +263,16 @@ class PairLink(ModeChanges):
         v = self.vehicles[sysid]
         if v.conn is not None:
             self._send(msg, [(v.conn, v.addr)])
+
+    def probe_round_trips(self, now: float) -> None:
+        """In real time: a TIMESYNC request to each vehicle heard, every ``PROBE_PERIOD_S``
+        (``link.timesync``: the round trip bounds the age of receipt-timed states).
+
+        :param now: the advisor's clock, s.
+        """
+        for sysid, v in self.vehicles.items():
+            if v.conn is not None and (ts1 := v.round_trips.due(now)) is not None:
+                self._to(sysid, mavlink.MAVLink_timesync_message(0, ts1))
 
     def answer_tick(self, tick: Tick, now: float) -> None:
         """Answer a TIMESYNC request (releases the simulator's next step in lockstep).

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from advisor.physical.encounter import VehicleState
 
 from .mavlink import mavlink
+from .timesync import RoundTrips
 
 #: The receipt offset is the minimum of receipt − boot time over this much receipt time, s.
 RECEIPT_WINDOW_S = 5.0
@@ -103,6 +104,7 @@ class LinkVehicle:
     implausible: dict[str, int] = field(default_factory=dict)  # dropped, by reason
     jumped: tuple | None = None  # the first of a run of implausible messages: (kind, boot s, ...)
     jump_onset: bool = False  # an implausible run is under way (said once)
+    round_trips: RoundTrips = field(default_factory=RoundTrips)  # TIMESYNC's (real time)
 
     @property
     def recv_offset(self) -> float | None:
@@ -325,9 +327,34 @@ def _position(v: LinkVehicle, msg, now: float) -> None:
     v.gpi_receipts.append(now)
 
 
-def vehicle_state(v: LinkVehicle) -> VehicleState | None:
-    """The latest state of ``v`` in SI units, stamped with its own time on the advisor's clock.
+def vehicle_report(v: LinkVehicle, withheld: int) -> dict:
+    """What a run's summary says of vehicle ``v`` (``link.vehicles`` of ``run --json``):
+    messages, mode, which clock timed it and by how much SYSTEM_TIME disagreed, the latest
+    TIMESYNC round trip (s; None when it never answered one, or in lockstep), commands
+    ``withheld`` from it, messages dropped as implausible.
 
+    :param v: the vehicle.
+    :param withheld: how many commands to it were withheld.
+    """
+    return {
+        "messages": sum(v.counts.values()),
+        "mode": v.custom_mode,
+        "clock": v.clock_source,
+        "clock_offset_error_s": v.clock_offset_error_s,
+        "round_trip_s": v.round_trips.last_s,
+        "withheld_commands": withheld,
+        "implausible": dict(v.implausible),
+    }
+
+
+def vehicle_state(v: LinkVehicle, now: float | None = None) -> VehicleState | None:
+    """The latest state of ``v`` in SI units, stamped with its own time on the advisor's clock;
+    timed by its receipt, it is stamped older by the least recent round trip to the vehicle
+    (``link.timesync``: its delay on the way is at most that), so that it is never younger
+    than it is.
+
+    :param v: the vehicle.
+    :param now: the advisor's clock, s (for the round trips' window; None: no round trips).
     :returns: the state, or None before a position and a time mapping exist.
     """
     if v.gpi is None:
@@ -336,6 +363,8 @@ def vehicle_state(v: LinkVehicle) -> VehicleState | None:
     t = v.to_clock(t_boot)
     if t is None:
         return None
+    if v.clock_source == "receipt" and now is not None:
+        t -= v.round_trips.bound_s(now) or 0.0
     fixed_wing = v.fixed_wing if v.kind is None else v.kind == "fixed_wing"
     roll = yaw_rate = None
     if v.att is not None and abs(v.att[0] - t_boot) < 1.0:

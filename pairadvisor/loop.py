@@ -33,6 +33,7 @@ from advisor.physical.airframes import Config
 from advisor.physical.fleet import Fleet, FleetAdvisory
 from link.announce import Severity, lockstep_marker
 from link.pair import PairLink
+from link.telemetry import vehicle_report
 
 from .announcements import noncompliance_text, straight_text, switch_text
 from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
@@ -309,6 +310,7 @@ class AdvisoryLoop(Announcing, ModeControl):
             next_cycle = now + self.cycle_s
         for t in self.link.poll(0.0):
             self.link.answer_tick(t, now)
+        self.link.probe_round_trips(now)
         return now, self.cycle(now), next_cycle
 
     def run(
@@ -384,14 +386,7 @@ class AdvisoryLoop(Announcing, ModeControl):
             self.summary.stopped_by = signal.Signals(caught_signals()[0]).name
         self.summary.link = dict(self.link.counts)
         self.summary.link["vehicles"] = {
-            str(k): {
-                "messages": sum(v.counts.values()),
-                "mode": v.custom_mode,
-                "clock": v.clock_source,
-                "clock_offset_error_s": v.clock_offset_error_s,
-                "withheld_commands": self.withheld.get(k, 0),
-                "implausible": dict(v.implausible),
-            }
+            str(k): vehicle_report(v, self.withheld.get(k, 0))
             for k, v in self.link.vehicles.items()
         }
         self.summary.link["events"] = list(self.link.events)
