@@ -47,13 +47,14 @@ import numpy as np
 from advisor.physical.encounter import VehicleState
 from advisor.physical.geodesy import TangentPlane
 
+from .dynamics_kernel import SUBSTEP_S as SUBSTEP_S
+from .dynamics_kernel import VELOCITY_TIME_CONSTANT_S, rotor_step, wing_step
 from .vehicle_spec import G_MPS2, VehicleSpec
 
-#: Longest RK4 sub-step (s): five per 10 ms physics step.
-SUBSTEP_S = 0.002
-#: The multirotor's velocity loop (s): its correction is (v* - v)/τv, of the order of
-#: ArduCopter's shaping at its defaults; the centripetal feed-forward, not this, turns it.
-VELOCITY_TIME_CONSTANT_S = 0.5
+# SUBSTEP_S (s), the longest RK4 sub-step: five per 10 ms physics step.
+# VELOCITY_TIME_CONSTANT_S (s), the multirotor's velocity loop: its correction is (v* - v)/τv,
+# of the order of ArduCopter's shaping at its defaults; the centripetal feed-forward, not
+# this, turns it. Both are defined in sim.dynamics_kernel, which compiles ``step``.
 
 #: (north m, east m, heading rad, control) or, multirotor, (..., vn m/s, ve m/s)
 _State = tuple[float, ...]
@@ -170,7 +171,9 @@ class VehicleModel:
         ``control_rate`` is ċ when it is a constant of the piece (rate limit), None for the
         lag (ċ from the state). ``_derivative``'s stages written out, with the very same
         floating-point operations in the same order (the same bits: a run repeats exactly),
-        for speed: the simulator steps each vehicle 500 times per simulated second."""
+        for speed: the simulator steps each vehicle 500 times per simulated second. ``step``
+        now runs the compiled copy (``sim.dynamics_kernel``); this pure-Python one stays as the
+        readable form the tests compare with the textbook RK4 on ``_derivative``."""
         hh, h6 = 0.5 * h, h / 6.0
         tau, target = self.spec.control_time_constant_s, self.target
         lag = control_rate is None
@@ -216,43 +219,33 @@ class VehicleModel:
             for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)
         )
 
-    def _substep(self, y: _State, s: float, h: float) -> _State:
-        limit = self.spec.control_rate_limit
-        if limit is None:
-            return self._rk4(y, s, h, None)
-        err = self.target - y[3]
-        if err == 0.0:
-            return self._rk4(y, s, h, 0.0)
-        t_reach = abs(err) / limit
-        if t_reach >= h:
-            return self._rk4(y, s, h, math.copysign(limit, err))
-        y = self._rk4(y, s, t_reach, math.copysign(limit, err))
-        y = (*y[:3], self.target, *y[4:])
-        return self._rk4(y, s + t_reach, h - t_reach, 0.0)
-
     def step(self, dt: float) -> None:
-        """Advance by ``dt`` (s) towards the current targets: RK4 on sub-steps (module doc)."""
-        n_sub = max(1, math.ceil(dt / SUBSTEP_S - 1e-9))
-        h = dt / n_sub
-        fw = self.spec.is_fixed_wing
-        y: _State = (self.north_m, self.east_m, self.course if fw else self.yaw, self.control)
-        if not fw:
-            if self.vel_target is None:  # hold the velocity it has now (over this step)
-                self.vel_target = (self.vn_mps, self.ve_mps)
-                self.accel_ff = (0.0, 0.0)
-            y = (*y, self.vn_mps, self.ve_mps)
-        for k in range(n_sub):
-            y = self._substep(y, k * h, h)
-        self.north_m, self.east_m, heading, self.control = y[:4]
-        self.alt_m += self.climb_mps * dt
-        if fw:
-            self.course = heading % (2.0 * math.pi)
+        """Advance by ``dt`` (s) towards the current targets: RK4 on sub-steps (module doc),
+        compiled (``sim.dynamics_kernel``: the same bits as the pure-Python step it replaced)."""
+        spec = self.spec
+        limit = spec.control_rate_limit
+        limit = 0.0 if limit is None else limit
+        tau = spec.control_time_constant_s
+        tau = 1.0 if tau is None else tau  # unused with a rate limit
+        if spec.is_fixed_wing:
+            self.north_m, self.east_m, self.course, self.control = wing_step(
+                self.north_m, self.east_m, self.course, self.control, self.speed_mps, G_MPS2,
+                self.target, tau, limit, dt,
+            )  # fmt: skip
+            self.alt_m += self.climb_mps * dt
             return
-        self.yaw = heading % (2.0 * math.pi)
-        self.vn_mps, self.ve_mps = y[4], y[5]
-        self.speed_mps = math.hypot(self.vn_mps, self.ve_mps)
-        if self.speed_mps > 1e-6:  # stopped: the course is the last one
-            self.course = math.atan2(self.ve_mps, self.vn_mps) % (2.0 * math.pi)
+        if self.vel_target is None:  # hold the velocity it has now (over this step)
+            self.vel_target = (self.vn_mps, self.ve_mps)
+            self.accel_ff = (0.0, 0.0)
+        (tn, te), (fn, fe) = self.vel_target, self.accel_ff
+        (
+            self.north_m, self.east_m, self.yaw, self.control,
+            self.vn_mps, self.ve_mps, self.speed_mps, self.course,
+        ) = rotor_step(
+            self.north_m, self.east_m, self.yaw, self.control, self.vn_mps, self.ve_mps,
+            self.course, self.target, tau, limit, tn, te, fn, fe, spec.max_accel_mps2, dt,
+        )  # fmt: skip
+        self.alt_m += self.climb_mps * dt
 
     def velocity(self) -> tuple[float, float]:
         """The ground velocity (m/s, north and east)."""
