@@ -50,6 +50,15 @@ from link.modes import auto_mode, guided_mode
 
 from .compliance import Compliance
 from .dynamics import VehicleModel
+from .frames import (
+    ATTITUDE,
+    EXTENDED_SYS_STATE,
+    GLOBAL_POSITION_INT,
+    HEARTBEAT,
+    SYS_STATUS,
+    SYSTEM_TIME,
+    VFR_HUD,
+)
 from .guided import fly_guided
 from .replies import autopilot_version, home_position
 from .targets import STOP, CopterTarget, copter_target, plane_attitude_axes, quaternion_roll
@@ -293,13 +302,17 @@ class SimVehicle:
         return round((now_s - self.boot_time_s) * 1000.0) & 0xFFFFFFFF
 
     def due(self, now_s: float) -> Iterable[tuple[str, bytes]]:
-        """Telemetry messages due at ``now_s`` (stream scheduling)."""
+        """Telemetry messages due at ``now_s`` (stream scheduling), made one at a time as the
+        caller takes them: a GPS-noise draw for one message comes after the downlink's draws
+        for the one before (the same generator, so the seeded faults repeat)."""
+        soon = now_s + 1e-9
+        next_due = self._next_due
         for name, interval in self.intervals.items():
             if not math.isfinite(interval):
                 continue
-            if now_s + 1e-9 >= self._next_due[name]:
-                nxt = self._next_due[name] + interval
-                self._next_due[name] = nxt if nxt > now_s else now_s + interval
+            if soon >= next_due[name]:
+                nxt = next_due[name] + interval
+                next_due[name] = nxt if nxt > now_s else now_s + interval
                 yield name, self._message(name, now_s)
 
     def _position(self):
@@ -313,20 +326,12 @@ class SimVehicle:
 
     def _message(self, name: str, now_s: float) -> bytes:
         m = self.model
-        if name == "HEARTBEAT":
-            kind = mavlink.MAV_TYPE_FIXED_WING if self.fixed_wing else mavlink.MAV_TYPE_QUADROTOR
-            msg = mavlink.MAVLink_heartbeat_message(
-                kind,
-                mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                217 if self.armed else 217 & ~mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
-                self.mode,
-                mavlink.MAV_STATE_ACTIVE,
-                3,
-            )
-        elif name == "GLOBAL_POSITION_INT":
+        ident = self.identity
+        if name == "GLOBAL_POSITION_INT":
             lat, lon = self._position()
             vn, ve = m.velocity()
-            msg = mavlink.MAVLink_global_position_int_message(
+            return GLOBAL_POSITION_INT.pack(
+                ident,
                 self.boot_ms(now_s),
                 round(math.degrees(lat) * 1e7),
                 round(math.degrees(lon) * 1e7),
@@ -337,14 +342,24 @@ class SimVehicle:
                 round(-m.climb_mps * 100),
                 round(math.degrees(m.heading) * 100) % 36000,
             )
-        elif name == "ATTITUDE":
+        if name == "ATTITUDE":
             roll = m.control if self.fixed_wing else 0.0
             yaw = (m.heading + math.pi) % (2 * math.pi) - math.pi
-            msg = mavlink.MAVLink_attitude_message(
-                self.boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, m.turn_rate
+            return ATTITUDE.pack(ident, self.boot_ms(now_s), roll, 0.0, yaw, 0.0, 0.0, m.turn_rate)
+        if name == "HEARTBEAT":
+            kind = mavlink.MAV_TYPE_FIXED_WING if self.fixed_wing else mavlink.MAV_TYPE_QUADROTOR
+            return HEARTBEAT.pack(
+                ident,
+                kind,
+                mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                217 if self.armed else 217 & ~mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
+                self.mode,
+                mavlink.MAV_STATE_ACTIVE,
+                3,
             )
-        elif name == "VFR_HUD":
-            msg = mavlink.MAVLink_vfr_hud_message(
+        if name == "VFR_HUD":
+            return VFR_HUD.pack(
+                ident,
                 m.speed_mps,
                 m.speed_mps,
                 round(math.degrees(m.heading)) % 360,
@@ -352,19 +367,19 @@ class SimVehicle:
                 m.alt_m,
                 m.climb_mps,
             )
-        elif name == "SYSTEM_TIME":
-            msg = mavlink.MAVLink_system_time_message(
-                round((self.epoch_s + now_s + self.clock_error_s) * 1e6), self.boot_ms(now_s)
+        if name == "SYSTEM_TIME":
+            return SYSTEM_TIME.pack(
+                ident,
+                round((self.epoch_s + now_s + self.clock_error_s) * 1e6),
+                self.boot_ms(now_s),
             )
-        elif name == "EXTENDED_SYS_STATE":  # ArduPilot's GCS_MAVLINK::send_extended_sys_state
-            msg = mavlink.MAVLink_extended_sys_state_message(
-                mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR
+        if name == "EXTENDED_SYS_STATE":  # ArduPilot's GCS_MAVLINK::send_extended_sys_state
+            return EXTENDED_SYS_STATE.pack(
+                ident, mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR
             )
-        elif name == "SYS_STATUS":
+        if name == "SYS_STATUS":
             sensors = 0b1111111
-            msg = mavlink.MAVLink_sys_status_message(
-                sensors, sensors, sensors, 200, 16_200, 1500, 80, 0, 0, 0, 0, 0, 0
+            return SYS_STATUS.pack(
+                ident, sensors, sensors, sensors, 200, 16_200, 1500, 80, 0, 0, 0, 0, 0, 0
             )
-        else:
-            raise KeyError(name)
-        return self.identity.pack(msg)
+        raise KeyError(name)
