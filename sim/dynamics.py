@@ -47,14 +47,20 @@ import numpy as np
 from advisor.physical.encounter import VehicleState
 from advisor.physical.geodesy import TangentPlane
 
-from .dynamics_kernel import SUBSTEP_S as SUBSTEP_S
-from .dynamics_kernel import VELOCITY_TIME_CONSTANT_S, rotor_step, wing_step
+from .dynamics_kernel import SUBSTEP_S, VELOCITY_TIME_CONSTANT_S, rotor_step, wing_step
 from .vehicle_spec import G_MPS2, VehicleSpec
 
 # SUBSTEP_S (s), the longest RK4 sub-step: five per 10 ms physics step.
 # VELOCITY_TIME_CONSTANT_S (s), the multirotor's velocity loop: its correction is (v* - v)/τv,
 # of the order of ArduCopter's shaping at its defaults; the centripetal feed-forward, not
 # this, turns it. Both are defined in sim.dynamics_kernel, which compiles ``step``.
+
+#: ``VehicleModel.step`` runs the compiled kernel (``sim.dynamics_kernel``) when True, else the
+#: same operations interpreted (``_substep`` over ``_rk4``): the same bits either way (tested).
+#: ``python -m sim`` (``sim.server.main``) interprets: numba's first compiled call in a process
+#: costs ~0.35 s even from its cache, more than 90 s of flight interpreted (~0.2 s); in an
+#: in-process run the advisor has paid it already and the kernel's own first call is ~7 ms.
+COMPILED = True
 
 #: (north m, east m, heading rad, control) or, multirotor, (..., vn m/s, ve m/s)
 _State = tuple[float, ...]
@@ -172,8 +178,7 @@ class VehicleModel:
         lag (ċ from the state). ``_derivative``'s stages written out, with the very same
         floating-point operations in the same order (the same bits: a run repeats exactly),
         for speed: the simulator steps each vehicle 500 times per simulated second. ``step``
-        now runs the compiled copy (``sim.dynamics_kernel``); this pure-Python one stays as the
-        readable form the tests compare with the textbook RK4 on ``_derivative``."""
+        also runs a compiled copy (``sim.dynamics_kernel``, ``COMPILED``)."""
         hh, h6 = 0.5 * h, h / 6.0
         tau, target = self.spec.control_time_constant_s, self.target
         lag = control_rate is None
@@ -219,9 +224,49 @@ class VehicleModel:
             for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)
         )
 
+    def _substep(self, y: _State, s: float, h: float) -> _State:
+        limit = self.spec.control_rate_limit
+        if limit is None:
+            return self._rk4(y, s, h, None)
+        err = self.target - y[3]
+        if err == 0.0:
+            return self._rk4(y, s, h, 0.0)
+        t_reach = abs(err) / limit
+        if t_reach >= h:
+            return self._rk4(y, s, h, math.copysign(limit, err))
+        y = self._rk4(y, s, t_reach, math.copysign(limit, err))
+        y = (*y[:3], self.target, *y[4:])
+        return self._rk4(y, s + t_reach, h - t_reach, 0.0)
+
+    def _step_interpreted(self, dt: float) -> None:
+        """``step`` without numba (``COMPILED`` False): the same operations, the same bits."""
+        n_sub = max(1, math.ceil(dt / SUBSTEP_S - 1e-9))
+        h = dt / n_sub
+        fw = self.spec.is_fixed_wing
+        y: _State = (self.north_m, self.east_m, self.course if fw else self.yaw, self.control)
+        if not fw:
+            if self.vel_target is None:  # hold the velocity it has now (over this step)
+                self.vel_target = (self.vn_mps, self.ve_mps)
+                self.accel_ff = (0.0, 0.0)
+            y = (*y, self.vn_mps, self.ve_mps)
+        for k in range(n_sub):
+            y = self._substep(y, k * h, h)
+        self.north_m, self.east_m, heading, self.control = y[:4]
+        self.alt_m += self.climb_mps * dt
+        if fw:
+            self.course = heading % (2.0 * math.pi)
+            return
+        self.yaw = heading % (2.0 * math.pi)
+        self.vn_mps, self.ve_mps = y[4], y[5]
+        self.speed_mps = math.hypot(self.vn_mps, self.ve_mps)
+        if self.speed_mps > 1e-6:  # stopped: the course is the last one
+            self.course = math.atan2(self.ve_mps, self.vn_mps) % (2.0 * math.pi)
+
     def step(self, dt: float) -> None:
         """Advance by ``dt`` (s) towards the current targets: RK4 on sub-steps (module doc),
-        compiled (``sim.dynamics_kernel``: the same bits as the pure-Python step it replaced)."""
+        compiled (``sim.dynamics_kernel``) unless ``COMPILED`` is False: the same bits."""
+        if not COMPILED:
+            return self._step_interpreted(dt)
         spec = self.spec
         limit = spec.control_rate_limit
         limit = 0.0 if limit is None else limit

@@ -36,6 +36,7 @@ from link.mavlink import EndpointError, mavlink, open_endpoint, receive
 from link.modes import modes_of
 from link.signing import Guard, SigningError, read_key, sign_outgoing
 
+from . import dynamics
 from .compliance import Compliance
 from .errors import SimError
 from .faults import FaultSpec, FaultSpecError, FaultyDownlink, parse_faults
@@ -330,6 +331,7 @@ def main(args: argparse.Namespace, out=sys.stdout) -> int:
         # a port chosen by the OS (udpin:HOST:0) is told, so that a peer can be pointed at it
         sys.stderr.write(f"sim: listening on {text}\n")
         sys.stderr.flush()
+    dynamics.COMPILED = False  # a process of its own: numba's start costs more than it saves
     summary = server.run(duration)
     if args.json:
         out.write(json.dumps(summary) + "\n")

@@ -1,5 +1,6 @@
-"""The compiled physics step (sim.dynamics_kernel, called by sim.dynamics.VehicleModel.step)
-gives the very same floats as the pure-Python step it replaced (tests/dynamics_reference.py,
+"""The compiled physics step (sim.dynamics_kernel, called by sim.dynamics.VehicleModel.step),
+and the interpreted one ``python -m sim`` runs (``dynamics.COMPILED`` False), give the very
+same floats as the pure-Python step of before (tests/dynamics_reference.py,
 the code before numba, the oracle): compared with ``==`` over a seeded sweep of random states,
 targets and steps, for every airframe of the packaged airframe file plus a multirotor with a
 lagged yaw (none among the defaults), and over every control path: lag, rate limit reaching its
@@ -87,8 +88,10 @@ def _command(models, spec, r: random.Random) -> None:
             m.command_velocity(vel, acc)
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "interpreted"])
 @pytest.mark.parametrize("name", sorted(SPECS))
-def test_the_compiled_step_is_the_pure_python_one_bit_for_bit(name):
+def test_the_step_is_the_pure_python_one_of_before_bit_for_bit(monkeypatch, name, compiled):
+    monkeypatch.setattr(dynamics, "COMPILED", compiled)
     spec = SPECS[name]
     r = random.Random(f"kernel-{name}")
     paths = set()
