@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import binascii
 import inspect
+import operator
 import struct
 
 from link.mavlink import Identity, mavlink
@@ -36,7 +37,10 @@ class Frame:
         self.cls = cls
         params = list(inspect.signature(cls.__init__).parameters.values())[1:]
         self.defaults = tuple(p.default for p in params)  # extension fields: their defaults
-        self.order = tuple(cls.fieldnames.index(f) for f in cls.ordered_fieldnames)
+        order = [cls.fieldnames.index(f) for f in cls.ordered_fieldnames]
+        # the constructor's order → the wire's, a tuple (itemgetter of one index is not)
+        self.wire = operator.itemgetter(*order) if len(order) > 1 else lambda a: (a[order[0]],)
+        self.n = len(order)
         self.struct = cls.unpacker
         self.extra = bytes([cls.crc_extra])
         self.msgid = cls.id
@@ -48,9 +52,9 @@ class Frame:
         mav = identity.mav
         if mav.signing.sign_outgoing:
             return identity.pack(self.cls(*args))
-        if len(args) < len(self.defaults):
+        if len(args) < self.n:
             args = args + self.defaults[len(args) :]
-        payload = self.struct.pack(*[args[i] for i in self.order]).rstrip(b"\0") or b"\0"
+        payload = self.struct.pack(*self.wire(args)).rstrip(b"\0") or b"\0"
         seq = identity._seq.get(0, 0)
         mav.seq = seq
         mid = self.msgid

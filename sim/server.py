@@ -67,6 +67,19 @@ class Truth:
         ``a``, ``b`` and ``more``: the ``SimVehicle`` (two or more); their models' (truth)
         north and east positions (m) give each pair's separation, kept per pair and, the
         closest pair's, as the overall minimum and in ``t``'s 0.1 s bin."""
+        if not more:  # a pair (the loop below, unrolled: the same operations)
+            mu, mw = a.model, b.model
+            duw = math.hypot(mu.north_m - mw.north_m, mu.east_m - mw.east_m)
+            key, pairs = (a.sysid, b.sysid), self.pairs
+            pairs[key] = min(pairs.get(key, math.inf), duw)
+            d = min(math.inf, duw)
+            if d < self.min_separation_m:
+                self.min_separation_m, self.time_of_min_s = d, t
+            k, bins = int(t / TICK_S + 1e-9), self.bins
+            while len(bins) <= k:
+                bins.append(math.inf)
+            bins[k] = min(bins[k], d)
+            return
         vs = (a, b, *more)
         d = math.inf
         for i, u in enumerate(vs):
@@ -76,6 +89,10 @@ class Truth:
                 key = (u.sysid, w.sysid)
                 self.pairs[key] = min(self.pairs.get(key, math.inf), duw)
                 d = min(d, duw)
+        self._record(t, d)
+
+    def _record(self, t: float, d: float) -> None:
+        """The closest pair's separation ``d`` (m) at ``t`` (s): the minimum and its bin."""
         if d < self.min_separation_m:
             self.min_separation_m, self.time_of_min_s = d, t
         k = int(t / TICK_S + 1e-9)
