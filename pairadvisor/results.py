@@ -42,6 +42,7 @@ _DEMO_ALL = (
     "engage_time_s",
     "release_time_s",
     "time_of_min_s",
+    "vertical_at_min_m",
     "switches",
     "engagements",
     "stale_commands",
@@ -124,7 +125,8 @@ class EncounterResult:
     ``min_believed_range_m`` (m, None when never seen) is reported by ``run`` only.
 
     The truth of a demo: ``achieved_miss_m`` (m, the closest approach while the advisory held),
-    ``min_separation_m`` and ``time_of_min_s`` over the whole run, ``expected_strategy`` of the
+    ``min_separation_m`` and ``time_of_min_s`` over the whole run (and ``vertical_at_min_m``, the
+    pair's height difference then, m), ``expected_strategy`` of the
     scenario, ``required_miss_m`` of its alerting settings and ``sim``, the simulator's report
     (faults, message counts, vehicles, duration).
 
@@ -174,6 +176,7 @@ class EncounterResult:
     pairs: dict[str, dict[str, Any]] = field(default_factory=dict)
     noncompliant: list[dict[str, Any]] = field(default_factory=list)
     cycle_ms_by_state: dict[str, dict[str, float]] = field(default_factory=dict)
+    vertical_at_min_m: float | None = None
 
     @property
     def simulated(self) -> bool:

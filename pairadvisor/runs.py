@@ -250,6 +250,7 @@ def _encounter(
         achieved_miss_m=_window_min(truth, d, epoch, config.alerting.release_hold_s),
         min_separation_m=truth["min_separation_m"],
         time_of_min_s=truth["time_of_min_s"],
+        vertical_at_min_m=truth.get("vertical_at_min_m"),
         expected_strategy=scenario.expect_strategy,
         required_miss_m=config.alerting.required_miss_m,
         sim={k: truth[k] for k in ("faults", "counts", "vehicles", "duration_s")},

@@ -60,13 +60,15 @@ class Truth:
     time_of_min_s: float = 0.0
     bins: list[float] = field(default_factory=list)
     pairs: dict[tuple[int, int], float] = field(default_factory=dict)
+    vertical_at_min_m: float = math.inf  # the first pair's height difference then (m)
 
     def update(self, t: float, a: SimVehicle, b: SimVehicle, *more: SimVehicle) -> None:
         """Record the vehicles' horizontal separation (m) at simulator time ``t`` (s).
 
         ``a``, ``b`` and ``more``: the ``SimVehicle`` (two or more); their models' (truth)
         north and east positions (m) give each pair's separation, kept per pair and, the
-        closest pair's, as the overall minimum and in ``t``'s 0.1 s bin."""
+        closest pair's, as the overall minimum and in ``t``'s 0.1 s bin; for a pair, also
+        their height difference at that minimum (``vertical_at_min_m``, m)."""
         if not more:  # a pair (the loop below, unrolled: the same operations)
             mu, mw = a.model, b.model
             duw = math.hypot(mu.north_m - mw.north_m, mu.east_m - mw.east_m)
@@ -75,6 +77,7 @@ class Truth:
             d = min(math.inf, duw)
             if d < self.min_separation_m:
                 self.min_separation_m, self.time_of_min_s = d, t
+                self.vertical_at_min_m = abs(mu.alt_m - mw.alt_m)
             k, bins = int(t / TICK_S + 1e-9), self.bins
             while len(bins) <= k:
                 bins.append(math.inf)
@@ -291,6 +294,7 @@ class SimServer:
             "scenario": self.scenario.name,
             "min_separation_m": self.truth.min_separation_m,
             "time_of_min_s": self.truth.time_of_min_s,
+            "vertical_at_min_m": self.truth.vertical_at_min_m,
             "separation_bin_s": TICK_S,
             "separation_bins_m": [round(b, 3) for b in self.truth.bins],
             "pair_min_separation_m": {f"{a}-{b}": d for (a, b), d in self.truth.pairs.items()},

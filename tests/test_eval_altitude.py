@@ -53,6 +53,8 @@ def test_vertically_separated_is_no_conflict_and_no_nmac():
     got = row(5, r, None, altitudes=True)
     assert got["min_separation_m"] < NMAC_M and not got["nmac"] and not got["nmac_unequipped"]
     assert got["scenario"] == "random3d_5" and got["alt_offset_m"] < -30.0
+    # the truth's height difference at the closest approach: the offset, both flying level
+    assert r.vertical_at_min_m == pytest.approx(-got["alt_offset_m"], abs=0.01)
 
 
 def test_within_5_m_vertically_it_resolves_and_counts_the_unequipped_nmac():

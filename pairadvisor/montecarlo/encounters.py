@@ -85,8 +85,9 @@ def row(seed: int, r: EncounterResult, faults: str | None, altitudes: bool = Fal
     :param faults: the faults it was flown with.
     :param altitudes: it was ``random3d_SEED`` (vehicle 2 at its altitude offset).
 
-    An NMAC needs the vertical separation under ``NMAC_VERT_M`` too; the encounter model's
-    pairs fly level, so it is their altitude offset throughout (``sim.encounter_model``).
+    An NMAC needs the vertical separation under ``NMAC_VERT_M`` too: flown, the truth's at
+    the closest horizontal approach; flying straight, the starts' altitude offset (the
+    encounter model's pairs fly level, ``sim.encounter_model``).
     """
     from sim.encounter_model import straight_cpa
     from sim.scenarios import random_scenario
@@ -123,7 +124,7 @@ def row(seed: int, r: EncounterResult, faults: str | None, altitudes: bool = Fal
             and r.predicted_miss_m is not None
             and r.predicted_miss_m < r.required_miss_m
         ),
-        "nmac": close and r.min_separation_m < NMAC_M,
+        "nmac": r.min_separation_m < NMAC_M and (r.vertical_at_min_m or 0.0) < NMAC_VERT_M,
         "nmac_unequipped": close and unequipped < NMAC_M,
         "cycle_ms_p99": r.cycle_ms_p99 if math.isfinite(r.cycle_ms_p99 or math.nan) else None,
         "engage_time_s": r.engage_time_s,
