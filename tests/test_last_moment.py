@@ -22,14 +22,15 @@ def _pair(kind2: str, speed2: float):
 
 
 def _counted(monkeypatch):
+    """Counts the search's evaluations (one per wait tried)."""
     calls = [0]
-    real = lm.commanded_at
+    real = lm._Scan.enough
 
-    def counted(*a, **k):
+    def counted(self, t_eff):
         calls[0] += 1
-        return real(*a, **k)
+        return real(self, t_eff)
 
-    monkeypatch.setattr(lm, "commanded_at", counted)
+    monkeypatch.setattr(lm._Scan, "enough", counted)
     return calls
 
 

@@ -173,6 +173,52 @@ def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
     return a.moved(t, p[0], c[0]), b.moved(t, p[1], c[1])
 
 
+class PairClock:
+    """``pair_at`` for one pair at many instants, the same floats bit for bit with the work
+    that does not depend on the instant done once: the positions, the velocities
+    (speed e^{i course}) and the half rates of ``kinematics.advance`` / ``kinematics.arc``
+    are hoisted, and the per-instant steps are the same numpy operations on the same
+    two-element arrays (so the same loops, whatever numpy's SIMD dispatch).
+
+    ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s)."""
+
+    def __init__(self, a: Track, b: Track):
+        self.a, self.b = a, b
+        self._position = np.asarray(
+            (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)), dtype=complex
+        )
+        course = np.asarray((a.course, b.course), dtype=float)
+        self._course = course
+        self._velocity = np.asarray((a.speed_mps, b.speed_mps), dtype=float) * np.exp(1j * course)
+        self._rate = np.asarray((a.turn_rate, b.turn_rate), dtype=float)
+        self._half_rate = 0.5 * self._rate
+
+    def planar(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """Both vehicles' north (m), east (m) and course (rad) at time ``t`` (s), as
+        ``pair_at(a, b, t)`` gives them: (north a, east a, course a, north b, east b,
+        course b)."""
+        dt = np.asarray((t - self.a.time_s, t - self.b.time_s), dtype=float)
+        half = self._half_rate * dt
+        ratio = np.divide(np.sin(half), half, out=np.ones(half.shape), where=half != 0.0)
+        p = self._position + self._velocity * (np.exp(1j * half) * (dt * ratio))
+        c = self._course + self._rate * dt
+        pa, pb = complex(p[0]), complex(p[1])
+        return (
+            float(pa.real),
+            float(pa.imag),
+            float(c[0]),
+            float(pb.real),
+            float(pb.imag),
+            float(c[1]),
+        )
+
+    def pair(self, t: float) -> tuple[Track, Track]:
+        """``pair_at(a, b, t)``: both tracks at time ``t`` (s)."""
+        na, ea, ca, nb, eb, cb = self.planar(t)
+        a, b = self.a, self.b
+        return a.moved(t, complex(na, ea), ca), b.moved(t, complex(nb, eb), cb)
+
+
 def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Track:
     """Telemetry ``state`` into the tangent plane ``plane`` as a ``Track`` flown by
     ``airframe``. The current turn rate (rad/s) comes from the roll angle (fixed wing,

@@ -11,14 +11,21 @@ never skipped).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from ..synthesis.strategies import Strategy
+import numpy as np
+
+from ..synthesis import closest_approach
+from ..synthesis.optimal import T_MAX
+from ..synthesis.strategies import STRATEGIES, Strategy
+from ..synthesis.switching import MAX_SWITCH_CANDIDATES, best_switch
 from .airframes import AlertSettings
 from .alone import Alone, robust_alone
-from .encounter import Nondimensional, Track, pair_at, straight_line_cpa
-from .outcomes import Outcome, outcomes
+from .encounter import Nondimensional, PairClock, Track, pair_at, straight_line_cpa
+from .outcomes import SWITCH_GAIN_M, SWITCH_GAIN_R1, Outcome, outcomes
+from .roll_in import merge, profile, straightening_delay_s, switched_profile
 
 SCAN_STEPS = 12  # waits of the coarse scan, evenly up to the closest approach
 BISECTIONS = 30  # at most, after the scan
@@ -103,11 +110,7 @@ def last_moment(
             return (
                 alone_at(ref, other, t_eff, alone_sysid, settings.tie_tol_m).miss_m or 0.0
             ) >= need
-        # the constant pairs first: the switches cost more and only add where they fall short;
-        # the scan needs only the best miss, not what each vehicle would give alone
-        if commanded_at(ref, other, t_eff, family=False, alone_misses=False)[2] >= need:
-            return True
-        return commanded_at(ref, other, t_eff, alone_misses=False)[2] >= need
+        return scan.enough(t_eff)
 
     pair, by_strategy, m0 = commanded_at(ref, other, now_s + settings.latency_s)
     if alone_sysid is not None:
@@ -115,6 +118,7 @@ def last_moment(
         m0 = alone_at(ref, other, t_eff, alone_sysid, settings.tie_tol_m).miss_m or 0.0
     if m0 < need:
         return LastMoment(0.0, m0, pair, by_strategy)
+    scan = _Scan(ref, other, pair, need) if alone_sysid is None else None
     t_cpa, _ = straight_line_cpa(ref, other)
     hi = max(t_cpa, 0.0)
     lo = 0.0
@@ -138,6 +142,130 @@ def last_moment(
         if hi - lo < TOLERANCE_S:
             break
     return LastMoment(lo, m0, pair, by_strategy)
+
+
+class _Scan:
+    """``enough`` of the cooperative search: whether the best predicted miss when the
+    command takes effect at ``t_eff`` reaches ``need`` — the verdict of ``commanded_at(ref,
+    other, t_eff, family=False, alone_misses=False)[2] >= need`` and, where that falls
+    short, of the same with ``family=True``, computed from the same floats with less work:
+
+    * only what the best predicted miss depends on: no ideal outcome of the constant pairs,
+      no fragility flag, no ``Outcome``; the first strategy whose miss reaches ``need`` ends
+      it (``max`` would give the same verdict; not after a NaN, where ``max`` depends on the
+      order);
+    * what does not change with the wait computed once: the pair's scales, speed ratio and
+      turn-rate ratio (the tracks keep their speeds and turns while dead-reckoned), every
+      strategy's roll-in profiles and their merge, the propagator's constants
+      (``PairClock``);
+    * at ν = 1 (or not ``family``) the second evaluation is the first again: skipped.
+
+    ``ref``, ``other``: the two tracks (as given to ``last_moment``); ``pair``: their
+    ``Nondimensional`` at any instant (the scales are read from it); ``need``: the miss
+    needed (m)."""
+
+    def __init__(self, ref: Track, other: Track, pair: Nondimensional, need: float):
+        self.ref, self.other, self.need = ref, other, need
+        self.clock = PairClock(ref, other)
+        self.length, self.time = pair.length_scale_m, pair.time_scale_s
+        self.rate_unit = pair.rate_scale_rps
+        self.nu = pair.speed_ratio
+        self.omega = pair.omega
+        self.look = self.nu != 1.0
+        self.buf = np.empty(MAX_SWITCH_CANDIDATES if self.look else 0)
+        self.strategies = []
+        for s in STRATEGIES:
+            p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, s.sigma1, 0.0)
+            p2 = profile(other.airframe, other.speed_mps, other.turn_rate, s.sigma2, 0.0)
+            merged = merge(p1, p2, self.time, self.rate_unit)
+            self.strategies.append((s.sigma1, s.sigma2, p1, p2, merged))
+
+    def _state(self, t_eff: float) -> tuple[float, float, float]:
+        """The pair's (x, y, θ) at ``t_eff`` as ``nondimensional(*pair_at(...))`` has them."""
+        ref = self.ref
+        na, ea, ca, nb, eb, cb = self.clock.planar(t_eff)
+        w1 = ref.max_turn_rate
+        R1 = ref.speed_mps / w1
+        dn = nb - na
+        de = eb - ea
+        c, s = math.cos(ca), math.sin(ca)
+        y = (dn * c + de * s) / R1
+        x = (-dn * s + de * c) / R1
+        theta = (cb - ca) % (2.0 * math.pi)
+        return x, y, theta
+
+    def enough(self, t_eff: float) -> bool:
+        """The verdict at ``t_eff`` (s, the advisor's clock; class docstring)."""
+        x, y, th = self._state(t_eff)
+        need, length, nu = self.need, self.length, self.nu
+        ok = closest_approach.OK
+        kernel = closest_approach.first_cpa_piecewise
+        constant: list[float | None] = []
+        best: float | None = None
+        for _, _, _, _, (durs, r1, r2) in self.strategies:
+            _, rp, status = kernel(x, y, th, nu, durs, r1, r2)
+            if status != ok:
+                constant.append(None)
+                continue
+            m = rp * length
+            constant.append(m)
+            best, stop = _better(best, m, need)
+            if stop:
+                return True
+        if (0.0 if best is None else best) >= need:
+            return True
+        if not self.look:
+            return False  # the family's evaluation would be this one again
+        best = None
+        for (sigma1, sigma2, p1, p2, _), m in zip(self.strategies, constant, strict=True):
+            switched = self._switched(x, y, th, sigma1, sigma2, p1, p2, m)
+            m = switched if switched is not None else m
+            if m is None:
+                continue
+            best, stop = _better(best, m, need)
+            if stop:
+                return True
+        return (0.0 if best is None else best) >= need
+
+    def _switched(self, x, y, th, sigma1, sigma2, p1, p2, constant_m) -> float | None:
+        """The predicted miss (m) with the slower vehicle's switch to straight flight where
+        ``outcomes._with_switch`` would keep it, else None (the constant pair's
+        ``constant_m`` stands). ``x``, ``y``, ``th``: the state; ``sigma1``, ``sigma2``: the
+        strategy's senses; ``p1``, ``p2``: its roll-in profiles."""
+        length, time, nu = self.length, self.time, self.nu
+        s1, s2 = float(sigma1), self.omega * sigma2
+        Ti, ri, status_i = closest_approach.first_cpa(x, y, th, s1, s2, nu, T_MAX)
+        if status_i != closest_approach.OK:
+            return None
+        floor = ri * length / length + SWITCH_GAIN_R1
+        vehicle, ts, _, _ = best_switch(x, y, th, s1, s2, nu, Ti, floor, T_MAX, self.buf)
+        if vehicle == 0:
+            return None
+        track = self.ref if vehicle == 1 else self.other
+        sense = sigma1 if vehicle == 1 else sigma2
+        full_rate = sense * track.max_turn_rate
+        command_in = max(
+            ts * time - straightening_delay_s(track.airframe, track.speed_mps, full_rate), 0.0
+        )
+        sw = switched_profile(track.airframe, track.speed_mps, track.turn_rate, sense, command_in)
+        q1, q2 = (sw, p2) if vehicle == 1 else (p1, sw)
+        durs, r1, r2 = merge(q1, q2, time, self.rate_unit)
+        _, rq, status = closest_approach.first_cpa_piecewise(x, y, th, nu, durs, r1, r2)
+        if status != closest_approach.OK:
+            return None
+        if constant_m is not None and rq * length <= constant_m + SWITCH_GAIN_M:
+            return None
+        return rq * length
+
+
+def _better(best: float | None, m: float, need: float) -> tuple[float | None, bool]:
+    """``max`` of the misses so far (``best``, None before the first) and ``m``, folded as
+    Python's ``max`` folds them (a later value replaces only a smaller one: a NaN first
+    stays), and whether the verdict is already ``>= need`` whatever follows (later values
+    can only raise a best that is not NaN, and a NaN is never ``>= need``)."""
+    if best is None or m > best:
+        best = m
+    return best, best >= need
 
 
 def _hinted(enough, lo: float, hi: float, hint_s: float | None) -> tuple[float, float]:
