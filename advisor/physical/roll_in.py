@@ -19,6 +19,7 @@ result feeds ``closest_approach.first_cpa_piecewise``.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import itertools
 import math
@@ -155,17 +156,19 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
     (rad/s) of the reference, so the result is in the paper's units for
     ``closest_approach.first_cpa_piecewise``. The last piece lasts 1e7 (in 1/ω1max). The
     arrays are shared between callers (remembered): read-only."""
-    edges = sorted(
-        {0.0}
-        | {float(e) for e in np.cumsum(p1.durations[:-1])}
-        | {float(e) for e in np.cumsum(p2.durations[:-1])}
-    )
-    durs, r1, r2 = [], [], []
-    for a, b in zip(edges, [*edges[1:], math.inf], strict=True):
-        mid = a + 0.5 * (b - a) if math.isfinite(b) else a + 1.0
-        durs.append((b - a) / time_unit_s if math.isfinite(b) else 1e7)
-        r1.append(p1.rate_at(mid) / rate_unit)
-        r2.append(p2.rate_at(mid) / rate_unit)
+    # the breakpoints are the same sequential sums as ``np.cumsum``'s (and as ``rate_at``'s
+    # running total), so a bisection on them finds the piece ``rate_at`` finds by its scan
+    c1 = list(itertools.accumulate(p1.durations[:-1]))
+    c2 = list(itertools.accumulate(p2.durations[:-1]))
+    edges = sorted({0.0, *c1, *c2})
+    ends = edges[1:]
+    mids = [a + 0.5 * (b - a) for a, b in zip(edges, ends, strict=False)]
+    mids.append(edges[-1] + 1.0)
+    durs = [(b - a) / time_unit_s for a, b in zip(edges, ends, strict=False)]
+    durs.append(1e7)
+    q1, q2 = p1.rates, p2.rates
+    r1 = [q1[bisect.bisect_right(c1, m)] / rate_unit for m in mids]
+    r2 = [q2[bisect.bisect_right(c2, m)] / rate_unit for m in mids]
     out = np.array(durs), np.array(r1), np.array(r2)
     for a in out:
         a.flags.writeable = False

@@ -1,0 +1,70 @@
+"""``roll_in.merge`` (bisection on the sequential sums) gives the arrays of the straightforward
+merge it replaced (kept here as the reference: ``np.cumsum`` breakpoints, the midpoint's rate
+by ``RateProfile.rate_at``), byte for byte, on random profiles of every roll-in kind, with
+delays, switches to straight flight and profiles that are a single piece."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+
+from advisor.formats.airframe_file import default_config
+from advisor.physical.airframes import Airframe, Response
+from advisor.physical.roll_in import merge, profile, switched_profile
+
+_CFG = default_config({1: "trainer", 2: "quad"})
+AIRFRAMES = [
+    _CFG.airframes["trainer"],
+    _CFG.airframes["surveyor"],
+    _CFG.airframes["quad"],
+    Airframe(
+        "lag_quad",
+        "multirotor",
+        "yaw_rate",
+        Response(time_constant_s=0.4),
+        max_yaw_rate=math.radians(40.0),
+    ),
+]
+
+
+def _reference_merge(p1, p2, time_unit_s, rate_unit):
+    edges = sorted(
+        {0.0}
+        | {float(e) for e in np.cumsum(p1.durations[:-1])}
+        | {float(e) for e in np.cumsum(p2.durations[:-1])}
+    )
+    durs, r1, r2 = [], [], []
+    for a, b in zip(edges, [*edges[1:], math.inf], strict=True):
+        mid = a + 0.5 * (b - a) if math.isfinite(b) else a + 1.0
+        durs.append((b - a) / time_unit_s if math.isfinite(b) else 1e7)
+        r1.append(p1.rate_at(mid) / rate_unit)
+        r2.append(p2.rate_at(mid) / rate_unit)
+    return np.array(durs), np.array(r1), np.array(r2)
+
+
+def _random_profile(rng: random.Random):
+    airframe = rng.choice(AIRFRAMES)
+    speed = rng.uniform(5.0, 30.0)
+    lim = airframe.max_turn_rate(speed)
+    rate = rng.choice([0.0, lim, -lim, rng.uniform(-lim, lim)])
+    sense = rng.choice([-1, 0, 1])
+    kind = rng.random()
+    if kind < 0.2:
+        return profile(airframe, speed, rate, sense, rng.uniform(0.0, 2.0))
+    if kind < 0.5 and sense != 0:
+        return switched_profile(airframe, speed, rate, sense, rng.uniform(0.0, 6.0))
+    return profile(airframe, speed, rate, sense, 0.0)
+
+
+def test_merge_is_the_reference_byte_for_byte():
+    rng = random.Random(3)
+    for _ in range(600):
+        p1, p2 = _random_profile(rng), _random_profile(rng)
+        unit = rng.uniform(0.5, 5.0)
+        got = merge(p1, p2, unit, 1.0 / unit)
+        want = _reference_merge(p1, p2, unit, 1.0 / unit)
+        for g, w in zip(got, want, strict=True):
+            assert g.dtype == w.dtype and g.shape == w.shape
+            assert g.tobytes() == w.tobytes(), (p1, p2)
