@@ -11,6 +11,7 @@ import random
 import numpy as np
 
 from advisor.formats.airframe_file import default_config
+from advisor.physical import roll_in
 from advisor.physical.airframes import Airframe, Response
 from advisor.physical.roll_in import merge, profile, switched_profile
 
@@ -68,3 +69,33 @@ def test_merge_is_the_reference_byte_for_byte():
         for g, w in zip(got, want, strict=True):
             assert g.dtype == w.dtype and g.shape == w.shape
             assert g.tobytes() == w.tobytes(), (p1, p2)
+
+
+def test_linspace_is_numpys_bit_for_bit():
+    rng = random.Random(5)
+    ends = [(0.0, 7.0 * 0.4), (0.0, 0.0), (-0.0, 1e-300), (1.0, 1.0 + 1e-15)]
+    for _ in range(3000):
+        scale = 10.0 ** rng.uniform(-6, 2)
+        ends.append((rng.uniform(-1, 1) * scale, rng.uniform(-1, 1) * scale))
+    for start, stop in ends:
+        for num in (2, 7, 15):
+            got = roll_in.linspace(start, stop, num)
+            want = np.linspace(start, stop, num)
+            assert np.array(got).tobytes() == want.tobytes(), (start, stop, num)
+
+
+def test_profiles_are_those_with_numpys_linspace(monkeypatch):
+    """Every roll-in kind's profile as before: the same code with ``np.linspace`` (whose
+    points were numpy floats in the arithmetic) gives the same durations and rates."""
+    rng = random.Random(9)
+    cases = []
+    for _ in range(400):
+        airframe = rng.choice(AIRFRAMES)
+        speed = rng.uniform(5.0, 30.0)
+        lim = airframe.max_turn_rate(speed)
+        rate = rng.choice([0.0, lim, -lim, rng.uniform(-1.5 * lim, 1.5 * lim)])
+        cases.append((airframe, speed, rate, rng.choice([-1, 0, 1]), rng.choice([0.0, 0.3])))
+    got = [roll_in.profile.__wrapped__(*c) for c in cases]
+    monkeypatch.setattr(roll_in, "linspace", np.linspace)
+    want = [roll_in.profile.__wrapped__(*c) for c in cases]
+    assert repr(got) == repr(want)

@@ -56,6 +56,23 @@ class RateProfile:
         return self.rates[-1]
 
 
+def linspace(start: float, stop: float, num: int) -> list[float]:
+    """``np.linspace(start, stop, num)`` (``num`` ≥ 2) as a list of floats, bit for bit, without
+    its array overhead: numpy 2's algorithm, step = (stop - start)/(num - 1), the k-th point
+    k·step + start (one rounded product, one rounded sum: no fused multiply-add in either),
+    the last point ``stop`` itself; where the step rounds to 0, (k/(num - 1))·(stop - start) +
+    start. ``start``, ``stop``: the ends (any unit); ``num``: the number of points."""
+    div = num - 1
+    delta = stop - start
+    step = delta / div
+    if step == 0:
+        pts = [k / div * delta + start for k in range(div)]
+    else:
+        pts = [k * step + start for k in range(div)]
+    pts.append(stop)
+    return pts
+
+
 def _mean_tan_rate(b_a: float, b_b: float, speed: float) -> float:
     if abs(b_b - b_a) < 1e-12:
         return G * math.tan(0.5 * (b_a + b_b)) / speed
@@ -98,7 +115,7 @@ def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     if resp.rate_limit is not None:
         t_r = abs(bt - b0) / resp.rate_limit
         if t_r > 0.0:
-            bank = np.linspace(b0, bt, PIECES + 1)
+            bank = linspace(b0, bt, PIECES + 1)
             for a, b in itertools.pairwise(bank):
                 durs.append(t_r / PIECES)
                 rates.append(_mean_tan_rate(float(a), float(b), speed_mps))
@@ -109,7 +126,7 @@ def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
             def rate(t: float) -> float:
                 return G * math.tan(bt + (b0 - bt) * math.exp(-t / tau)) / speed_mps
 
-            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            edges = linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
             for ta, tb in itertools.pairwise(edges):
                 durs.append(float(tb - ta))
                 rates.append((rate(ta) + 4.0 * rate(0.5 * (ta + tb)) + rate(tb)) / 6.0)
@@ -127,14 +144,14 @@ def _multirotor_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     if resp.rate_limit is not None:
         t_r = abs(rt - r0) / resp.rate_limit
         if t_r > 0.0:
-            lvl = np.linspace(r0, rt, PIECES + 1)
+            lvl = linspace(r0, rt, PIECES + 1)
             for a, b in itertools.pairwise(lvl):
                 durs.append(t_r / PIECES)
                 rates.append(float(0.5 * (a + b)))
     else:
         tau = resp.time_constant_s
         if r0 != rt:
-            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            edges = linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
             for ta, tb in itertools.pairwise(edges):
                 mean = rt + (r0 - rt) * tau * (math.exp(-ta / tau) - math.exp(-tb / tau)) / (
                     tb - ta
