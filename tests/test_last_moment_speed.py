@@ -2,7 +2,7 @@
 straightforward code they replace (kept here as the reference): the Monte-Carlo rows merged
 across runs must not change with a speed-up.
 
-* ``encounter.PairClock`` against ``encounter.pair_at``;
+* ``encounter.PairClock`` and ``encounter.pair_at`` against ``kinematics.advance``;
 * ``last_moment._Scan.enough`` (one evaluation of the search) against the two
   ``commanded_at`` calls it replaces;
 * ``last_moment.last_moment`` against the search written with those calls;
@@ -23,6 +23,7 @@ from advisor.errors import InvalidInputError
 from advisor.formats.airframe_file import default_config
 from advisor.physical.airframes import Airframe, Response
 from advisor.physical.encounter import PairClock, Track, pair_at
+from advisor.synthesis.kinematics import advance
 
 _CFG = default_config({1: "trainer", 2: "quad"})
 AIRFRAMES = [
@@ -113,13 +114,34 @@ def _reference_last_moment(ref, other, now_s, settings, hint_s=None) -> float:
     return lo
 
 
-def test_the_pair_clock_is_pair_at_bit_for_bit():
+def _reference_pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
+    """``pair_at`` as it was: one call of ``kinematics.advance``."""
+    p, c = advance(
+        (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)),
+        (a.course, b.course),
+        (a.speed_mps, b.speed_mps),
+        (a.turn_rate, b.turn_rate),
+        (t - a.time_s, t - b.time_s),
+    )
+    return a.moved(t, p[0], c[0]), b.moved(t, p[1], c[1])
+
+
+def test_the_pair_clock_is_advance_bit_for_bit():
     rng = random.Random(7)
-    for _ in range(200):
+    for _ in range(300):
         a, b = _pair(rng, equal_speed=rng.random() < 0.3)
+        if rng.random() < 0.3:  # each at its own instant, as pair_tracks has them
+            a = Track(a.sysid, a.time_s - 0.37, *_rest(a))
         clock = PairClock(a, b)
-        for dt in (0.0, 0.3, rng.uniform(0.0, 60.0), 1e-9, 250.0):
-            assert repr(clock.pair(a.time_s + dt)) == repr(pair_at(a, b, a.time_s + dt))
+        for dt in (0.0, 0.3, rng.uniform(0.0, 60.0), 1e-9, -2.0, 250.0):
+            t = b.time_s + dt
+            want = repr(_reference_pair_at(a, b, t))
+            assert repr(clock.pair(t)) == want
+            assert repr(pair_at(a, b, t)) == want
+
+
+def _rest(track: Track) -> list:
+    return [getattr(track, f) for f in Track.__dataclass_fields__][2:]
 
 
 @pytest.mark.parametrize("equal_speed", [True, False])

@@ -163,14 +163,7 @@ def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
     ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s), each at its own
     ``time_s``. Returns the pair (``a`` at ``t``, ``b`` at ``t``), altitudes at their climb
     rates."""
-    p, c = advance(
-        (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)),
-        (a.course, b.course),
-        (a.speed_mps, b.speed_mps),
-        (a.turn_rate, b.turn_rate),
-        (t - a.time_s, t - b.time_s),
-    )
-    return a.moved(t, p[0], c[0]), b.moved(t, p[1], c[1])
+    return PairClock(a, b).pair(t)  # advance's arithmetic, its constant parts done once
 
 
 class PairClock:
@@ -199,7 +192,11 @@ class PairClock:
         course b)."""
         dt = np.asarray((t - self.a.time_s, t - self.b.time_s), dtype=float)
         half = self._half_rate * dt
-        ratio = np.divide(np.sin(half), half, out=np.ones(half.shape), where=half != 0.0)
+        # sin(h)/h, 1 at h = 0, as ``arc``'s masked ``np.divide`` gives it: a division is
+        # correctly rounded wherever it is done, and this costs a tenth of the masked one
+        h1, h2 = half.tolist()
+        s1, s2 = np.sin(half).tolist()
+        ratio = np.array((s1 / h1 if h1 != 0.0 else 1.0, s2 / h2 if h2 != 0.0 else 1.0))
         p = self._position + self._velocity * (np.exp(1j * half) * (dt * ratio))
         c = self._course + self._rate * dt
         pa, pb = complex(p[0]), complex(p[1])
