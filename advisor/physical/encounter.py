@@ -181,32 +181,38 @@ class PairClock:
             (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)), dtype=complex
         )
         course = np.asarray((a.course, b.course), dtype=float)
-        self._course = course
         self._velocity = np.asarray((a.speed_mps, b.speed_mps), dtype=float) * np.exp(1j * course)
-        self._rate = np.asarray((a.turn_rate, b.turn_rate), dtype=float)
-        self._half_rate = 0.5 * self._rate
+        self._half_rates = 0.5 * a.turn_rate, 0.5 * b.turn_rate
 
     def planar(self, t: float) -> tuple[float, float, float, float, float, float]:
         """Both vehicles' north (m), east (m) and course (rad) at time ``t`` (s), as
         ``pair_at(a, b, t)`` gives them: (north a, east a, course a, north b, east b,
-        course b)."""
-        dt = np.asarray((t - self.a.time_s, t - self.b.time_s), dtype=float)
-        half = self._half_rate * dt
-        # sin(h)/h, 1 at h = 0, as ``arc``'s masked ``np.divide`` gives it: a division is
-        # correctly rounded wherever it is done, and this costs a tenth of the masked one
-        h1, h2 = half.tolist()
+        course b).
+
+        The real products and sums of ``advance`` are done on floats (an elementwise product
+        or sum of two float64 is rounded once, in numpy as here); the sines, the complex
+        exponential and the complex products stay numpy's, on two-element arrays as there.
+        sin(h)/h (1 at h = 0, ``arc``'s masked ``np.divide``) is a plain division per
+        element: correctly rounded wherever it is done, at a tenth of the masked one's
+        cost."""
+        a, b = self.a, self.b
+        d1, d2 = t - a.time_s, t - b.time_s
+        hr1, hr2 = self._half_rates
+        h1, h2 = hr1 * d1, hr2 * d2
+        half = np.array((h1, h2))
         s1, s2 = np.sin(half).tolist()
-        ratio = np.array((s1 / h1 if h1 != 0.0 else 1.0, s2 / h2 if h2 != 0.0 else 1.0))
-        p = self._position + self._velocity * (np.exp(1j * half) * (dt * ratio))
-        c = self._course + self._rate * dt
+        arc_len = np.array(
+            (d1 * (s1 / h1 if h1 != 0.0 else 1.0), d2 * (s2 / h2 if h2 != 0.0 else 1.0))
+        )
+        p = self._position + self._velocity * (np.exp(1j * half) * arc_len)
         pa, pb = complex(p[0]), complex(p[1])
         return (
-            float(pa.real),
-            float(pa.imag),
-            float(c[0]),
-            float(pb.real),
-            float(pb.imag),
-            float(c[1]),
+            pa.real,
+            pa.imag,
+            float(a.course + a.turn_rate * d1),
+            pb.real,
+            pb.imag,
+            float(b.course + b.turn_rate * d2),
         )
 
     def pair(self, t: float) -> tuple[Track, Track]:
