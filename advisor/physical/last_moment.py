@@ -25,7 +25,7 @@ from .airframes import AlertSettings
 from .alone import Alone, robust_alone
 from .encounter import Nondimensional, PairClock, Track, pair_at, straight_line_cpa
 from .outcomes import SWITCH_GAIN_M, SWITCH_GAIN_R1, Outcome, outcomes
-from .roll_in import merge, profile, straightening_delay_s, switched_profile
+from .roll_in import merge, profile, straightening_delay_s, switched_from
 
 SCAN_STEPS = 12  # waits of the coarse scan, evenly up to the closest approach
 BISECTIONS = 30  # at most, after the scan
@@ -173,6 +173,8 @@ class _Scan:
         self.omega = pair.omega
         self.look = self.nu != 1.0
         self.buf = np.empty(MAX_SWITCH_CANDIDATES if self.look else 0)
+        self.R1 = ref.speed_mps / ref.max_turn_rate
+        self.delays: dict[tuple[int, int], float] = {}  # (vehicle, sense): straightening, s
         self.strategies = []
         for s in STRATEGIES:
             p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, s.sigma1, 0.0)
@@ -182,10 +184,8 @@ class _Scan:
 
     def _state(self, t_eff: float) -> tuple[float, float, float]:
         """The pair's (x, y, θ) at ``t_eff`` as ``nondimensional(*pair_at(...))`` has them."""
-        ref = self.ref
         na, ea, ca, nb, eb, cb = self.clock.planar(t_eff)
-        w1 = ref.max_turn_rate
-        R1 = ref.speed_mps / w1
+        R1 = self.R1
         dn = nb - na
         de = eb - ea
         c, s = math.cos(ca), math.sin(ca)
@@ -243,13 +243,21 @@ class _Scan:
             return None
         track = self.ref if vehicle == 1 else self.other
         sense = sigma1 if vehicle == 1 else sigma2
-        full_rate = sense * track.max_turn_rate
-        command_in = max(
-            ts * time - straightening_delay_s(track.airframe, track.speed_mps, full_rate), 0.0
+        delay = self.delays.get((vehicle, sense))
+        if delay is None:
+            full_rate = sense * track.max_turn_rate
+            delay = straightening_delay_s(track.airframe, track.speed_mps, full_rate)
+            self.delays[vehicle, sense] = delay
+        command_in = max(ts * time - delay, 0.0)
+        airframe, speed = track.airframe, track.speed_mps
+        sw = switched_from(
+            p1 if vehicle == 1 else p2,
+            command_in,
+            lambda r: profile(airframe, speed, r, 0, 0.0),
         )
-        sw = switched_profile(track.airframe, track.speed_mps, track.turn_rate, sense, command_in)
         q1, q2 = (sw, p2) if vehicle == 1 else (p1, sw)
-        durs, r1, r2 = merge(q1, q2, time, self.rate_unit)
+        # a new profile every time (the switch moves with the state): not worth remembering
+        durs, r1, r2 = merge.__wrapped__(q1, q2, time, self.rate_unit)
         _, rq, status = closest_approach.first_cpa_piecewise(x, y, th, nu, durs, r1, r2)
         if status != closest_approach.OK:
             return None

@@ -206,6 +206,14 @@ def switched_profile(
     ``airframe``, ``speed_mps`` (m/s), ``current_rate`` (rad/s) and ``sense`` (+1 right, -1
     left) as in ``profile``; ``switch_s`` ≥ 0."""
     turn = profile(airframe, speed_mps, current_rate, sense, 0.0)
+    return switched_from(turn, switch_s, lambda r: profile(airframe, speed_mps, r, 0, 0.0))
+
+
+def switched_from(turn: RateProfile, switch_s: float, roll_out) -> RateProfile:
+    """``switched_profile`` from its parts: ``turn``, the profile flown (``profile`` with no
+    delay), cut at ``switch_s`` (s from its start), then ``roll_out(rate)``, the roll-out
+    profile from the turn rate reached then (rad/s; ``profile`` to sense 0 with no delay), so
+    that a caller holding them need not look them up again."""
     durs: list[float] = []
     rates: list[float] = []
     acc, rate_then = 0.0, turn.rates[-1]
@@ -219,7 +227,7 @@ def switched_profile(
         durs.append(d)
         rates.append(r)
         acc += d
-    out = profile(airframe, speed_mps, rate_then, 0, 0.0)
+    out = roll_out(rate_then)
     return RateProfile(tuple(durs) + out.durations, tuple(rates) + out.rates)
 
 
