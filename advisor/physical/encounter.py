@@ -60,13 +60,14 @@ class VehicleState:
         who = f"vehicle {self.sysid}"
         if not (isinstance(self.sysid, int) and 1 <= self.sysid <= 255):
             raise InvalidInputError(f"system id must be an integer in 1..255, got {self.sysid!r}")
-        for name in ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
+        required = (self.time_s, self.lat_rad, self.lon_rad, self.alt_m)
+        required += (self.vn_mps, self.ve_mps, self.vd_mps)
+        for name, v in zip(_REQUIRED, required, strict=True):
+            if not (isinstance(v, _NUMBER) and math.isfinite(v)):
                 raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
-        for name in ("heading_rad", "roll_rad", "yaw_rate_rps"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, int | float) and math.isfinite(v)):
+        optional = (self.heading_rad, self.roll_rad, self.yaw_rate_rps)
+        for name, v in zip(_OPTIONAL, optional, strict=True):
+            if v is not None and not (isinstance(v, _NUMBER) and math.isfinite(v)):
                 raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
         if abs(self.lat_rad) > math.pi / 2:
             raise InvalidInputError(
@@ -88,6 +89,12 @@ class VehicleState:
                 f"{who}: vertical speed {self.vd_mps:.4g} m/s is not plausible "
                 f"(beyond {MAX_SPEED_MPS:g} m/s)"
             )
+
+
+#: ``VehicleState.validate``'s fields, in the order it checks them, and what a number is.
+_REQUIRED = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps")
+_OPTIONAL = ("heading_rad", "roll_rad", "yaw_rate_rps")
+_NUMBER = (int, float)
 
 
 def overlap_reason(a: VehicleState, b: VehicleState) -> str | None:

@@ -36,7 +36,7 @@ from ..synthesis.strategies import STRATEGIES, Strategy
 from ..synthesis.switching import MAX_SWITCH_CANDIDATES, best_switch
 from .encounter import Nondimensional, Track, nondimensional
 from .one_sided import pair_cpa
-from .roll_in import merge, profile, straightening_delay_s, switched_profile
+from .roll_in import RateProfile, merge, profile, straightening_delay_s, switched_profile
 
 EQUAL_SPEED_NOTE = (
     "speed ratio {nu:.3g}: the strategies are the unequal-speed family (max-rate turns, the "
@@ -156,14 +156,10 @@ def outcomes(
     length, time = pair.length_scale_m, pair.time_scale_s
     look = family and straight_sysid is None and pair.speed_ratio != 1.0
     buf = np.empty(MAX_SWITCH_CANDIDATES if look else 0)
-    rest = (
-        (
-            profile(ref.airframe, ref.speed_mps, ref.turn_rate, 0, 0.0),
-            profile(other.airframe, other.speed_mps, other.turn_rate, 0, 0.0),
-        )
-        if alone_misses
-        else ()
-    )
+    # each vehicle's roll-in by sense, looked up once (not once per strategy)
+    roll1: dict[int, RateProfile] = {}
+    roll2: dict[int, RateProfile] = {}
+    rest = (_roll(roll1, ref, 0), _roll(roll2, other, 0)) if alone_misses else ()
     alone: dict[tuple[int, int], float | None] = {}  # (vehicle 1 or 2, its sense): miss, m
     by_strategy: dict[Strategy, Outcome] = {}
     for s in STRATEGIES:
@@ -173,8 +169,7 @@ def outcomes(
         Ti, ri, status_i = closest_approach.first_cpa(
             pair.x, pair.y, pair.theta, s1, s2, pair.speed_ratio, T_MAX
         )
-        p1 = profile(ref.airframe, ref.speed_mps, ref.turn_rate, sense1, 0.0)
-        p2 = profile(other.airframe, other.speed_mps, other.turn_rate, sense2, 0.0)
+        p1, p2 = _roll(roll1, ref, sense1), _roll(roll2, other, sense2)
         Tp, rp, status_p = _predicted(pair, p1, p2)
         ok_p, ok_i = status_p == closest_approach.OK, status_i == closest_approach.OK
         if alone_misses and (1, sense1) not in alone:
@@ -197,6 +192,15 @@ def outcomes(
             outcome = _flag_fragile(outcome, pair, ref, other, (s1, s2))
         by_strategy[s] = outcome
     return pair, by_strategy
+
+
+def _roll(known: dict[int, RateProfile], track: Track, sense: int) -> RateProfile:
+    """``roll_in.profile`` of ``track`` to ``sense`` with no delay, kept in ``known`` (by
+    sense) for the call's other strategies."""
+    p = known.get(sense)
+    if p is None:
+        p = known[sense] = profile(track.airframe, track.speed_mps, track.turn_rate, sense, 0.0)
+    return p
 
 
 def _predicted(pair: Nondimensional, p1, p2) -> tuple[float, float, int]:
