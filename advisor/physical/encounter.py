@@ -174,11 +174,12 @@ def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
 
 
 class PairClock:
-    """``pair_at`` for one pair at many instants, the same floats bit for bit with the work
-    that does not depend on the instant done once: the positions, the velocities
-    (speed e^{i course}) and the half rates of ``kinematics.advance`` / ``kinematics.arc``
-    are hoisted, and the per-instant steps are the same numpy operations on the same
-    two-element arrays (so the same loops, whatever numpy's SIMD dispatch).
+    """``pair_at`` for one pair at many instants, the same floats bit for bit as
+    ``kinematics.advance`` with the work that does not depend on the instant done once: the
+    positions, the velocities (speed e^{i course}) and the half rates are hoisted; per
+    instant (``planar``) the sines, the complex exponential and the complex products are
+    numpy's on the same two-element arrays as there (so the same loops, whatever numpy's
+    SIMD dispatch), the real products, sums and quotients are done on floats.
 
     ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s)."""
 
