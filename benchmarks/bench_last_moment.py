@@ -8,6 +8,10 @@ switch search runs), 1.5 km apart. Baseline in the same process: one ``outcomes`
 same pair (the strategies' outcomes if commanded now, with the partner-does-nothing misses),
 so the ratio says how many outcome evaluations one last-moment search costs.
 
+Then ``Advisor.update`` per encounter (CPU seconds of this thread, summed over the encounter's
+900 cycles) on the in-process encounters ``random_100`` .. ``random_102`` (issue 14: the
+last-moment search is most of it), the median of ``ENCOUNTER_REPEAT`` runs each.
+
 Every repetition is a new pair (the second vehicle's speed differs by a micrometre per second):
 the roll-in profiles are remembered (``roll_in.CACHE_SIZE``), and a loop sees new telemetry
 each cycle, so each call here starts cold, as a cycle's first does.
@@ -25,6 +29,7 @@ from advisor.physical.last_moment import last_moment
 from advisor.physical.outcomes import outcomes, warm_up
 
 REPEAT = 41
+ENCOUNTER_REPEAT = 3
 
 
 def _pair(kind2: str, speed2: float) -> tuple[Track, Track, object]:
@@ -60,5 +65,42 @@ def main() -> None:
         print(f"    {'baseline: one outcomes() with the alone misses':<48} {base:>8.2f}")
 
 
+def advisor_seconds(seed: int) -> float:
+    """CPU seconds (this thread) spent in ``Advisor.update`` over the in-process encounter
+    ``random_SEED`` (``seed``), the rest of the encounter (the simulated vehicles) not
+    counted."""
+    import advisor.physical.advisory as advisory
+    from pairadvisor.inprocess import simulate_inprocess
+
+    spent = [0.0]
+    real = advisory.Advisor.update
+
+    def timed(self, *a, **k):
+        t0 = time.thread_time()
+        try:
+            return real(self, *a, **k)
+        finally:
+            spent[0] += time.thread_time() - t0
+
+    advisory.Advisor.update = timed
+    try:
+        simulate_inprocess(f"random_{seed}", seed=seed)
+    finally:
+        advisory.Advisor.update = real
+    return spent[0]
+
+
+def encounters() -> None:
+    """Prints ``Advisor.update``'s CPU seconds per encounter on random_100..102."""
+    advisor_seconds(100)  # warm: imports, compiled kernels
+    print(
+        f"{'Advisor.update per encounter (median of ' + str(ENCOUNTER_REPEAT) + ')':<52} {'s':>8}"
+    )
+    for seed in (100, 101, 102):
+        runs = [advisor_seconds(seed) for _ in range(ENCOUNTER_REPEAT)]
+        print(f"  random_{seed:<43} {statistics.median(runs):>8.3f}")
+
+
 if __name__ == "__main__":
     main()
+    encounters()
