@@ -60,13 +60,14 @@ class VehicleState:
         who = f"vehicle {self.sysid}"
         if not (isinstance(self.sysid, int) and 1 <= self.sysid <= 255):
             raise InvalidInputError(f"system id must be an integer in 1..255, got {self.sysid!r}")
-        for name in ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
+        required = (self.time_s, self.lat_rad, self.lon_rad, self.alt_m)
+        required += (self.vn_mps, self.ve_mps, self.vd_mps)
+        for name, v in zip(_REQUIRED, required, strict=True):
+            if not (isinstance(v, _NUMBER) and math.isfinite(v)):
                 raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
-        for name in ("heading_rad", "roll_rad", "yaw_rate_rps"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, int | float) and math.isfinite(v)):
+        optional = (self.heading_rad, self.roll_rad, self.yaw_rate_rps)
+        for name, v in zip(_OPTIONAL, optional, strict=True):
+            if v is not None and not (isinstance(v, _NUMBER) and math.isfinite(v)):
                 raise InvalidInputError(f"{who}: {name} must be a finite number, got {v!r}")
         if abs(self.lat_rad) > math.pi / 2:
             raise InvalidInputError(
@@ -88,6 +89,12 @@ class VehicleState:
                 f"{who}: vertical speed {self.vd_mps:.4g} m/s is not plausible "
                 f"(beyond {MAX_SPEED_MPS:g} m/s)"
             )
+
+
+#: ``VehicleState.validate``'s fields, in the order it checks them, and what a number is.
+_REQUIRED = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps")
+_OPTIONAL = ("heading_rad", "roll_rad", "yaw_rate_rps")
+_NUMBER = (int, float)
 
 
 def overlap_reason(a: VehicleState, b: VehicleState) -> str | None:
@@ -163,14 +170,64 @@ def pair_at(a: Track, b: Track, t: float) -> tuple[Track, Track]:
     ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s), each at its own
     ``time_s``. Returns the pair (``a`` at ``t``, ``b`` at ``t``), altitudes at their climb
     rates."""
-    p, c = advance(
-        (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)),
-        (a.course, b.course),
-        (a.speed_mps, b.speed_mps),
-        (a.turn_rate, b.turn_rate),
-        (t - a.time_s, t - b.time_s),
-    )
-    return a.moved(t, p[0], c[0]), b.moved(t, p[1], c[1])
+    return PairClock(a, b).pair(t)  # advance's arithmetic, its constant parts done once
+
+
+class PairClock:
+    """``pair_at`` for one pair at many instants, the same floats bit for bit as
+    ``kinematics.advance`` with the work that does not depend on the instant done once: the
+    positions, the velocities (speed e^{i course}) and the half rates are hoisted; per
+    instant (``planar``) the sines, the complex exponential and the complex products are
+    numpy's on the same two-element arrays as there (so the same loops, whatever numpy's
+    SIMD dispatch), the real products, sums and quotients are done on floats.
+
+    ``a`` and ``b``: the two vehicles' ``Track`` (tangent plane, m, rad, s)."""
+
+    def __init__(self, a: Track, b: Track):
+        self.a, self.b = a, b
+        self._position = np.asarray(
+            (complex(a.north_m, a.east_m), complex(b.north_m, b.east_m)), dtype=complex
+        )
+        course = np.asarray((a.course, b.course), dtype=float)
+        self._velocity = np.asarray((a.speed_mps, b.speed_mps), dtype=float) * np.exp(1j * course)
+        self._half_rates = 0.5 * a.turn_rate, 0.5 * b.turn_rate
+
+    def planar(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """Both vehicles' north (m), east (m) and course (rad) at time ``t`` (s), as
+        ``pair_at(a, b, t)`` gives them: (north a, east a, course a, north b, east b,
+        course b).
+
+        The real products and sums of ``advance`` are done on floats (an elementwise product
+        or sum of two float64 is rounded once, in numpy as here); the sines, the complex
+        exponential and the complex products stay numpy's, on two-element arrays as there.
+        sin(h)/h (1 at h = 0, ``arc``'s masked ``np.divide``) is a plain division per
+        element: correctly rounded wherever it is done, at a tenth of the masked one's
+        cost."""
+        a, b = self.a, self.b
+        d1, d2 = t - a.time_s, t - b.time_s
+        hr1, hr2 = self._half_rates
+        h1, h2 = hr1 * d1, hr2 * d2
+        half = np.array((h1, h2))
+        s1, s2 = np.sin(half).tolist()
+        arc_len = np.array(
+            (d1 * (s1 / h1 if h1 != 0.0 else 1.0), d2 * (s2 / h2 if h2 != 0.0 else 1.0))
+        )
+        p = self._position + self._velocity * (np.exp(1j * half) * arc_len)
+        pa, pb = complex(p[0]), complex(p[1])
+        return (
+            pa.real,
+            pa.imag,
+            float(a.course + a.turn_rate * d1),
+            pb.real,
+            pb.imag,
+            float(b.course + b.turn_rate * d2),
+        )
+
+    def pair(self, t: float) -> tuple[Track, Track]:
+        """``pair_at(a, b, t)``: both tracks at time ``t`` (s)."""
+        na, ea, ca, nb, eb, cb = self.planar(t)
+        a, b = self.a, self.b
+        return a.moved(t, complex(na, ea), ca), b.moved(t, complex(nb, eb), cb)
 
 
 def to_track(state: VehicleState, plane: TangentPlane, airframe: Airframe) -> Track:

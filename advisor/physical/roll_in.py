@@ -19,6 +19,7 @@ result feeds ``closest_approach.first_cpa_piecewise``.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import itertools
 import math
@@ -53,6 +54,23 @@ class RateProfile:
             if t < acc:
                 return r
         return self.rates[-1]
+
+
+def linspace(start: float, stop: float, num: int) -> list[float]:
+    """``np.linspace(start, stop, num)`` (``num`` ≥ 2) as a list of floats, bit for bit, without
+    its array overhead: numpy 2's algorithm, step = (stop - start)/(num - 1), the k-th point
+    k·step + start (one rounded product, one rounded sum: no fused multiply-add in either),
+    the last point ``stop`` itself; where the step rounds to 0, (k/(num - 1))·(stop - start) +
+    start. ``start``, ``stop``: the ends (any unit); ``num``: the number of points."""
+    div = num - 1
+    delta = stop - start
+    step = delta / div
+    if step == 0:
+        pts = [k / div * delta + start for k in range(div)]
+    else:
+        pts = [k * step + start for k in range(div)]
+    pts.append(stop)
+    return pts
 
 
 def _mean_tan_rate(b_a: float, b_b: float, speed: float) -> float:
@@ -97,7 +115,7 @@ def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     if resp.rate_limit is not None:
         t_r = abs(bt - b0) / resp.rate_limit
         if t_r > 0.0:
-            bank = np.linspace(b0, bt, PIECES + 1)
+            bank = linspace(b0, bt, PIECES + 1)
             for a, b in itertools.pairwise(bank):
                 durs.append(t_r / PIECES)
                 rates.append(_mean_tan_rate(float(a), float(b), speed_mps))
@@ -108,7 +126,7 @@ def _fixed_wing_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
             def rate(t: float) -> float:
                 return G * math.tan(bt + (b0 - bt) * math.exp(-t / tau)) / speed_mps
 
-            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            edges = linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
             for ta, tb in itertools.pairwise(edges):
                 durs.append(float(tb - ta))
                 rates.append((rate(ta) + 4.0 * rate(0.5 * (ta + tb)) + rate(tb)) / 6.0)
@@ -126,14 +144,14 @@ def _multirotor_roll_in(airframe, speed_mps, current_rate, sense, durs, rates) -
     if resp.rate_limit is not None:
         t_r = abs(rt - r0) / resp.rate_limit
         if t_r > 0.0:
-            lvl = np.linspace(r0, rt, PIECES + 1)
+            lvl = linspace(r0, rt, PIECES + 1)
             for a, b in itertools.pairwise(lvl):
                 durs.append(t_r / PIECES)
                 rates.append(float(0.5 * (a + b)))
     else:
         tau = resp.time_constant_s
         if r0 != rt:
-            edges = np.linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
+            edges = linspace(0.0, LAG_HORIZON * tau, LAG_PIECES + 1)
             for ta, tb in itertools.pairwise(edges):
                 mean = rt + (r0 - rt) * tau * (math.exp(-ta / tau) - math.exp(-tb / tau)) / (
                     tb - ta
@@ -155,17 +173,19 @@ def merge(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float
     (rad/s) of the reference, so the result is in the paper's units for
     ``closest_approach.first_cpa_piecewise``. The last piece lasts 1e7 (in 1/ω1max). The
     arrays are shared between callers (remembered): read-only."""
-    edges = sorted(
-        {0.0}
-        | {float(e) for e in np.cumsum(p1.durations[:-1])}
-        | {float(e) for e in np.cumsum(p2.durations[:-1])}
-    )
-    durs, r1, r2 = [], [], []
-    for a, b in zip(edges, [*edges[1:], math.inf], strict=True):
-        mid = a + 0.5 * (b - a) if math.isfinite(b) else a + 1.0
-        durs.append((b - a) / time_unit_s if math.isfinite(b) else 1e7)
-        r1.append(p1.rate_at(mid) / rate_unit)
-        r2.append(p2.rate_at(mid) / rate_unit)
+    # the breakpoints are the same sequential sums as ``np.cumsum``'s (and as ``rate_at``'s
+    # running total), so a bisection on them finds the piece ``rate_at`` finds by its scan
+    c1 = list(itertools.accumulate(p1.durations[:-1]))
+    c2 = list(itertools.accumulate(p2.durations[:-1]))
+    edges = sorted({0.0, *c1, *c2})
+    ends = edges[1:]
+    mids = [a + 0.5 * (b - a) for a, b in zip(edges, ends, strict=False)]
+    mids.append(edges[-1] + 1.0)
+    durs = [(b - a) / time_unit_s for a, b in zip(edges, ends, strict=False)]
+    durs.append(1e7)
+    q1, q2 = p1.rates, p2.rates
+    r1 = [q1[bisect.bisect_right(c1, m)] / rate_unit for m in mids]
+    r2 = [q2[bisect.bisect_right(c2, m)] / rate_unit for m in mids]
     out = np.array(durs), np.array(r1), np.array(r2)
     for a in out:
         a.flags.writeable = False
@@ -186,6 +206,14 @@ def switched_profile(
     ``airframe``, ``speed_mps`` (m/s), ``current_rate`` (rad/s) and ``sense`` (+1 right, -1
     left) as in ``profile``; ``switch_s`` ≥ 0."""
     turn = profile(airframe, speed_mps, current_rate, sense, 0.0)
+    return switched_from(turn, switch_s, lambda r: profile(airframe, speed_mps, r, 0, 0.0))
+
+
+def switched_from(turn: RateProfile, switch_s: float, roll_out) -> RateProfile:
+    """``switched_profile`` from its parts: ``turn``, the profile flown (``profile`` with no
+    delay), cut at ``switch_s`` (s from its start), then ``roll_out(rate)``, the roll-out
+    profile from the turn rate reached then (rad/s; ``profile`` to sense 0 with no delay), so
+    that a caller holding them need not look them up again."""
     durs: list[float] = []
     rates: list[float] = []
     acc, rate_then = 0.0, turn.rates[-1]
@@ -199,7 +227,7 @@ def switched_profile(
         durs.append(d)
         rates.append(r)
         acc += d
-    out = profile(airframe, speed_mps, rate_then, 0, 0.0)
+    out = roll_out(rate_then)
     return RateProfile(tuple(durs) + out.durations, tuple(rates) + out.rates)
 
 
