@@ -7,8 +7,9 @@ and its physics is compiled (sim.dynamics_kernel), with the same bytes out as be
     those with, after the simulator's faults got generators of their own; each run from
     ``git archive`` of that commit in a directory of its own with the same recorder: a fixed
     wing and a multirotor, a copter pair, seeded loss, latency, reordering, GPS noise,
-    garbage, a clock error, a dropout and a partner flying its targets mirrored), so that the streams' order, the faults' random
-    draws and every field's value are covered, not only the packing.
+    garbage, a clock error, a dropout and a partner flying its targets mirrored), so that the
+    streams' order, the faults' random draws and every field's value are covered, not only
+    the packing.
 (b) ``Frame.pack`` against pymavlink's ``Identity.pack`` for each telemetry message, random
     field values, all-zero payloads (MAVLink 2 keeps one byte) and the sequence's wrap.
 """
