@@ -17,9 +17,9 @@ from scipy.optimize import brentq
 
 from advisor.errors import InvalidInputError
 from advisor.physical.encounter import Track, nondimensional
-from advisor.physical.one_sided import SENSES, _by_sense, merged, one_sided, pair_cpa
+from advisor.physical.one_sided import SENSES, _by_sense, one_sided, pair_cpa
 from advisor.physical.outcomes import outcomes
-from advisor.physical.roll_in import RateProfile, merge, profile, switched_profile
+from advisor.physical.roll_in import RateProfile, profile, switched_profile
 from advisor.synthesis.strategies import STRATEGIES
 
 import scene
@@ -273,16 +273,6 @@ def test_bad_input():
         one_sided(own, dataclasses.replace(partner, time_s=1.0))
     with pytest.raises(InvalidInputError):
         one_sided(own, partner, math.nan)
-
-
-def test_merged_is_roll_in_merge_bit_for_bit():
-    for own, partner in PAIRS:
-        for s1, s2 in itertools.product((1, -1, 0), repeat=2):
-            p1 = profile(own.airframe, own.speed_mps, own.turn_rate, s1, 0.3)
-            p2 = profile(partner.airframe, partner.speed_mps, partner.turn_rate, s2, 0.0)
-            w = own.max_turn_rate
-            a, b = merge(p1, p2, 1.0 / w, w), merged(p1, p2, 1.0 / w, w)
-            assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
 def test_advise_json_has_the_partner_straight_miss():

@@ -27,17 +27,13 @@ finding test; on random conflicts with ν = V_partner/V_own in 1.25-2, about a q
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from itertools import accumulate
-
-import numpy as np
 
 from ..errors import InvalidInputError
 from ..synthesis import closest_approach
 from .encounter import Nondimensional, Track, nondimensional
-from .roll_in import RateProfile, profile
+from .roll_in import RateProfile, merge, profile
 
 #: The senses tried, in the order of ``OneSided.by_sense``: right, left, straight.
 SENSES = (1, -1, 0)
@@ -112,31 +108,10 @@ def pair_cpa(pair: Nondimensional, p1: RateProfile, p2: RateProfile) -> tuple[fl
     """``first_cpa_piecewise`` on the rate profiles of vehicle 1 (``p1``, the reference of
     ``pair``) and vehicle 2 (``p2``), both in s and rad/s from the pair's instant: returns the
     non-dimensional (T in 1/ω1max, r_T in R1, status)."""
-    durs, r1, r2 = merged(p1, p2, pair.time_scale_s, pair.rate_scale_rps)
+    durs, r1, r2 = merge(p1, p2, pair.time_scale_s, pair.rate_scale_rps)
     return closest_approach.first_cpa_piecewise(
         pair.x, pair.y, pair.theta, pair.speed_ratio, durs, r1, r2
     )
-
-
-def merged(p1: RateProfile, p2: RateProfile, time_unit_s: float, rate_unit: float):
-    """``roll_in.merge``, bit for bit, at a fraction of its cost (bisection on the cumulative
-    durations instead of ``RateProfile.rate_at``'s scan; the same sequential sums): the
-    profiles ``p1`` (vehicle 1) and ``p2`` (vehicle 2), s and rad/s, on common breakpoints,
-    durations in units of ``time_unit_s`` (s) and
-    rates in units of ``rate_unit`` (rad/s), the infinite last piece 1e7 long. Returns
-    (durations, rates of vehicle 1, rates of vehicle 2) as arrays."""
-    c1 = list(accumulate(p1.durations[:-1]))
-    c2 = list(accumulate(p2.durations[:-1]))
-    edges = sorted({0.0, *c1, *c2})
-    ends = edges[1:]
-    mids = [a + 0.5 * (b - a) for a, b in zip(edges, ends, strict=False)]
-    mids.append(edges[-1] + 1.0)
-    durs = [(b - a) / time_unit_s for a, b in zip(edges, ends, strict=False)]
-    durs.append(1e7)
-    q1, q2 = p1.rates, p2.rates
-    r1 = [q1[bisect_right(c1, m)] / rate_unit for m in mids]
-    r2 = [q2[bisect_right(c2, m)] / rate_unit for m in mids]
-    return np.array(durs), np.array(r1), np.array(r2)
 
 
 def _best(by_sense: Mapping[int, tuple[float | None, float | None]], tie_tol_m: float):
