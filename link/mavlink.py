@@ -142,14 +142,21 @@ class Identity:
             identity uses one link only.
         :returns: the packet's bytes.
         """
-        key = 0 if link is None else link if isinstance(link, tuple) else id(link)
-        seq = self._seq.get(key, 0)
-        self.mav.seq = seq
+        self.mav.seq = self.next_seq(link)
         if self.mav.signing.sign_outgoing:  # the timestamp keeps up with the host's clock
             self.mav.signing.timestamp = max(self.mav.signing.timestamp, now_stamp())
-        data = msg.pack(self.mav)
+        return msg.pack(self.mav)
+
+    def next_seq(self, link: object = None) -> int:
+        """The sequence number of this identity's next packet on ``link`` (as in ``pack``),
+        taken: the link's count moves on (for a packer of its own, ``sim.frames``).
+
+        :param link: as in ``pack``.
+        """
+        key = 0 if link is None else link if isinstance(link, tuple) else id(link)
+        seq = self._seq.get(key, 0)
         self._seq[key] = (seq + 1) % 256
-        return data
+        return seq
 
 
 def receive(conn, guard=None, *, learn: bool = True) -> tuple[list, int]:

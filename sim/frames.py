@@ -55,14 +55,12 @@ class Frame:
         if len(args) < self.n:
             args = args + self.defaults[len(args) :]
         payload = self.struct.pack(*self.wire(args)).rstrip(b"\0") or b"\0"
-        seq = identity._seq.get(0, 0)
-        mav.seq = seq
+        seq = mav.seq = identity.next_seq()
         mid = self.msgid
         head = _HEADER.pack(
             253, len(payload), 0, 0, seq, mav.srcSystem, mav.srcComponent, mid & 0xFFFF, mid >> 16
         )
         body = head + payload
-        identity._seq[0] = (seq + 1) % 256
         return body + _x25(body[1:] + self.extra).to_bytes(2, "little")
 
 
