@@ -12,7 +12,7 @@ import pytest
 from advisor import AdvisorError
 from pairadvisor.montecarlo import evaluate
 from pairadvisor.montecarlo.encounters import Settings
-from pairadvisor.montecarlo.resume import check_compatible, read_rows
+from pairadvisor.montecarlo.resume import check_compatible, code_record, read_rows
 from tests.rig import ROOT, cli
 
 #: What depends on the wall clock or on how the run was cut, not on the encounters.
@@ -140,3 +140,21 @@ def read_rows_from(objs):
         p = Path(d) / "rows.jsonl"
         p.write_text("".join(json.dumps(o) + "\n" for o in objs))
         return read_rows(p)
+
+
+def test_rows_flown_by_other_code_are_refused(tmp_path):
+    seg = {"settings": {"faults": None, "model_faults": False, "signed": False}, "n": 2}
+    f = tmp_path / "rows.jsonl"
+    other = {"digest": "0123456789abcdef", "commit": "abc1234"}
+    f.write_text(json.dumps({"segment": {"started_unix": 1.0, "code": other, **seg}}) + "\n")
+    here = code_record()
+    assert len(here["digest"]) == 16 and here["digest"] != other["digest"]
+    with pytest.raises(AdvisorError, match="flown by other code \\(commit abc1234"):
+        check_compatible(read_rows(f), Settings(), f, here)
+    p = cli("eval", "--n", "1", "--seed", "40", "--rows", str(f), "--resume", cwd=ROOT)
+    assert p.returncode == 2 and "go on from a checkout of that commit" in p.stderr
+    # a piece written before the code was recorded, or by this very code: no objection
+    f.write_text(json.dumps({"segment": {"started_unix": 1.0, **seg}}) + "\n")
+    check_compatible(read_rows(f), Settings(), f, here)
+    f.write_text(json.dumps({"segment": {"started_unix": 1.0, "code": here, **seg}}) + "\n")
+    check_compatible(read_rows(f), Settings(), f, here)

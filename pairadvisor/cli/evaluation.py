@@ -153,7 +153,7 @@ def _rows_file(args: argparse.Namespace, signing):
     from advisor import AdvisorError
 
     from ..montecarlo.encounters import Settings
-    from ..montecarlo.resume import check_compatible, read_rows
+    from ..montecarlo.resume import check_compatible, code_record, read_rows
 
     if not args.rows:
         if args.resume:
@@ -173,7 +173,7 @@ def _rows_file(args: argparse.Namespace, signing):
             signing=signing,
             altitudes=args.altitude_offsets,
         )
-        check_compatible(got, settings, args.rows)
+        check_compatible(got, settings, args.rows, code_record())
         done = got
         if got.broken or got.untimed:
             sys.stderr.write(

@@ -7,8 +7,10 @@ one run over the same seeds (rows are merged by seed, ``summary``).
 The file is JSON lines. Besides the rows (``encounters.row``: each has a ``seed``) it holds,
 written by ``eval`` itself:
 
-- ``{"segment": {"started_unix": T, "settings": {...}, "first_seed": S, "n": N}}`` at the
-  start of each piece: the settings it flew with (``settings_record``);
+- ``{"segment": {"started_unix": T, "settings": {...}, "code": {...}, "first_seed": S,
+  "n": N}}`` at the start of each piece: the settings it flew with (``settings_record``) and
+  the code (``code_record``: a digest of the source, and its git commit where known), so that
+  a run is not finished by other code than began it;
 - ``{"clock": T}`` after each batch of rows: the wall clock (unix s) then, so that the
   pieces' wall time is known even for one that was killed (from its start to its last clock).
 
@@ -19,7 +21,9 @@ counted as ``untimed``: their wall time is unknown.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import subprocess
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +49,34 @@ def settings_record(settings: Settings) -> dict:
     }
 
 
+#: The source that decides how an encounter flies: these packages' Python and data files.
+_SOURCE = ("advisor", "link", "sim", "pairadvisor")
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def code_record() -> dict:
+    """The code this process flies encounters with: ``digest``, the first 16 hex digits of a
+    SHA-256 over every ``.py`` and ``.toml`` file of ``advisor``, ``link``, ``sim`` and
+    ``pairadvisor`` (paths and contents, sorted), and ``commit``, the checkout's git commit
+    (``-dirty`` with uncommitted changes; None outside a git checkout)."""
+    h = hashlib.sha256()
+    for pkg in _SOURCE:
+        files = [*(_ROOT / pkg).rglob("*.py"), *(_ROOT / pkg).rglob("*.toml")]
+        for f in sorted(files):
+            h.update(str(f.relative_to(_ROOT)).encode())
+            h.update(f.read_bytes())
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(_ROOT), "describe", "--always", "--dirty"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return {"digest": h.hexdigest()[:16], "commit": commit or None}
+
+
 #: What a segment line written before a setting existed meant by its absence.
 _BEFORE = {"altitudes": False}
 
@@ -59,6 +91,7 @@ class Segment:
     settings: dict
     last_unix: float | None = None
     rows: int = 0
+    code: dict | None = None  # ``code_record`` (None: written before it was recorded)
 
     @property
     def wall_s(self) -> float:
@@ -114,7 +147,10 @@ def read_rows(path: str | Path) -> RowsFile:
             out.broken += 1
         elif "segment" in obj:
             seg = obj["segment"]
-            out.segments.append(Segment(float(seg["started_unix"]), dict(seg["settings"])))
+            code = seg.get("code")
+            out.segments.append(
+                Segment(float(seg["started_unix"]), dict(seg["settings"]), code=code)
+            )
         elif "clock" in obj:
             if out.segments:
                 out.segments[-1].last_unix = float(obj["clock"])
@@ -129,16 +165,27 @@ def read_rows(path: str | Path) -> RowsFile:
     return out
 
 
-def check_compatible(done: RowsFile, settings: Settings, path: str | Path) -> None:
+def check_compatible(
+    done: RowsFile, settings: Settings, path: str | Path, code: dict | None = None
+) -> None:
     """Refuse to go on from rows flown otherwise than ``settings`` say: a piece with other
-    settings, or a row whose faults are not those this run gives its seed (this catches files
-    written before segment lines existed too).
+    settings, a piece flown by other code than ``code`` (``code_record``; None: not checked;
+    a piece that recorded none is not checked either), or a row whose faults are not those
+    this run gives its seed (this catches files written before segment lines existed too).
 
     :param done: what the file holds.
     :param settings: this run's settings.
     :param path: the file (for the message).
+    :param code: this process's ``code_record``, or None.
     :raises AdvisorError: naming the first difference (one line).
     """
+    for seg in done.segments:
+        if code is not None and seg.code is not None and seg.code["digest"] != code["digest"]:
+            raise AdvisorError(
+                f"--resume: {path} was flown by other code (commit {seg.code.get('commit')}, "
+                f"digest {seg.code['digest']}; this is {code.get('commit')}, "
+                f"{code['digest']}): go on from a checkout of that commit, or start a new file"
+            )
     want = settings_record(settings)
     for seg in done.segments:
         had = {k: seg.settings.get(k, _BEFORE.get(k)) for k in want}
@@ -175,6 +222,7 @@ class RowsWriter:
         seg = {
             "started_unix": time.time(),
             "settings": settings_record(settings),
+            "code": code_record(),
             "first_seed": first_seed,
             "n": n,
         }
