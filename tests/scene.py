@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from advisor.formats.airframe_file import default_file_text, parse_config
+from advisor.formats.airframe_file import default_config, default_file_text, parse_config
 from advisor.physical.advisory import Advisor, AlertState
-from advisor.physical.airframes import Config
+from advisor.physical.airframes import Airframe, Config, Response
 from advisor.physical.geodesy import TangentPlane
 from sim.dynamics import VehicleModel
 from sim.vehicle_spec import read_specs
@@ -23,6 +23,22 @@ CONFIG_TEXT = default_file_text({1: "trainer", 2: "surveyor", 3: "quad", 4: "tra
 SPECS = read_specs(CONFIG_TEXT)
 
 PLANE = TangentPlane(math.radians(47.3), math.radians(8.5), 0.0)
+
+_DEFAULTS = default_config({1: "trainer", 2: "quad"})
+#: An airframe of every roll-in kind: fixed wings with a roll-rate limit (trainer) or a time
+#: constant (surveyor), multirotors with a yaw-acceleration limit (quad) or a time constant.
+ROLL_IN_AIRFRAMES = [
+    _DEFAULTS.airframes["trainer"],
+    _DEFAULTS.airframes["surveyor"],
+    _DEFAULTS.airframes["quad"],
+    Airframe(
+        "lag_quad",
+        "multirotor",
+        "yaw_rate",
+        Response(time_constant_s=0.4),
+        max_yaw_rate=math.radians(40.0),
+    ),
+]
 
 
 def config(**alerting) -> Config:

@@ -21,23 +21,12 @@ import pytest
 import advisor.physical.last_moment as lm
 from advisor.errors import InvalidInputError
 from advisor.formats.airframe_file import default_config
-from advisor.physical.airframes import Airframe, Response
+from advisor.physical.airframes import Airframe
 from advisor.physical.encounter import PairClock, Track, pair_at
 from advisor.synthesis.kinematics import advance
+from tests.scene import ROLL_IN_AIRFRAMES as AIRFRAMES
 
 _CFG = default_config({1: "trainer", 2: "quad"})
-AIRFRAMES = [
-    _CFG.airframes["trainer"],
-    _CFG.airframes["surveyor"],
-    _CFG.airframes["quad"],
-    Airframe(
-        "lag_quad",
-        "multirotor",
-        "yaw_rate",
-        Response(time_constant_s=0.4),
-        max_yaw_rate=math.radians(40.0),
-    ),
-]
 SETTINGS = _CFG.alerting
 
 

@@ -10,24 +10,9 @@ import random
 
 import numpy as np
 
-from advisor.formats.airframe_file import default_config
 from advisor.physical import roll_in
-from advisor.physical.airframes import Airframe, Response
 from advisor.physical.roll_in import merge, profile, switched_profile
-
-_CFG = default_config({1: "trainer", 2: "quad"})
-AIRFRAMES = [
-    _CFG.airframes["trainer"],
-    _CFG.airframes["surveyor"],
-    _CFG.airframes["quad"],
-    Airframe(
-        "lag_quad",
-        "multirotor",
-        "yaw_rate",
-        Response(time_constant_s=0.4),
-        max_yaw_rate=math.radians(40.0),
-    ),
-]
+from tests.scene import ROLL_IN_AIRFRAMES as AIRFRAMES
 
 
 def _reference_merge(p1, p2, time_unit_s, rate_unit):
