@@ -55,7 +55,7 @@ from .mode_changes import ModeChanges, ModeRequest
 from .signing import Guard, sign_outgoing
 from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
-from .timesync import Tick
+from .timesync import NO_TIMESYNC, Tick
 
 OWN_SYSID = 250
 OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
@@ -273,6 +273,8 @@ class PairLink(ModeChanges):
         for sysid, v in self.vehicles.items():
             if v.conn is not None and (ts1 := v.round_trips.due(now)) is not None:
                 self._to(sysid, mavlink.MAVLink_timesync_message(0, ts1))
+            if v.round_trips.newly_silent(now):
+                self.events.append(f"vehicle {sysid}: {NO_TIMESYNC}")
 
     def answer_tick(self, tick: Tick, now: float) -> None:
         """Answer a TIMESYNC request (releases the simulator's next step in lockstep).

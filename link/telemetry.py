@@ -351,7 +351,7 @@ def vehicle_state(v: LinkVehicle, now: float | None = None) -> VehicleState | No
     """The latest state of ``v`` in SI units, stamped with its own time on the advisor's clock;
     timed by its receipt, it is stamped older by the least recent round trip to the vehicle
     (``link.timesync``: its delay on the way is at most that), so that it is never younger
-    than it is.
+    than it is; asked for one and not answered yet, its age is unknown (``age_known``).
 
     :param v: the vehicle.
     :param now: the advisor's clock, s (for the round trips' window; None: no round trips).
@@ -363,8 +363,10 @@ def vehicle_state(v: LinkVehicle, now: float | None = None) -> VehicleState | No
     t = v.to_clock(t_boot)
     if t is None:
         return None
+    age_known = True
     if v.clock_source == "receipt" and now is not None:
         t -= v.round_trips.bound_s(now) or 0.0
+        age_known = not v.round_trips.unmeasured
     fixed_wing = v.fixed_wing if v.kind is None else v.kind == "fixed_wing"
     roll = yaw_rate = None
     if v.att is not None and abs(v.att[0] - t_boot) < 1.0:
@@ -381,4 +383,5 @@ def vehicle_state(v: LinkVehicle, now: float | None = None) -> VehicleState | No
         heading_rad=None if hdg == 65535 else math.radians(hdg * 0.01),
         roll_rad=roll if fixed_wing else None,
         yaw_rate_rps=yaw_rate if fixed_wing is False else None,
+        age_known=age_known,
     )

@@ -11,7 +11,12 @@ states that looked fresh and were 1.2 s old, and the advisor commanded from them
 request sent at s (advisor clock) and answered at r bounds every delay on the way:
 downlink ≤ r − s. So a state's true age is at most its receipt age plus the least recent
 round trip, on any asymmetric link, whatever the vehicle's clock says; ``vehicle_state``
-stamps receipt-timed states that much older. ArduPilot answers TIMESYNC with its boot time,
+stamps receipt-timed states that much older. Once a vehicle is asked and before its first
+answer (about two downlink delays after it is first heard) nothing bounds that delay: its
+receipt-timed states are of unknown age, so stale (no command to it, never ``clear`` on it),
+and a vehicle that never answers stays so, said once (``SILENT_AFTER_S``). Routers in the way
+do not change this: MAVProxy forwards the request to the vehicle and the answer back
+(``tests/test_round_trips.py``). ArduPilot answers TIMESYNC with its boot time,
 the simulator with its unix time: only the echoed ``ts1`` is used, so either works.
 
 Not in lockstep: there the simulator's ticks are the TIMESYNC traffic, and the clock is its.
@@ -30,6 +35,13 @@ PROBE_PERIOD_S = 1.0
 ROUND_TRIP_WINDOW_S = 5.0
 #: A request unanswered this long is forgotten, s (a late answer is then ignored).
 FORGET_AFTER_S = 10.0
+#: A vehicle asked this long without any answer is said not to answer TIMESYNC, s.
+SILENT_AFTER_S = 5.0
+#: What is said of such a vehicle (after "vehicle N: ").
+NO_TIMESYNC = (
+    f"no answer to TIMESYNC in {SILENT_AFTER_S:g} s: while its clock is not believed its"
+    " telemetry is of unknown age, stale (no command to it)"
+)
 
 
 @dataclass
@@ -54,8 +66,26 @@ class RoundTrips:
     sent: dict[int, float] = field(default_factory=dict)
     trips: deque = field(default_factory=deque)
     last_probe_s: float = -float("inf")
+    first_probe_s: float | None = None  # when it was first asked (None: never, as in lockstep)
     last_s: float | None = None  # the latest answer's round trip, s
     answered: int = 0
+    said_silent: bool = False
+
+    @property
+    def unmeasured(self) -> bool:
+        """Asked, and never answered: the delay on the way has no bound yet."""
+        return self.first_probe_s is not None and self.answered == 0
+
+    def newly_silent(self, now: float) -> bool:
+        """True once: at the first ``now`` (s, advisor clock) ``SILENT_AFTER_S`` after the first
+        request with no answer yet.
+
+        :param now: the advisor's clock, s.
+        """
+        if self.said_silent or not self.unmeasured or now - self.first_probe_s < SILENT_AFTER_S:
+            return False
+        self.said_silent = True
+        return True
 
     def due(self, now: float) -> int | None:
         """The ``ts1`` (ns) of a request to send at ``now`` (s), or None: not due yet.
@@ -65,6 +95,8 @@ class RoundTrips:
         if now - self.last_probe_s < PROBE_PERIOD_S:
             return None
         self.last_probe_s = now
+        if self.first_probe_s is None:
+            self.first_probe_s = now
         for ts1, t in list(self.sent.items()):
             if now - t > FORGET_AFTER_S:
                 del self.sent[ts1]

@@ -187,11 +187,12 @@ class Console:
         st = self.loop._state(sysid)  # the age the advisor judges
         if st is None or sysid not in self._modes:
             return
-        age = now - st.time_s
+        age = st.age_s(now)
         stale = age > limit
         heard = now - v.last_receipt_s
         if stale and not self._stale.get(sysid):
-            self.say(now, f"vehicle {sysid}: data {age:.1f} s old (stale): no command from it")
+            old = f"{age:.1f} s old" if math.isfinite(age) else "of unknown age"
+            self.say(now, f"vehicle {sysid}: data {old} (stale): no command from it")
         if stale and heard > SILENT_S and sysid not in self._silent:
             self._silent.add(sysid)
             self.say(now, f"vehicle {sysid}: silent for {heard:.1f} s")

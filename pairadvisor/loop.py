@@ -132,7 +132,7 @@ class AdvisoryLoop(Announcing, ModeControl):
         if len(states) < 2:
             self._record_cycle(t0, "waiting")
             return None
-        conduct = {s: self._conduct(s, now - st.time_s) for s, st in states.items()}
+        conduct = {s: self._conduct(s, st.age_s(now)) for s, st in states.items()}
         fleet = self.fleet.update(states, now, conduct)
         adv = fleet.primary
         for sysid in sorted({k for a in fleet.pairs.values() for k in a.stale}):
@@ -259,7 +259,7 @@ class AdvisoryLoop(Announcing, ModeControl):
             if adv.state is not AlertState.RESOLUTION or sysid in self.config.uncontrolled:
                 continue
             state = states[sysid]
-            if now - state.time_s > limit:  # never from stale data
+            if state.age_s(now) > limit:  # never from stale data (nor of unknown age)
                 s.stale_commands += 1
                 continue
             if self._refusal(sysid) is not None:

@@ -45,17 +45,21 @@ class LoopSummary:
 
     def note_stale(self, adv, now: float, states) -> None:
         """Count the cycle of the advisory ``adv`` at ``now`` (s) if it was on stale data:
-        ``stale`` = cycles, those in conflict (traffic or resolution), the oldest age seen (s,
-        from the ``states`` by system id) and the first and last reason in full."""
+        ``stale`` = cycles, those in conflict (traffic or resolution), those with a state of
+        unknown age (``VehicleState.age_known``), the oldest known age seen (s, from the
+        ``states`` by system id) and the first and last reason in full."""
         if adv is None or not adv.stale:
             return
         s = self.stale
-        age = max(now - states[k].time_s for k in adv.stale if k in states)
+        ages = [states[k].age_s(now) for k in adv.stale if k in states]
+        known = [a for a in ages if math.isfinite(a)]
         if not s:
             s.update(cycles=0, in_conflict=0, max_age_s=0.0, first_reason=adv.reason)
+            s["unknown_age"] = 0
         s["cycles"] += 1
         s["in_conflict"] += adv.state.value in ("traffic", "resolution")
-        s["max_age_s"] = round(max(s["max_age_s"], age), 3)
+        s["unknown_age"] += len(known) < len(ages)
+        s["max_age_s"] = round(max(s["max_age_s"], *known, 0.0), 3)
         s["reason"] = adv.reason
 
     def cycle_ms_by_state(self) -> dict[str, dict[str, float]]:

@@ -10,7 +10,8 @@ on what the vehicle sends (telemetry, acknowledgements); the lockstep clock is e
 Not of the link but of the vehicle: ``clock=S`` puts its SYSTEM_TIME S seconds off real time
 (negative: behind, as ArduPlane SITL's ran ~3 s behind its host); ``mode=NAME`` starts it in
 that mode of its kind (``MANUAL``, ``STABILIZE``…: a pilot's mode); ``disarmed=1`` has it
-disarmed (HEARTBEAT without MAV_MODE_FLAG_SAFETY_ARMED).
+disarmed (HEARTBEAT without MAV_MODE_FLAG_SAFETY_ARMED); ``no_timesync`` has it leave
+TIMESYNC requests unanswered (an autopilot or a router that does not answer them).
 
 A partner that does not comply (the vehicle's faults too; a flag is ``KEY=1``, ``KEY=0`` or
 the bare ``KEY``, e.g. ``2.no_turn``):
@@ -59,6 +60,7 @@ class FaultSpec:
     clock_s: float = 0.0  # SYSTEM_TIME's error, s (negative: behind real time)
     mode: str | None = None  # the mode it starts in (a name of its kind's table), or AUTO
     disarmed: bool = False
+    no_timesync: bool = False  # TIMESYNC requests left unanswered
     refuse_guided: bool = False  # GUIDED denied (COMMAND_ACK DENIED), stays in its mode
     no_turn: bool = False  # GUIDED accepted, targets ignored: straight on
     wrong_way: bool = False  # GUIDED accepted, targets flown mirrored (the other turn)
@@ -74,12 +76,13 @@ _KEYS = {
     "clock": "clock_s",
     "mode": "mode",
     "disarmed": "disarmed",
+    "no_timesync": "no_timesync",
     "refuse_guided": "refuse_guided",
     "no_turn": "no_turn",
     "wrong_way": "wrong_way",
 }
 #: The keys that are flags (0 or 1; the bare key is 1).
-_FLAGS = frozenset({"disarmed", "refuse_guided", "no_turn", "wrong_way"})
+_FLAGS = frozenset({"disarmed", "no_timesync", "refuse_guided", "no_turn", "wrong_way"})
 
 
 def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
@@ -87,8 +90,8 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
 
     ``text``: the comma-separated ``KEY=VALUE`` items (module docstring; probabilities in
     [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m, clock in
-    s (either sign), mode a mode name, the flags disarmed, refuse_guided, no_turn and wrong_way
-    0 or 1 or bare), or
+    s (either sign), mode a mode name, the flags disarmed, no_timesync, refuse_guided, no_turn
+    and wrong_way 0 or 1 or bare), or
     ``None``/empty for no faults. ``sysids``: the system ids of the simulated vehicles; an
     unprefixed key applies to all of them, a prefixed one only to that id. Returns a
     ``FaultSpec`` for every id in ``sysids``. Raises ``FaultSpecError`` for a malformed item,

@@ -107,6 +107,7 @@ class SimVehicle:
     last_noise: tuple[float, float] = (0.0, 0.0)  # the last draw (m): a repeat reuses it
     clock_error_s: float = 0.0  # SYSTEM_TIME's error (fault ``clock``), s
     armed: bool = True  # HEARTBEAT's MAV_MODE_FLAG_SAFETY_ARMED (fault ``disarmed``)
+    answers_timesync: bool = True  # fault ``no_timesync``: False
     compliance: Compliance = field(default_factory=Compliance)  # refuse_guided, no_turn…
     intervals: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_INTERVALS_S))
     loop_rate_hz: int = LOOP_RATE_HZ  # SCHED_LOOP_RATE: stream intervals are capped by it
@@ -164,7 +165,7 @@ class SimVehicle:
             if target is not None:
                 self._take(target, now_s)
             return []
-        if kind == "TIMESYNC" and msg.tc1 == 0:
+        if kind == "TIMESYNC" and msg.tc1 == 0 and self.answers_timesync:
             t_ns = round((self.epoch_s + now_s) * 1e9)
             return [self.identity.pack(mavlink.MAVLink_timesync_message(t_ns, msg.ts1))]
         return []

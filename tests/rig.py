@@ -139,19 +139,21 @@ def run_through_mavproxy(
     sim_args: tuple[str, ...] = (),
     run_args: tuple[str, ...] = (),
     timeout_s: float = 180.0,
+    fast: bool = True,
 ) -> tuple[subprocess.CompletedProcess[str], str]:
-    """The simulator (lockstep) → MAVProxy (headless router, writing ``tlog``) →
-    ``pairadvisor run --fast --json``; returns the run and the simulator's stdout.
+    """The simulator (lockstep; in real time when not ``fast``) → MAVProxy (headless router,
+    writing ``tlog``) → ``pairadvisor run --fast --json`` (without ``--fast`` in real time);
+    returns the run and the simulator's stdout.
 
     Both ends listen on ports the OS chose and say which; MAVProxy sends to both (its
     heartbeats tell the simulator where MAVProxy is)."""
     run = cli_process(
         "run",
-        *("--airframes", str(airframes), "--fast", "--json", "--mavlink", ANY_PORT),
-        *run_args,
+        *("--airframes", str(airframes), *(("--fast",) if fast else ()), "--json"),
+        *("--mavlink", ANY_PORT, *run_args),
         cwd=tmp_path,
     )
-    sim = start_sim(scenario, ANY_PORT, *sim_args)
+    sim = start_sim(scenario, ANY_PORT, *sim_args, fast=fast)
     mp = None
     try:
         run_port, sim_port = listening_port(run), listening_port(sim)

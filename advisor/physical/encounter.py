@@ -41,6 +41,9 @@ class VehicleState:
 
     ``roll_rad`` (fixed wing) and ``yaw_rate_rps`` (multirotor) give the current turn, from
     which roll-in starts; when absent the vehicle is taken as flying straight.
+    ``age_known``: False when ``time_s`` is only the latest the state can be from, its delay
+    on the way not yet measured (``link.timesync``): its age is then unknown, and it is stale
+    (``freshness``).
     """
 
     sysid: int
@@ -54,6 +57,11 @@ class VehicleState:
     heading_rad: float | None = None
     roll_rad: float | None = None
     yaw_rate_rps: float | None = None
+    age_known: bool = True
+
+    def age_s(self, now_s: float) -> float:
+        """The age (s) at ``now_s`` (s, the advisor's clock); infinite when not known."""
+        return now_s - self.time_s if self.age_known else math.inf
 
     def validate(self) -> None:
         """Raise ``InvalidInputError`` naming the vehicle and the field for impossible input."""

@@ -1,7 +1,8 @@
 """The stale-data policy: which states are too old, or stamped in the future, to act on.
 
-A state older than ``max_state_age_s`` or stamped more than ``FUTURE_TOL_S`` ahead of the
-advisor's clock (a clock mismatch) is stale. On stale data the advisor gives no command to the
+A state older than ``max_state_age_s``, stamped more than ``FUTURE_TOL_S`` ahead of the
+advisor's clock (a clock mismatch), or of unknown age (``VehicleState.age_known``: its link's
+delay not measured yet) is stale. On stale data the advisor gives no command to the
 stale vehicle and never releases; stale is never shown as ``clear``: when the last known
 states, dead-reckoned to now, show a conflict — or could, the stale vehicle having flown
 ``speed × age`` metres unseen (``stale_conflict``) — the state is at least ``traffic``.
@@ -25,11 +26,11 @@ def stale_sysids(
     states: Sequence[VehicleState], now_s: float, max_state_age_s: float
 ) -> tuple[int, ...]:
     """System ids, in the order given, of the states not fresh at ``now_s`` (s): older than
-    ``max_state_age_s`` (s) or stamped more than ``FUTURE_TOL_S`` ahead."""
+    ``max_state_age_s`` (s), of unknown age, or stamped more than ``FUTURE_TOL_S`` ahead."""
     return tuple(
         s.sysid
         for s in states
-        if now_s - s.time_s > max_state_age_s or s.time_s - now_s > FUTURE_TOL_S
+        if s.age_s(now_s) > max_state_age_s or s.time_s - now_s > FUTURE_TOL_S
     )
 
 
@@ -45,6 +46,8 @@ def stale_reason(
     vehicle 2 telemetry 1.4 s old, no command to it (limit 1 s)"."""
 
     def age(s: VehicleState) -> str:
+        if not s.age_known:
+            return "of unknown age (its link's delay not measured: no TIMESYNC answer)"
         a = now_s - s.time_s
         return f"{a:.1f} s old" if a >= 0 else f"stamped {-a:.1f} s ahead"
 
@@ -66,15 +69,17 @@ def stale_conflict(
     stale system ids;
     ``now_s``: the advisor's clock (s); ``settings``: the alerting settings (required miss m,
     look-ahead s, vertical separation m). A stale vehicle may be anywhere within
-    ``speed × age`` (m) of where it is reckoned. Returns (possible, the ``Detection`` of the
-    dead-reckoned pair): possible when that detection is a conflict, or when, not vertically
-    separated, the range or (closest approach ahead within the look-ahead) the straight-line
-    miss less that uncertainty is below the required miss."""
+    ``speed × age`` (m) of where it is reckoned (anywhere, of unknown age). Returns
+    (possible, the ``Detection`` of the dead-reckoned pair): possible when that detection is a
+    conflict, or when, not vertically separated, the range or (closest approach ahead within
+    the look-ahead) the straight-line miss less that uncertainty is below the required
+    miss."""
     seen = detect(*tracks, settings)
-    blind_m = sum(
-        math.hypot(s.vn_mps, s.ve_mps) * max(0.0, now_s - s.time_s)
-        for s in states
-        if s.sysid in stale
+    blind = [s for s in states if s.sysid in stale]
+    blind_m = (
+        math.inf
+        if any(not s.age_known for s in blind)  # not speed × inf: NaN for a vehicle at rest
+        else sum(math.hypot(s.vn_mps, s.ve_mps) * max(0.0, now_s - s.time_s) for s in blind)
     )
     near = 0.0 < seen.time_to_cpa_s <= settings.look_ahead_s
     could = (seen.range_m - blind_m < settings.required_miss_m) or (
