@@ -138,9 +138,10 @@ def simulate(
     duration: float | None = None,
     viewer: Viewer | None = None,
     signing: Signing | None = None,
+    stream_hz: float = 25.0,
 ) -> EncounterResult:
     """``pairadvisor demo``: one encounter, the simulator in its own process on loopback UDP,
-    the advisor here.
+    the advisor here, asking for telemetry at ``stream_hz`` (Hz; ``AdvisoryLoop``'s).
 
     ``scenario_name`` is a named scenario or ``random_SEED``; ``fast`` runs lockstep, faster
     than real time; ``faults`` and ``seed`` are the simulator's; the run is recorded under
@@ -156,7 +157,14 @@ def simulate(
         lambda p: (viewer or Viewer()).recorder(p, name, lockstep=fast),
     )
     recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
-    loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], fast=fast, recorder=recorder, tlog=tlog)
+    loop = AdvisoryLoop(
+        config,
+        ["udpin:127.0.0.1:0"],
+        fast=fast,
+        recorder=recorder,
+        tlog=tlog,
+        stream_hz=stream_hz,
+    )
     trust.apply(loop.link)
     attach_run_files(loop, files)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])

@@ -11,7 +11,9 @@ Not of the link but of the vehicle: ``clock=S`` puts its SYSTEM_TIME S seconds o
 (negative: behind, as ArduPlane SITL's ran ~3 s behind its host); ``mode=NAME`` starts it in
 that mode of its kind (``MANUAL``, ``STABILIZE``…: a pilot's mode); ``disarmed=1`` has it
 disarmed (HEARTBEAT without MAV_MODE_FLAG_SAFETY_ARMED); ``no_timesync`` has it leave
-TIMESYNC requests unanswered (an autopilot or a router that does not answer them).
+TIMESYNC requests unanswered (an autopilot or a router that does not answer them);
+``loop_rate=HZ`` is its SCHED_LOOP_RATE (50 by default, ArduPlane's: a stream faster than 0.8 ×
+it is denied, so 50 Hz telemetry needs ``loop_rate=100``).
 
 A partner that does not comply (the vehicle's faults too; a flag is ``KEY=1``, ``KEY=0`` or
 the bare ``KEY``, e.g. ``2.no_turn``):
@@ -61,6 +63,7 @@ class FaultSpec:
     mode: str | None = None  # the mode it starts in (a name of its kind's table), or AUTO
     disarmed: bool = False
     no_timesync: bool = False  # TIMESYNC requests left unanswered
+    loop_rate_hz: int | None = None  # SCHED_LOOP_RATE, Hz (None: the vehicle's default)
     refuse_guided: bool = False  # GUIDED denied (COMMAND_ACK DENIED), stays in its mode
     no_turn: bool = False  # GUIDED accepted, targets ignored: straight on
     wrong_way: bool = False  # GUIDED accepted, targets flown mirrored (the other turn)
@@ -77,6 +80,7 @@ _KEYS = {
     "mode": "mode",
     "disarmed": "disarmed",
     "no_timesync": "no_timesync",
+    "loop_rate": "loop_rate_hz",
     "refuse_guided": "refuse_guided",
     "no_turn": "no_turn",
     "wrong_way": "wrong_way",
@@ -90,8 +94,8 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
 
     ``text``: the comma-separated ``KEY=VALUE`` items (module docstring; probabilities in
     [0, 1], latency in s, dropout ``START:DURATION`` in s of simulator time, gps in m, clock in
-    s (either sign), mode a mode name, the flags disarmed, no_timesync, refuse_guided, no_turn
-    and wrong_way 0 or 1 or bare), or
+    s (either sign), loop_rate an integer in Hz (1–2000), mode a mode name, the flags
+    disarmed, no_timesync, refuse_guided, no_turn and wrong_way 0 or 1 or bare), or
     ``None``/empty for no faults. ``sysids``: the system ids of the simulated vehicles; an
     unprefixed key applies to all of them, a prefixed one only to that id. Returns a
     ``FaultSpec`` for every id in ``sysids``. Raises ``FaultSpecError`` for a malformed item,
@@ -129,6 +133,10 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
                 if value not in ("0", "1"):
                     raise ValueError
                 parsed = value == "1"
+            elif key == "loop_rate":
+                parsed = int(value)
+                if not 1 <= parsed <= 2000:
+                    raise ValueError
             elif key == "clock":
                 parsed = float(value)
                 if not (math.isfinite(parsed) and abs(parsed) <= 1e7):

@@ -106,13 +106,15 @@ class Truth:
 
 def _vehicle_faults(v: SimVehicle, sp: FaultSpec, downlink: FaultyDownlink) -> None:
     """The faults of the vehicle itself: GPS noise (drawn from ``downlink``'s generator), a
-    clock error, disarmed, TIMESYNC unanswered, a starting mode, how far it complies
+    clock error, disarmed, TIMESYNC unanswered, its loop rate, a starting mode, how far it complies
     (``sim.compliance``). ``v``: the vehicle; ``sp``: its ``FaultSpec``; ``downlink``: its
     seeded downlink. Raises ``FaultSpecError`` for a mode its kind has not."""
     if sp.gps_sigma_m > 0:
         v.gps_noise = downlink.gps_noise
     v.clock_error_s, v.armed = sp.clock_s, not sp.disarmed
     v.answers_timesync = not sp.no_timesync
+    if sp.loop_rate_hz is not None:
+        v.loop_rate_hz = sp.loop_rate_hz
     v.compliance = Compliance(sp.refuse_guided, sp.no_turn, sp.wrong_way)
     if sp.mode is not None:
         table = modes_of(v.model.spec.kind)

@@ -9,6 +9,7 @@ import math
 import pytest
 
 from link.mavlink import mavlink
+from pairadvisor import runs
 from sim.scenarios import get
 
 GCS = mavlink.MAVLink(None, srcSystem=250, srcComponent=191)
@@ -231,3 +232,21 @@ def test_extended_sys_state_says_in_air_and_the_link_reads_it(plane, copter):
         lv = LinkVehicle(v.sysid)
         decode(lv, msg, 0.0)
         assert lv.landed is False
+
+
+@pytest.mark.parametrize(("faults", "settled_hz"), [(None, 25), ("loop_rate=100", 50)])
+def test_50_hz_telemetry_needs_a_faster_loop(faults, settled_hz):
+    """The advisor asks 50 Hz: ArduPlane's SCHED_LOOP_RATE 50 denies it and the link steps
+    down to 25 Hz; the fault ``loop_rate=100`` (the parameter set to 100) accepts it, and the
+    positions arrive at 50 Hz (the rate issue 14's cycle benchmark names)."""
+    r = runs.simulate(
+        "head_on", fast=True, record=False, stream_hz=50.0, faults=faults, duration=10.0
+    )
+    for streams in r.link["streams"].values():
+        gpi = streams["GLOBAL_POSITION_INT"]
+        assert gpi["result"] == "accepted" and gpi["hz"] == settled_hz, gpi
+        assert gpi["refused"] == ([] if faults else ["50 Hz: denied"]), gpi
+    for v in r.link["vehicles"].values():
+        # position and attitude at the settled rate for 10 s; the rest (HEARTBEAT, VFR_HUD,
+        # SYS_STATUS, SYSTEM_TIME, acknowledgements) ~18 a second whatever that rate
+        assert 150 < v["messages"] - 2 * settled_hz * 10 < 210, v
