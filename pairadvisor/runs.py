@@ -157,14 +157,8 @@ def simulate(
         lambda p: (viewer or Viewer()).recorder(p, name, lockstep=fast),
     )
     recorder, tlog = (None, None) if files is None else (files.recorder, files.tlog)
-    loop = AdvisoryLoop(
-        config,
-        ["udpin:127.0.0.1:0"],
-        fast=fast,
-        recorder=recorder,
-        tlog=tlog,
-        stream_hz=stream_hz,
-    )
+    kw = {"fast": fast, "recorder": recorder, "tlog": tlog, "stream_hz": stream_hz}
+    loop = AdvisoryLoop(config, ["udpin:127.0.0.1:0"], **kw)
     trust.apply(loop.link)
     attach_run_files(loop, files)
     port = int(loop.link.listening()[0].rsplit(":", 1)[1])

@@ -125,32 +125,7 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
         if key not in _KEYS:
             raise FaultSpecError(f"fault {item!r}: unknown key (known: {', '.join(_KEYS)})")
         try:
-            if key == "mode":
-                parsed: object = value.upper()
-                if not parsed.isidentifier():
-                    raise ValueError
-            elif key in _FLAGS:
-                if value not in ("0", "1"):
-                    raise ValueError
-                parsed = value == "1"
-            elif key == "loop_rate":
-                parsed = int(value)
-                if not 1 <= parsed <= 2000:
-                    raise ValueError
-            elif key == "clock":
-                parsed = float(value)
-                if not (math.isfinite(parsed) and abs(parsed) <= 1e7):
-                    raise ValueError
-            elif key == "dropout":
-                a, b = (float(v) for v in value.split(":"))
-                if not (a >= 0 and b > 0):
-                    raise ValueError
-                parsed = (a, b)
-            else:
-                parsed = float(value)
-                lim = 1.0 if key in ("loss", "reorder", "garbage") else 1e4
-                if not (math.isfinite(parsed) and 0.0 <= parsed <= lim):
-                    raise ValueError
+            parsed = _value(key, value)
         except ValueError:
             raise FaultSpecError(f"fault {item!r}: bad value {value!r}") from None
         for t in targets:
@@ -162,6 +137,43 @@ def parse_faults(text: str | None, sysids: list[int]) -> dict[int, FaultSpec]:
                 "commands and fly them mirrored"
             )
     return specs
+
+
+def _value(key: str, value: str) -> object:
+    """The value of fault ``key`` from its text ``value`` (``parse_faults``'s ranges).
+
+    :param key: a known key, without a system id prefix.
+    :param value: its text.
+    :raises ValueError: for a malformed value or one out of range.
+    """
+    if key == "mode":
+        if not value.upper().isidentifier():
+            raise ValueError
+        return value.upper()
+    if key in _FLAGS:
+        if value not in ("0", "1"):
+            raise ValueError
+        return value == "1"
+    if key == "loop_rate":
+        rate = int(value)
+        if not 1 <= rate <= 2000:
+            raise ValueError
+        return rate
+    if key == "clock":
+        clock = float(value)
+        if not (math.isfinite(clock) and abs(clock) <= 1e7):
+            raise ValueError
+        return clock
+    if key == "dropout":
+        a, b = (float(v) for v in value.split(":"))
+        if not (a >= 0 and b > 0):
+            raise ValueError
+        return (a, b)
+    x = float(value)
+    lim = 1.0 if key in ("loss", "reorder", "garbage") else 1e4
+    if not (math.isfinite(x) and 0.0 <= x <= lim):
+        raise ValueError
+    return x
 
 
 class FaultyDownlink:
