@@ -43,15 +43,14 @@ from collections.abc import Callable, Iterable
 from typing import BinaryIO
 
 from advisor.formats.tlog import TlogWriter
-from advisor.physical.advisory import Command
 from advisor.physical.encounter import VehicleState
 
-from .announce import Severity, ThreatLevel, collision, statustext
-from .commands import CourseKeeper, attitude_target
+from .commands import CourseKeeper
 from .errors import LinkError
 from .identity import Identities
 from .mavlink import Identity, mavlink, open_endpoint, receive, send_to
 from .mode_changes import ModeChanges, ModeRequest
+from .outgoing import Outgoing
 from .signing import Guard, sign_outgoing
 from .streams import StreamNegotiation
 from .telemetry import LinkVehicle, decode, tick_ns, vehicle_state
@@ -62,7 +61,7 @@ OWN_COMPID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 SYSTEM_TIME_HZ = 1.0
 
 
-class PairLink(ModeChanges):
+class PairLink(ModeChanges, Outgoing):
     """Both vehicles over MAVLink. ``clock()`` is the advisor's time (wall, or lockstep).
 
     :param endpoints: endpoint strings (see ``link.mavlink.parse_endpoint``), at least one.
@@ -312,55 +311,6 @@ class PairLink(ModeChanges):
     def stream_report(self) -> dict:
         """The rates each vehicle settled on (``StreamNegotiation.report``)."""
         return self.streams.report()
-
-    def send_command(self, cmd: Command, state: VehicleState, now: float) -> None:
-        """One vehicle's half of the strategy, translated for its autopilot (``link.commands``).
-
-        A bank command (fixed wing) becomes SET_ATTITUDE_TARGET with the roll only (ArduPlane's
-        type-mask rule); a turn-rate command (multirotor) SET_POSITION_TARGET_LOCAL_NED whose
-        velocity turns at the commanded rate from the course where the sequence of commands
-        began, with its centripetal acceleration and the yaw rate (ArduCopter's velocity does
-        not follow its yaw).
-
-        :param cmd: the command (``value`` in rad for "bank", rad/s otherwise).
-        :param state: the vehicle's latest state.
-        :param now: the advisor's clock, s.
-        """
-        if cmd.kind == "bank":
-            msg = attitude_target(cmd)
-        else:
-            msg = self.courses.velocity_target(cmd, state, now)
-        self._to(cmd.sysid, msg)
-
-    def announce(self, text: str, severity: Severity = Severity.NOTICE) -> None:
-        """STATUSTEXT on the vehicles' links and to the ground station (``link.announce``).
-
-        :param text: the text, cut to MAVLink's 50 characters, non-ASCII replaced by "?".
-        :param severity: the STATUSTEXT severity.
-        """
-        self._send(statustext(text, severity), gcs=True)
-
-    def collision(
-        self, threat_id: int, threat: ThreatLevel, t_min: float, d_alt: float, d_horiz: float
-    ) -> None:
-        """COLLISION about vehicle ``threat_id`` on the vehicles' links and to the ground station.
-
-        :param threat_id: the system id of the other vehicle.
-        :param threat: the threat level.
-        :param t_min: time to the minimum miss, s.
-        :param d_alt: altitude difference, m.
-        :param d_horiz: the horizontal miss, m.
-        """
-        self._send(collision(threat_id, threat, t_min, d_alt, d_horiz), gcs=True)
-
-    def send_own(self, msg, *, gcs: bool = True) -> None:
-        """One of the advisor's own messages (``link.announce``: its HEARTBEAT, the lockstep
-        marker) where the vehicles are, and to the ground station if ``gcs``.
-
-        :param msg: the message, as ``link.announce`` builds it.
-        :param gcs: to the ground station too.
-        """
-        self._send(msg, gcs=gcs)
 
     def listening(self) -> list[str]:
         """The UDP endpoints this link listens on, as ``udpin:HOST:PORT`` with the port the OS

@@ -24,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import signal
-import sys
 import time
 from collections.abc import Callable
 
@@ -38,8 +37,9 @@ from link.telemetry import vehicle_report
 from .announcements import noncompliance_text, straight_text, switch_text
 from .loop_announce import HEARTBEAT_S, NO_ADVICE_REPEAT_S, Announcing
 from .loop_modes import ModeControl, caught_signals, stop_signals
+from .loop_recording import Recording
 from .loop_summary import LoopSummary
-from .recorder import LinkStats, RecordingError
+from .recorder import RecordingError
 from .refusals import CONFLICT
 
 #: Lockstep: how long (wall seconds) to wait for the simulator's first tick at least.
@@ -48,7 +48,7 @@ FIRST_TICK_S = 30.0
 __all__ = ["FIRST_TICK_S", "HEARTBEAT_S", "NO_ADVICE_REPEAT_S", "AdvisoryLoop", "stop_signals"]
 
 
-class AdvisoryLoop(Announcing, ModeControl):
+class AdvisoryLoop(Announcing, ModeControl, Recording):
     """The advisor between the vehicles: real time, or in lockstep with a simulator (``fast``).
     Every pair is advised (``advisor.physical.fleet``); with two vehicles, the one pair.
 
@@ -165,36 +165,6 @@ class AdvisoryLoop(Announcing, ModeControl):
             return st
         return dataclasses.replace(st, time_s=st.time_s + err)
 
-    def _record(self, now: float, adv: Advisory, fleet: FleetAdvisory, states) -> None:
-        """The cycle into the recording. A recording that cannot be written (``RecordingError``:
-        the disk full) is dropped, said once (an event, a line on stderr) and the advisory goes
-        on: advising never depends on logging."""
-        stats = LinkStats(
-            {k: v.rate_hz(now) for k, v in self.link.vehicles.items()},
-            self.link.counts["malformed"],
-            self.link.counts["foreign"],
-        )
-        al = self.config.alerting
-        present = [states[k] for k in (adv.pair or fleet.order[0])]
-        try:
-            self.recorder.cycle(
-                now, self.summary.cycles, adv, present, al.required_miss_m, al.latency_s, stats
-            )
-            if len(fleet.order) > 1:
-                self.recorder.fleet(fleet)
-        except RecordingError as e:
-            self._drop_recording(e)
-
-    def _drop_recording(self, e: RecordingError) -> None:
-        """The recording failed (``e``): dropped, said once (an event, a line on stderr)."""
-        self.recorder = None
-        self.recording_error = f"recording dropped: {e}"
-        self.link.events.append(self.recording_error)
-        sys.stderr.write(f"logs: {e}: running without a recording\n")
-        sys.stderr.flush()
-        if self.on_recording_error is not None:
-            self.on_recording_error(self.recording_error)
-
     def _pair_cycle(self, pair, adv: Advisory, now: float, by_id) -> None:
         """One pair's advisory carried out: refusals counted, mode changes, announcements."""
         refused = self.summary.refusals.advisory(adv, now)
@@ -206,16 +176,6 @@ class AdvisoryLoop(Announcing, ModeControl):
         if adv.range_m is not None:
             self.summary.min_believed_range_m = min(self.summary.min_believed_range_m, adv.range_m)
         self._last_states[pair] = adv.state
-
-    def _record_cycle(self, t0: float, state: str) -> None:
-        """A cycle's cost: decoding the telemetry received since the last cycle, plus the
-        cycle itself (advisory, commands, recording) from ``t0`` (``time.perf_counter``), kept
-        with the alerting ``state`` it ended in ("waiting" before two vehicles are known)."""
-        decode = self.link.busy_s
-        self.link.busy_s = 0.0
-        self.summary.cycles += 1
-        self.summary.cycle_ms.append((time.perf_counter() - t0 + decode) * 1e3)
-        self.summary.cycle_states.append(state)
 
     def _act(self, pair, adv: Advisory, now: float, by_id) -> None:
         """Carry out one pair's advisory: mode changes and announcements."""
