@@ -10,7 +10,7 @@ radians here, at the edge.
 Checked where it is read: every number finite and of a plausible size (``VehicleState``'s
 checks), no state stamped more than ``FUTURE_TOL_S`` after the snapshot's time (a state
 cannot come from the future), and the two vehicles not overlapping (closer than
-``encounter.COLLISION_RANGE_M`` horizontally and vertically: a collision already, refused,
+``vehicle_state.COLLISION_RANGE_M`` horizontally and vertically: a collision already, refused,
 never "clear"). A file that is not UTF-8 JSON, nests too deeply or holds a number no float
 can hold is refused in one line.
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import AdvisorError
-from ..physical.encounter import VehicleState, overlap_reason
+from ..physical.vehicle_state import VehicleState, overlap_reason
 
 #: A vehicle's state may be stamped at most this far after the snapshot's time (s): clocks
 #: that disagree a little; a state from farther in the future is wrong data.

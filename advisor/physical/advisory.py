@@ -11,7 +11,7 @@
 3. Detection (``detection``): not vertically separated, and either already closer than
    ``required_miss_m`` (at any speed), or the straight-line closest approach ahead comes within
    ``look_ahead_s`` (or the alert range) closer than ``required_miss_m`` (the *unresolved*
-   miss). Below ``encounter.MIN_SPEED_MPS`` the conflict stands but no turn is advised.
+   miss). Below ``vehicle_state.MIN_SPEED_MPS`` the conflict stands but no turn is advised.
    ``traffic`` starts at once but ends (``clearing``) only after ``clear_persistence_s``
    without a conflict and with the pair clearly apart (miss ≥ required + ``clear_hysteresis_m``).
 4. Outcomes (``outcomes``) at the effective time *now + latency*: each strategy's *ideal* miss

@@ -69,7 +69,7 @@ def fly_committed(
     ``thirds``). Returns the ``Committed`` update; outside the supported
     speed ratios its note (``OUTSIDE_NOTE``) names the strategy held or switched to. Raises
     ``InvalidInputError`` where ``outcomes.outcomes`` does for another reason than the speed
-    ratio (a vehicle below ``encounter.MIN_SPEED_MPS``). ``straight_sysid``: the vehicle the
+    ratio (a vehicle below ``vehicle_state.MIN_SPEED_MPS``). ``straight_sysid``: the vehicle the
     plan has already sent straight (it stays straight in every strategy, ``outcomes``).
     ``thirds``: the third vehicles' tracks at ``t_eff``; the switching rule then sees the
     outcomes screened against them (``third_party.screen``): a committed strategy whose paths

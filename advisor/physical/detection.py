@@ -6,7 +6,7 @@ in conflict, and a pair inside the required miss is never "clear"), or a closest
 (time > 0), within the look-ahead or (slow closure) already within the alert range, with a
 straight-line (*unresolved*) miss below the required miss. Straight-line prediction works at
 any speed; whether a turn can be advised is decided later (``outcomes``: not below
-``encounter.MIN_SPEED_MPS``).
+``vehicle_state.MIN_SPEED_MPS``).
 """
 
 from __future__ import annotations

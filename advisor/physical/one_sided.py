@@ -72,7 +72,7 @@ def one_sided(
     its current turn); 0.0 = it flies straight on. ``tie_tol_m``: misses within this of the
     best (m) are tied, the shortest time then wins (module docstring). Returns the
     ``OneSided`` answer. Raises ``InvalidInputError`` when the tracks are not at the same
-    instant, a vehicle is slower than ``encounter.MIN_SPEED_MPS``, or ``partner_rate`` is not
+    instant, a vehicle is slower than ``vehicle_state.MIN_SPEED_MPS``, or ``partner_rate`` is not
     a finite number."""
     rate = partner.turn_rate if partner_rate is None else partner_rate
     if not (isinstance(rate, int | float) and math.isfinite(rate)):

@@ -4,7 +4,7 @@ NMAC (near mid-air collision) here: the two vehicles closer than ``NMAC_M`` hori
 ``NMAC_VERT_M`` vertically at some instant of the run. Manned aviation's NMAC (150 m / 30 m,
 500 ft / 100 ft: EUROCONTROL, the FAA's 1969 study group) is sized for airliners; these are
 small aircraft of wingspans up to ~3 m, and ``NMAC_M`` = 15 m (about 50 ft, three times the
-advisor's collision range, ``advisor.physical.encounter.COLLISION_RANGE_M``) is of the order
+advisor's collision range, ``advisor.physical.vehicle_state.COLLISION_RANGE_M``) is of the order
 proposed for small UAS (MIT Lincoln Laboratory's "sNMAC" analog studies). The encounter
 model flies co-altitude pairs, so the vertical test always holds (kept in the definition for
 a model with altitude offsets). The horizontal separation is the simulator's truth (its
