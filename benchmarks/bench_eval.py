@@ -1,7 +1,7 @@
 """Encounters per minute of ``eval`` on its paths, measured in the same run (issue 14).
 
     .venv/bin/python benchmarks/bench_eval.py [--seeds 4] [--first 100] [--profile]
-        [--baseline REV [--repeats 3]]
+        [--baseline REV [--repeats 3] [--now-n N --workers W]]
 
 For each of ``--seeds`` encounters ``random_SEED`` (from ``--first``), interleaved so a load
 on the shared machine falls on every path alike: in process (``pairadvisor.inprocess``, the
@@ -13,7 +13,9 @@ processes). ``--profile``: cProfile's top entries of one in-process encounter.
 ``--baseline REV``: also the whole command ``pairadvisor eval --n SEEDS`` of the checkout at git
 revision REV (a temporary worktree; e.g. 6344922, the eval of when issue 14 was filed: each
 encounter a UDP run with its simulator process, recorded) against today's, each a fresh
-process, interleaved ``--repeats`` times: wall seconds per encounter, imports included.
+process, interleaved ``--repeats`` times: wall seconds per encounter, imports included. ``--now-n N
+--workers W``: today's command as a large run is made (N encounters from the same first seed
+on a Dask LocalCluster of W workers) against the baseline's ``--seeds``.
 Not a timed test: the machine is shared.
 """
 
@@ -49,7 +51,9 @@ def timed(fn) -> tuple[float, float, object]:
     return time.perf_counter() - w0, time.process_time() - c0 + _children_cpu() - k0, out
 
 
-def whole_commands(rev: str, n: int, first: int, repeats: int) -> None:
+def whole_commands(
+    rev: str, n: int, first: int, repeats: int, now_n: int | None = None, workers: int = 0
+) -> None:
     """``eval --n n --seed first`` of revision ``rev`` and of this checkout, each a fresh
     process, interleaved ``repeats`` times; prints the median wall s per encounter and the
     ratio.
@@ -58,6 +62,10 @@ def whole_commands(rev: str, n: int, first: int, repeats: int) -> None:
     :param n: encounters per command.
     :param first: their first seed.
     :param repeats: how many times each command runs.
+    :param now_n: this checkout's encounters per command (None: ``n``; from the same first
+        seed, so the baseline's are among them).
+    :param workers: this checkout's ``--workers`` (a Dask LocalCluster, the default of large
+        runs; 0: serial).
     """
     import subprocess
 
@@ -68,23 +76,25 @@ def whole_commands(rev: str, n: int, first: int, repeats: int) -> None:
         capture_output=True,
     )
     try:
-        trees = {f"eval at {rev}": tree, "eval now": ROOT}
+        now = "eval now" + (f" --workers {workers}" if workers else "")
+        extra = ("--workers", str(workers)) if workers else ()
+        trees = {f"eval at {rev}": (tree, n, ()), now: (ROOT, now_n or n, extra)}
         wall: dict[str, list[float]] = {k: [] for k in trees}
         for _ in range(repeats):
-            for name, t in trees.items():
+            for name, (t, k, extra) in trees.items():
                 env = dict(os.environ, PYTHONPATH=str(t))
-                cmd = [sys.executable, "-m", "pairadvisor", "eval", "--n", str(n)]
+                cmd = [sys.executable, "-m", "pairadvisor", "eval", "--n", str(k), *extra]
                 cmd += ["--seed", str(first), "--json"]
                 w0 = time.perf_counter()
                 subprocess.run(cmd, cwd=t, env=env, check=True, capture_output=True)
-                wall[name].append((time.perf_counter() - w0) / n)
+                wall[name].append((time.perf_counter() - w0) / k)
         base = statistics.median(wall[f"eval at {rev}"])
-        print(f"pairadvisor eval --n {n} --seed {first}, {repeats} runs each, per encounter:")
+        print(f"pairadvisor eval --seed {first}, {repeats} runs each, per encounter:")
         for name, ws in wall.items():
-            m = statistics.median(ws)
+            m, k = statistics.median(ws), trees[name][1]
             print(
-                f"  {name:<24} {m:6.2f} s wall  {60.0 / m:7.1f} enc/min  x{base / m:6.2f} "
-                f"of the baseline's rate"
+                f"  {name + f' --n {k}':<38} {m:6.2f} s wall  {60.0 / m:7.1f} enc/min  "
+                f"x{base / m:6.2f} of the baseline's rate"
             )
     finally:
         subprocess.run(
@@ -100,9 +110,11 @@ def main() -> None:
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--baseline", metavar="REV")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--now-n", type=int, help="with --baseline: today's eval --n (a large run)")
+    ap.add_argument("--workers", type=int, default=0, help="with --baseline: today's --workers")
     a = ap.parse_args()
     if a.baseline:
-        whole_commands(a.baseline, a.seeds, a.first, a.repeats)
+        whole_commands(a.baseline, a.seeds, a.first, a.repeats, a.now_n, a.workers)
         return
     paths = {
         "in process": lambda s: simulate_inprocess(f"random_{s}", seed=s),
