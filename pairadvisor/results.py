@@ -112,7 +112,8 @@ class EncounterResult:
     ``engage_time_s``/``release_time_s`` (s; of the simulator's epoch in a demo), counts of
     ``switches``, ``engagements``, ``stale_commands`` and ``commands_sent``, ``stale_cycles``
     (by system id: the cycles its state was too old to act on), ``stale`` (those cycles in
-    words: ``cycles``, ``in_conflict``, ``max_age_s``, ``first_reason``, ``reason``),
+    words: ``cycles``, ``in_conflict``, ``unknown_age``: those with a state of unknown age,
+    ``max_age_s`` of the known ages, ``first_reason``, ``reason``),
     ``stopped_by`` (the signal that stopped the run, or None), ``given_back`` (the vehicles
     held in GUIDED when the run stopped: the mode asked of each, None for ``stay``), the cycle
     time percentiles ``cycle_ms_p50``/``cycle_ms_p99`` (ms) over ``cycles`` and by the state
