@@ -17,9 +17,11 @@ instant, as they do between two processes).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import os
+from collections.abc import Mapping
 
 from .loop import AdvisoryLoop
 from .results import EncounterResult
@@ -36,19 +38,25 @@ def simulate_inprocess(
     seed: int = 0,
     duration: float | None = None,
     signing: Signing | None = None,
+    alerting: Mapping[str, object] | None = None,
 ) -> EncounterResult:
     """One lockstep encounter in this process, as ``runs.simulate(..., fast=True,
     record=False)`` flies it over UDP.
 
     ``scenario_name``: a named scenario or ``random_SEED``; ``faults`` and ``seed``: the
     simulator's; ``duration`` (s): overrides the scenario's; ``signing``: both sides' key
-    (``pairadvisor.trust``). Returns the advisor's account and the simulator's truth. Raises
-    ``RunError`` for an unknown scenario or bad faults."""
+    (``pairadvisor.trust``); ``alerting``: the advisor's ``AlertSettings`` fields to change
+    from the scenario's (e.g. ``{"robust_engagement": True}``). Returns the advisor's account
+    and the simulator's truth. Raises ``RunError`` for an unknown scenario or bad faults."""
     from sim.errors import SimError
     from sim.faults import FaultSpecError
     from sim.stepped import SteppedSim
 
     scenario, config, trust = scenario_of(scenario_name, signing)
+    if alerting:
+        config = dataclasses.replace(
+            config, alerting=dataclasses.replace(config.alerting, **alerting)
+        )
     name = f"eval-{os.getpid()}-{next(_names)}"
     loop = AdvisoryLoop(config, [f"mem:{name}"], fast=True)
     trust.apply(loop.link)

@@ -93,6 +93,8 @@ _ALERTING_KEYS = {
     "clear_persistence_s": (0.0, 600.0, 2.0),
     "clear_hysteresis_m": (0.0, 1e4, 10.0),
 }
+#: The [alerting] keys that are true or false (false by default).
+_ALERTING_FLAGS = ("command_pilot_modes", "robust_engagement")
 
 
 class _Reader:
@@ -215,7 +217,7 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
         raise rd.fail(
             "[alerting]", "required: required_miss_m, vertical_separation_m, look_ahead_s"
         )
-    rd.unknown(at, "[alerting]", set(_ALERTING_KEYS) | {"recovery", "command_pilot_modes"})
+    rd.unknown(at, "[alerting]", set(_ALERTING_KEYS) | {"recovery", *_ALERTING_FLAGS})
     values = {
         k: rd.number(at, "[alerting]", k, lo, hi, dflt)
         for k, (lo, hi, dflt) in _ALERTING_KEYS.items()
@@ -226,10 +228,11 @@ def parse_config(data: Mapping[str, Any], source: str = "<memory>") -> Config:
     except ValueError:
         allowed = ", ".join(r.value for r in Recovery)
         raise rd.fail("[alerting]", f"recovery must be one of {allowed}, got {rec!r}") from None
-    pilot = at.get("command_pilot_modes", False)
-    if not isinstance(pilot, bool):
-        raise rd.fail("[alerting]", f"command_pilot_modes must be true or false, got {pilot!r}")
-    settings = AlertSettings(**values, recovery=recovery, command_pilot_modes=pilot)
+    for k in _ALERTING_FLAGS:
+        values[k] = at.get(k, False)
+        if not isinstance(values[k], bool):
+            raise rd.fail("[alerting]", f"{k} must be true or false, got {values[k]!r}")
+    settings = AlertSettings(**values, recovery=recovery)
     key_file = _signing_key_file(rd, data.get("link"), source)
     return Config(airframes, vehicles, settings, source, frozenset(uncontrolled), key_file)
 

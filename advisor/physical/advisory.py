@@ -63,7 +63,7 @@ from .detection import Detection, detect
 from .encounter import Nondimensional, Track, VehicleState, range_rate_mps
 from .freshness import stale_sysids
 from .geodesy import TangentPlane
-from .last_moment import LastMoment, hint_from, last_moment
+from .last_moment import LastMoment, engagement_moment, hint_from
 from .maneuver_end import ManeuverEnd
 from .one_sided_steps import OneSidedSteps
 from .outcomes import Outcome, outcomes, speed_ratio_note, warm_up
@@ -196,7 +196,7 @@ class Advisor(StaleSteps, OneSidedSteps, ManeuverEnd):
         alone = free[0] if len(free) == 1 else None
         hint = hint_from(self.last_wait, now_s)
         try:
-            moment = last_moment(ref, other, now_s, settings, alone_sysid=alone, hint_s=hint)
+            moment = engagement_moment(ref, other, now_s, settings, free, hint)
             self.last_wait = (now_s, moment.wait_s)
         except AdvisorError as e:
             self.state = AlertState.TRAFFIC

@@ -117,6 +117,7 @@ class AlertSettings:
     clear_hysteresis_m: float = 10.0  # ...and a straight-line miss of required + this (clearing)
     recovery: Recovery = Recovery.PREVIOUS_MODE
     command_pilot_modes: bool = False  # command a vehicle in a mode its pilot flies
+    robust_engagement: bool = False  # engage while either vehicle alone still could (last_moment)
 
 
 @dataclass(frozen=True)

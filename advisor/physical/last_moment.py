@@ -6,7 +6,8 @@ wait that is too late; bisection then narrows it to ``TOLERANCE_S``. A ``hint`` 
 moment should be now: the previous cycle's, one cycle on) makes the bisection's first split a
 bracket of 2 ``TOLERANCE_S`` around it: when it holds, four evaluations instead of ~8, and the
 answer meets the same tolerance (the scan, which guarantees the first failure on its grid, is
-never skipped).
+never skipped). ``engagement_moment`` is the advisor's: the cooperative last moment, or,
+with ``robust_engagement``, no later than the last moment of either vehicle alone.
 """
 
 from __future__ import annotations
@@ -142,6 +143,39 @@ def last_moment(
         if hi - lo < TOLERANCE_S:
             break
     return LastMoment(lo, m0, pair, by_strategy)
+
+
+def engagement_moment(
+    ref: Track,
+    other: Track,
+    now_s: float,
+    settings: AlertSettings,
+    free: Sequence[int],
+    hint_s: float | None = None,
+) -> LastMoment:
+    """The last moment the advisor engages by: ``last_moment`` for the pair (alone for the
+    one vehicle in ``free`` when only one may be commanded). With both free and
+    ``settings.robust_engagement``, the wait is the least of the cooperative one and each
+    vehicle's alone (``last_moment(..., alone_sysid=...)``): engaged by then, a partner that
+    defects leaves the other the required miss (plus margin) alone, at the cost of an
+    earlier, larger maneuver. The pair and outcomes are the cooperative ones either way.
+
+    :param ref: the paper's vehicle 1 (m, rad, s).
+    :param other: the other vehicle.
+    :param now_s: the advisor's clock, s.
+    :param settings: the alerting settings.
+    :param free: the system ids that may be commanded (one or both).
+    :param hint_s: where the wait is expected (s from now), or None.
+    :raises InvalidInputError: where ``outcomes`` does.
+    """
+    alone = free[0] if len(free) == 1 else None
+    moment = last_moment(ref, other, now_s, settings, alone_sysid=alone, hint_s=hint_s)
+    if alone is not None or not settings.robust_engagement or moment.wait_s == 0.0:
+        return moment
+    wait = moment.wait_s
+    for sysid in free:
+        wait = min(wait, last_moment(ref, other, now_s, settings, alone_sysid=sysid).wait_s)
+    return LastMoment(wait, moment.best_now_m, moment.pair, moment.outcomes)
 
 
 class _Scan:
