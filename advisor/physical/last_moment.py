@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import AdvisorError
 from ..synthesis import closest_approach
 from ..synthesis.optimal import T_MAX
 from ..synthesis.strategies import STRATEGIES, Strategy
@@ -166,7 +167,8 @@ def engagement_moment(
     :param settings: the alerting settings.
     :param free: the system ids that may be commanded (one or both).
     :param hint_s: where the wait is expected (s from now), or None.
-    :raises InvalidInputError: where ``outcomes`` does.
+    :raises InvalidInputError: where the cooperative (or the one free vehicle's) search does;
+        a vehicle's alone search that cannot be made leaves the cooperative wait.
     """
     alone = free[0] if len(free) == 1 else None
     moment = last_moment(ref, other, now_s, settings, alone_sysid=alone, hint_s=hint_s)
@@ -174,7 +176,10 @@ def engagement_moment(
         return moment
     wait = moment.wait_s
     for sysid in free:
-        wait = min(wait, last_moment(ref, other, now_s, settings, alone_sysid=sysid).wait_s)
+        try:
+            wait = min(wait, last_moment(ref, other, now_s, settings, alone_sysid=sysid).wait_s)
+        except AdvisorError:  # no turn model alone (e.g. too slow): the cooperative one stands
+            continue
     return LastMoment(wait, moment.best_now_m, moment.pair, moment.outcomes)
 
 
