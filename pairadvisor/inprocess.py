@@ -17,7 +17,6 @@ instant, as they do between two processes).
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import json
 import os
@@ -52,11 +51,7 @@ def simulate_inprocess(
     from sim.faults import FaultSpecError
     from sim.stepped import SteppedSim
 
-    scenario, config, trust = scenario_of(scenario_name, signing)
-    if alerting:
-        config = dataclasses.replace(
-            config, alerting=dataclasses.replace(config.alerting, **alerting)
-        )
+    scenario, config, trust = scenario_of(scenario_name, signing, alerting)
     name = f"eval-{os.getpid()}-{next(_names)}"
     loop = AdvisoryLoop(config, [f"mem:{name}"], fast=True)
     trust.apply(loop.link)

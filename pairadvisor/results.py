@@ -233,7 +233,8 @@ class EvalResult:
     flown (``failed``: seed and error), outside every figure; how many rows came from earlier
     pieces of the run (``resumed``, ``eval --resume``; ``wall_s`` covers the timed pieces and
     ``encounters_per_min`` the encounters they flew); whether the encounters had altitude
-    offsets (``altitudes``: ``random3d_SEED``, ``eval --altitude-offsets``)."""
+    offsets (``altitudes``: ``random3d_SEED``, ``eval --altitude-offsets``); whether the
+    advisor engaged robustly (``robust_engagement``, ``eval --robust-engagement``)."""
 
     n: int
     faults: str | None
@@ -267,6 +268,7 @@ class EvalResult:
     failed: list[dict] = field(default_factory=list)
     resumed: int = 0
     altitudes: bool = False
+    robust_engagement: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """``eval --json``: the totals, the safety figures, the worst encounters and each
@@ -299,6 +301,7 @@ class EvalResult:
             "wall_s": self.wall_s,
             "resumed": self.resumed,
             "altitudes": self.altitudes,
+            "robust_engagement": self.robust_engagement,
             "achieved_miss_m": q(self.achieved_miss_m),
             "unequipped_miss_m": q(self.unequipped_miss_m),
             "min_separation_m": q(self.min_separation_m),

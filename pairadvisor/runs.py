@@ -3,12 +3,14 @@ and recordings under ``logs/``; each returns a typed result (``pairadvisor.resul
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import json
 import math
 import os
 import subprocess
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -112,10 +114,13 @@ def sim_command(
 SIM_CWD = Path(__file__).resolve().parents[1]
 
 
-def scenario_of(scenario_name: str, signing: Signing | None) -> tuple[Scenario, Config, Trust]:
+def scenario_of(
+    scenario_name: str, signing: Signing | None, alerting: Mapping[str, object] | None = None
+) -> tuple[Scenario, Config, Trust]:
     """The simulated encounter ``scenario_name`` (a named scenario or ``random_SEED``), its
-    airframe configuration and the trust of both sides with ``signing``. Raises ``RunError``
-    for an unknown scenario."""
+    airframe configuration (its ``AlertSettings`` fields in ``alerting`` changed, e.g.
+    ``{"robust_engagement": True}``) and the trust of both sides with ``signing``. Raises
+    ``RunError`` for an unknown scenario."""
     from sim.scenarios import get
 
     try:
@@ -123,6 +128,9 @@ def scenario_of(scenario_name: str, signing: Signing | None) -> tuple[Scenario, 
     except KeyError as e:
         raise RunError(str(e.args[0])) from None
     config = scenario.config()
+    if alerting:
+        changed = dataclasses.replace(config.alerting, **alerting)
+        config = dataclasses.replace(config, alerting=changed)
     return scenario, config, Trust.of(config, signing)
 
 
@@ -139,6 +147,7 @@ def simulate(
     viewer: Viewer | None = None,
     signing: Signing | None = None,
     stream_hz: float = 25.0,
+    alerting: Mapping[str, object] | None = None,
 ) -> EncounterResult:
     """``pairadvisor demo``: one encounter, the simulator in its own process on loopback UDP,
     the advisor here, asking for telemetry at ``stream_hz`` (Hz; ``AdvisoryLoop``'s).
@@ -147,9 +156,10 @@ def simulate(
     than real time; ``faults`` and ``seed`` are the simulator's; the run is recorded under
     ``logs`` (or where ``viewer`` says) unless ``record`` is False; events are printed on
     ``progress``; ``duration`` (s) overrides the scenario's; ``signing``: both sides' key
-    (``pairadvisor.trust``). Returns the advisor's account and the simulator's truth. Raises
-    ``RunError`` for an unknown scenario or a failed simulator."""
-    scenario, config, trust = scenario_of(scenario_name, signing)
+    (``pairadvisor.trust``); ``alerting``: ``AlertSettings`` fields changed (``scenario_of``).
+    Returns the advisor's account and the simulator's truth. Raises ``RunError`` for an
+    unknown scenario or a failed simulator."""
+    scenario, config, trust = scenario_of(scenario_name, signing, alerting)
     name = f"{scenario.name}: {scenario.description}"
     files = open_run_files(
         record,

@@ -10,6 +10,7 @@ simulator's truth, not a figure of the advisor's."""
 
 from __future__ import annotations
 
+import json
 import tomllib
 
 import pytest
@@ -19,6 +20,7 @@ from advisor.formats.airframe_file import parse_config
 from pairadvisor.inprocess import simulate_inprocess
 
 import scene
+from rig import ROOT, cli
 
 ROBUST = {"robust_engagement": True}
 
@@ -51,3 +53,22 @@ def test_the_airframe_file_takes_it_as_true_or_false():
     data["alerting"]["robust_engagement"] = "yes"
     with pytest.raises(ConfigError, match=r"robust_engagement must be true or false"):
         parse_config(data, "a.toml")
+
+
+def test_eval_flies_it_records_it_and_will_not_mix_it(tmp_path):
+    """``eval --robust-engagement``: the summary and the rows file's segment say so, the
+    wrong-way encounter makes the required miss, and a rows file flown without it is not
+    resumed with it (nor the other way round)."""
+    f = tmp_path / "rows.jsonl"
+    args = ("eval", "--n", "1", "--seed", "1003821", "--faults", "2.wrong_way", "--json")
+    p = cli(*args, "--robust-engagement", "--rows", str(f), cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["robust_engagement"] is True and d["below_required"] == 0
+    assert d["achieved_miss_m"]["min"] >= d["required_miss_m"]
+    segment = json.loads(f.read_text().splitlines()[0])["segment"]
+    assert segment["settings"]["robust_engagement"] is True
+    p = cli(*args, "--rows", str(f), "--resume", cwd=ROOT)
+    assert p.returncode == 2 and "robust_engagement" in p.stderr, p.stderr
+    p = cli(*args, cwd=ROOT)  # without it: the shortfall the setting is for
+    assert json.loads(p.stdout)["below_required"] == 1

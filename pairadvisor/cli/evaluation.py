@@ -53,6 +53,12 @@ def add_eval(sub: argparse._SubParsersAction) -> None:
         "±60 m), else co-altitude (random_SEED)",
     )
     e.add_argument(
+        "--robust-engagement",
+        action="store_true",
+        help="the advisor's [alerting] robust_engagement: engage while either vehicle alone "
+        "could still make the required miss",
+    )
+    e.add_argument(
         "--udp", action="store_true", help="each encounter over UDP, the simulator a process"
     )
     e.add_argument(
@@ -172,6 +178,7 @@ def _rows_file(args: argparse.Namespace, signing):
             model_faults=args.model_faults,
             signing=signing,
             altitudes=args.altitude_offsets,
+            robust_engagement=args.robust_engagement,
         )
         check_compatible(got, settings, args.rows, code_record())
         done = got
@@ -200,6 +207,7 @@ def _evaluate(args: argparse.Namespace, workers, signing, rows_out, done):
         faults=args.faults,
         model_faults=args.model_faults,
         altitudes=args.altitude_offsets,
+        robust_engagement=args.robust_engagement,
         udp=args.udp,
         workers=workers,
         scheduler=args.scheduler,
@@ -230,6 +238,7 @@ def print_eval(r, out: TextIO) -> None:
     alone = f", {r.one_sided} of them one-sided" if r.one_sided else ""
     own = " + each encounter's own" if r.model_faults else ""
     alt = ", with altitude offsets" if r.altitudes else ""
+    alt += ", robust engagement" if r.robust_engagement else ""
     w(
         f"{r.n} random encounters{alt} ({r.engaged} engaged{alone}), "
         f"faults: {r.faults or 'none'}{own}\n"

@@ -19,13 +19,20 @@ class Settings:
     ``sim.encounter_model.draw_faults``), ``udp`` (the simulator in its own process over UDP,
     else in process), ``signing`` (both sides' key, ``pairadvisor.trust``, or None),
     ``altitudes`` (each seed's altitude offset: ``random3d_SEED``, else co-altitude
-    ``random_SEED``)."""
+    ``random_SEED``), ``robust_engagement`` (the advisor's ``[alerting]`` setting, else the
+    scenario's: off)."""
 
     faults: str | None = None
     model_faults: bool = False
     udp: bool = False
     signing: Signing | None = None
     altitudes: bool = False
+    robust_engagement: bool = False
+
+    @property
+    def alerting(self) -> dict[str, object] | None:
+        """The advisor's ``AlertSettings`` fields changed from the scenario's, or None."""
+        return {"robust_engagement": True} if self.robust_engagement else None
 
 
 def scenario_name(seed: int, settings: Settings) -> str:
@@ -67,11 +74,16 @@ def fly(seed: int, settings: Settings) -> EncounterResult:
             seed=seed,
             record=False,
             signing=settings.signing,
+            alerting=settings.alerting,
         )
     from ..inprocess import simulate_inprocess
 
     return simulate_inprocess(
-        scenario_name(seed, settings), faults=faults, seed=seed, signing=settings.signing
+        scenario_name(seed, settings),
+        faults=faults,
+        seed=seed,
+        signing=settings.signing,
+        alerting=settings.alerting,
     )
 
 

@@ -36,7 +36,8 @@ from .encounters import Settings, faults_of, scenario_name
 
 def settings_record(settings: Settings) -> dict:
     """What a piece's segment line says of ``settings``: the faults, whether each seed's own
-    are drawn, whether frames are signed, whether altitudes are offset; not the transport
+    are drawn, whether frames are signed, whether altitudes are offset, whether the advisor
+    engages robustly (``robust_engagement``); not the transport
     (``udp``: both paths give the same rows, ``tests/test_eval_inprocess.py``).
 
     :param settings: the run's settings.
@@ -46,6 +47,7 @@ def settings_record(settings: Settings) -> dict:
         "model_faults": settings.model_faults,
         "signed": settings.signing is not None,
         "altitudes": settings.altitudes,
+        "robust_engagement": settings.robust_engagement,
     }
 
 
@@ -78,7 +80,7 @@ def code_record() -> dict:
 
 
 #: What a segment line written before a setting existed meant by its absence.
-_BEFORE = {"altitudes": False}
+_BEFORE = {"altitudes": False, "robust_engagement": False}
 
 
 @dataclass

@@ -23,6 +23,7 @@ def evaluate(
     faults: str | None = None,
     model_faults: bool = False,
     altitudes: bool = False,
+    robust_engagement: bool = False,
     udp: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
@@ -39,6 +40,8 @@ def evaluate(
     :param faults: simulated faults for every encounter (``sim.faults`` text), or None.
     :param model_faults: also each seed's own faults (``sim.encounter_model.draw_faults``).
     :param altitudes: each seed's altitude offset (``random3d_SEED``), else co-altitude.
+    :param robust_engagement: the advisor's ``[alerting] robust_engagement`` on (engage while
+        either vehicle alone could still make the required miss).
     :param udp: fly each over UDP with the simulator in its own process (else in process).
     :param workers: a local Dask cluster of this many worker processes (None: serial here).
     :param scheduler: an existing Dask scheduler's address (``tcp://HOST:8786``), or None.
@@ -59,7 +62,12 @@ def evaluate(
     if faults:
         parse_faults(faults, [1, 2])  # bad --faults: one line (FaultSpecError), before any run
     settings = Settings(
-        faults=faults, model_faults=model_faults, udp=udp, signing=signing, altitudes=altitudes
+        faults=faults,
+        model_faults=model_faults,
+        udp=udp,
+        signing=signing,
+        altitudes=altitudes,
+        robust_engagement=robust_engagement,
     )
     done = done or RowsFile()
     wanted = range(seed, seed + n)
@@ -74,19 +82,7 @@ def evaluate(
             writer.batch(got)
         bar.add(len(got))
 
-    rows: list[dict] = []
-    if not seeds:
-        pass
-    elif workers is None and scheduler is None:
-        for s in seeds:
-            rows.append(run_seed(s, settings))
-            finished(rows[-1:])
-    else:
-        from .cluster import run_on_dask
-
-        rows = run_on_dask(
-            seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=finished
-        )
+    rows = _fly_all(seeds, settings, workers, scheduler, batch, finished)
     bar.close()
     wall = time.monotonic() - t0 if seeds else 0.0
     return summarize(
@@ -95,6 +91,34 @@ def evaluate(
         wall_s=done.wall_s + wall,
         model_faults=model_faults,
         altitudes=altitudes,
+        robust_engagement=robust_engagement,
         timed=done.timed_rows + len(rows),
         resumed=len(earlier),
+    )
+
+
+def _fly_all(seeds, settings: Settings, workers, scheduler, batch, finished) -> list[dict]:
+    """The rows of ``seeds`` flown as ``settings`` say: here one by one, or on Dask (a local
+    cluster of ``workers``, or the ``scheduler``'s) in batches of ``batch``; ``finished`` is
+    called with each batch's rows as they come.
+
+    :param seeds: the seeds to fly.
+    :param settings: how every encounter is flown.
+    :param workers: local Dask workers, or None.
+    :param scheduler: an existing Dask scheduler's address, or None.
+    :param batch: seeds per Dask task, or None.
+    :param finished: called with each finished batch's rows.
+    """
+    if not seeds:
+        return []
+    if workers is None and scheduler is None:
+        rows: list[dict] = []
+        for s in seeds:
+            rows.append(run_seed(s, settings))
+            finished(rows[-1:])
+        return rows
+    from .cluster import run_on_dask
+
+    return run_on_dask(
+        seeds, settings, workers=workers, scheduler=scheduler, batch=batch, on_batch=finished
     )

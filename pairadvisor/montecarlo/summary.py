@@ -52,6 +52,7 @@ def summarize(
     wall_s: float,
     model_faults: bool = False,
     altitudes: bool = False,
+    robust_engagement: bool = False,
     timed: int | None = None,
     resumed: int = 0,
 ) -> EvalResult:
@@ -64,6 +65,7 @@ def summarize(
     :param wall_s: the run's wall time, s (``encounters_per_min``).
     :param model_faults: ``--model-faults`` was given.
     :param altitudes: the encounters had altitude offsets (``random3d_SEED``).
+    :param robust_engagement: the advisor engaged robustly (``eval --robust-engagement``).
     :param timed: how many of the rows were flown within ``wall_s`` (None: all of them);
         ``encounters_per_min`` is theirs.
     :param resumed: how many of the rows came from earlier pieces of the run (``resume``).
@@ -105,6 +107,7 @@ def summarize(
         encounters_per_min=(n if timed is None else timed) / wall_s * 60.0 if wall_s > 0 else None,
         resumed=resumed,
         altitudes=altitudes,
+        robust_engagement=robust_engagement,
         wall_s=wall_s,
         achieved_miss_m=_quantiles([r["achieved_miss_m"] for r in rows]),
         unequipped_miss_m=_quantiles([r["unequipped_miss_m"] for r in rows]),
@@ -141,12 +144,14 @@ def main(argv: list[str]) -> int:
         return 2
     model = any(s.settings.get("model_faults") for s in got.segments)
     alts = any(s.settings.get("altitudes") for s in got.segments)
+    robust = any(s.settings.get("robust_engagement") for s in got.segments)
     r = summarize(
         list(got.rows.values()),
         faults=None,
         wall_s=got.wall_s,
         model_faults=model,
         altitudes=alts,
+        robust_engagement=robust,
         timed=got.timed_rows,
     )
     if "--json" in argv:
