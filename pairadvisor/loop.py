@@ -104,6 +104,7 @@ class AdvisoryLoop(Announcing, ModeControl, Recording):
         self._next_heartbeat = -math.inf  # the advisor's clock, s
         self._no_advice: dict[tuple[int, int], tuple[str, float]] = {}  # said, last seen (s)
         self._marked = False  # the lockstep marker sent
+        self._source_ended = False  # the vehicles' source ended (``run``'s stop, ticks stopped)
         self.keep_advisories = False
         self.on_event: Callable[[float, Advisory], None] | None = None  # e.g. a progress printer
         self.on_cycle: Callable[[float], None] | None = None  # each cycle's start: the console
@@ -284,7 +285,10 @@ class AdvisoryLoop(Announcing, ModeControl, Recording):
         """Cycle until ``duration_s`` (advisor clock), until ``stop_after_clear_s`` after a
         release, until ``stop()`` is true, or (lockstep) until the simulator stops ticking
         for ``idle_timeout_s`` (before its first tick: for ``FIRST_TICK_S`` at least,
-        so a simulator or router that starts after the advisor is waited for)."""
+        so a simulator or router that starts after the advisor is waited for). ``stop``
+        says that the vehicles' source has ended (a run's own simulator): after it, or after
+        the lockstep ticks stopped, the vehicles still held are given back without awaiting
+        answers that nothing is left to send."""
         start = None
         ticked = False
         next_cycle = self.clock()
@@ -296,12 +300,14 @@ class AdvisoryLoop(Announcing, ModeControl, Recording):
                     self._wind_down(stop)
                     break
                 if stop is not None and stop():
+                    self._source_ended = True
                     break
                 if self.fast:
                     ticks = self.link.poll(0.05)
                     if not ticks:
                         limit = idle_timeout_s if ticked else max(idle_timeout_s, FIRST_TICK_S)
                         if time.monotonic() - last_tick_wall > limit:
+                            self._source_ended = True
                             break
                         continue
                     ticked = True

@@ -109,7 +109,8 @@ class ModeControl:
         GUIDED: each gets the configured recovery action as at a release (its previous mode, or
         AUTO of its kind; ``stay`` leaves it in GUIDED, as configured), said in a STATUSTEXT,
         and the mode changes are awaited up to ``GIVE_BACK_WAIT_S`` (in lockstep the ticks that
-        come meanwhile are answered). Returns the mode asked of each (None: stays), by id."""
+        come meanwhile are answered), unless the vehicles' source has ended (``run``). Returns
+        the mode asked of each (None: stays), by id."""
         held, self.switched = sorted(self.switched), {}
         if not held:
             return {}
@@ -125,7 +126,10 @@ class ModeControl:
             if mode is not None:
                 self.link.set_mode(sysid, mode)
         self.link.announce("PA stopping: vehicles given back", Severity.WARNING)
-        deadline = time.monotonic() + GIVE_BACK_WAIT_S
+        # the simulator that flew them has ended: nothing will answer (in process, a busy wait
+        # of GIVE_BACK_WAIT_S per encounter that ended engaged; over UDP, polls)
+        wait_s = 0.0 if self._source_ended else GIVE_BACK_WAIT_S
+        deadline = time.monotonic() + wait_s
         while time.monotonic() < deadline:
             pending = [
                 k

@@ -91,3 +91,33 @@ def test_the_simulators_written_out_rk4_is_the_textbook_one_bit_for_bit(name):
             rate = None if lag else float(rng.choice([0.0, rng.uniform(-1, 1)]))
             s, h = float(rng.uniform(0, 0.01)), float(rng.uniform(1e-4, 0.002))
             assert m._rk4(y, s, h, rate) == _textbook_rk4(m, y, s, h, rate)
+
+
+def test_an_encounter_that_ends_engaged_is_given_back_without_waiting(monkeypatch):
+    """random_1000004 ends with both vehicles still in GUIDED: they are asked back to AUTO (10)
+    as always, but the simulator has ended and nothing is left to answer, so the give-back
+    reads the link no more. Before: it polled a dead link until ``GIVE_BACK_WAIT_S`` (3 s of
+    wall per such encounter, over 500 000 polls in process, three times the encounter itself)."""
+    from link.pair import PairLink
+    from pairadvisor.loop import AdvisoryLoop
+
+    polls = {"in_give_back": 0}
+    inside = {"on": False}
+    poll, give_back = PairLink.poll, AdvisoryLoop._give_back
+
+    def counted_poll(self, timeout_s):
+        polls["in_give_back"] += inside["on"]
+        return poll(self, timeout_s)
+
+    def watched_give_back(self):
+        inside["on"] = True
+        try:
+            return give_back(self)
+        finally:
+            inside["on"] = False
+
+    monkeypatch.setattr(PairLink, "poll", counted_poll)
+    monkeypatch.setattr(AdvisoryLoop, "_give_back", watched_give_back)
+    r = simulate_inprocess("random_1000004")
+    assert r.given_back == {"1": 10, "2": 10}
+    assert polls["in_give_back"] == 0
