@@ -80,9 +80,12 @@ def test_in_real_time_too(tmp_path):
     r = runs.simulate(
         "tie_break", fast=False, faults="1.clock=-3,2.clock=+2", duration=10.0, logs=tmp_path
     )
-    assert r.strategy == "LL" and r.tie_break is True and r.commands_sent > 0
+    # real time on a shared host: should this fail, say what each vehicle's telemetry was
+    # (a TIMESYNC answer held up by the load leaves a state of unknown age, hence stale)
+    why = (r.strategy, r.stale_cycles, r.link.get("events"))
+    assert r.strategy == "LL" and r.tie_break is True and r.commands_sent > 0, why
     assert r.achieved_miss_m >= r.required_miss_m
-    assert all(n <= 2 for n in r.stale_cycles.values()), r.stale_cycles
+    assert all(n <= 2 for n in r.stale_cycles.values()), why
     assert r.link["vehicles"]["1"]["clock"] == "receipt"
     assert len(_clock_events(r)) == 2
 
